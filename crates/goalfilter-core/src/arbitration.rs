@@ -1,0 +1,353 @@
+//! Arbitration: how much of the robot's action goes into the command, `a = α·a_R + (1−α)·a_H`.
+//!
+//! A closed set of rules, as an enum rather than a trait: the evaluation compares exactly these,
+//! and each is a few lines. Every rule returns α = 0 when no particle is selected (no goal set,
+//! no evidence yet, or the no-match gate closed). The gripper is never blended.
+
+use crate::belief::ParticleIndex;
+use crate::error::{Error, Result};
+use crate::geometry::Twist;
+
+/// A blending rule.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Arbitration {
+    /// α = 0 always: plain teleoperation.
+    Teleop,
+    /// The paper's rule: α = `alpha` while the MAP weight exceeds `confidence`, else 0.
+    /// Paper: α = 0.1 above 0.8.
+    Threshold {
+        /// Blend while confident. Paper: 0.1.
+        alpha: f64,
+        /// MAP weight above which the robot helps. Paper: 0.8.
+        confidence: f64,
+    },
+    /// A linear confidence ramp (Dragan & Srinivasa 2013): α rises from 0 at `confidence_low` to
+    /// `max_alpha` at `confidence_high`.
+    LinearRamp {
+        /// MAP weight at which α starts to rise.
+        confidence_low: f64,
+        /// MAP weight at which α reaches `max_alpha`.
+        confidence_high: f64,
+        /// Largest α.
+        max_alpha: f64,
+    },
+    /// α = `max_alpha`·sigmoid(`steepness`·(cos − `midpoint_cos`)), cos being the alignment of the
+    /// human's input with the selected goal's assistance, as SAPS blends by agreement.
+    CosineSigmoid {
+        /// Slope of the sigmoid, per unit of cosine.
+        steepness: f64,
+        /// Alignment at which α is half of `max_alpha`.
+        midpoint_cos: f64,
+        /// Largest α.
+        max_alpha: f64,
+    },
+    /// CASPER-like: once the MAP weight exceeds `commit_confidence` the robot commits to that goal
+    /// and drives alone (α = 1), also while the human lets go, until the human's input disagrees
+    /// with its action (cos < `override_cos`) or the goal set changes.
+    FullAutonomy {
+        /// MAP weight at which the robot commits.
+        commit_confidence: f64,
+        /// Alignment below which the human's input overrides the commitment.
+        override_cos: f64,
+    },
+}
+
+impl Default for Arbitration {
+    /// The paper's: α = 0.1 when the MAP weight is above 0.8.
+    fn default() -> Self {
+        Self::Threshold {
+            alpha: 0.1,
+            confidence: 0.8,
+        }
+    }
+}
+
+/// What arbitration sees of one tick.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ArbitrationInput {
+    /// The particle the observation model selects (the MAP one), if the gate lets any through.
+    pub selected: Option<ParticleIndex>,
+    /// Weight of the selected particle.
+    pub selected_weight: f64,
+    /// Alignment of the human's input with the selected particle's action, if defined.
+    pub selected_cos: Option<f64>,
+    /// True when the human's input this tick was not idle.
+    pub human_active: bool,
+}
+
+/// What arbitration decided: which particle's action is blended in, and how much.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Blend {
+    /// The particle whose `a_R` is used; `None` means pure teleoperation.
+    pub assisted: Option<ParticleIndex>,
+    /// The blending coefficient in [0, 1].
+    pub alpha: f64,
+}
+
+impl Arbitration {
+    /// Checks the rule's parameters.
+    ///
+    /// # Errors
+    /// [`Error::Config`] naming the field out of range.
+    pub fn validate(&self) -> Result<()> {
+        let unit = |v: f64, field: &'static str| {
+            if (0.0..=1.0).contains(&v) {
+                Ok(())
+            } else {
+                Err(Error::Config {
+                    field,
+                    value: v.to_string(),
+                    expected: "a number in [0, 1]",
+                })
+            }
+        };
+        match *self {
+            Self::Teleop => Ok(()),
+            Self::Threshold { alpha, confidence } => {
+                unit(alpha, "arbitration.alpha")?;
+                unit(confidence, "arbitration.confidence")
+            }
+            Self::LinearRamp {
+                confidence_low,
+                confidence_high,
+                max_alpha,
+            } => {
+                unit(confidence_low, "arbitration.confidence_low")?;
+                unit(confidence_high, "arbitration.confidence_high")?;
+                unit(max_alpha, "arbitration.max_alpha")?;
+                if confidence_high > confidence_low {
+                    Ok(())
+                } else {
+                    Err(Error::Config {
+                        field: "arbitration.confidence_high",
+                        value: confidence_high.to_string(),
+                        expected: "a number above confidence_low",
+                    })
+                }
+            }
+            Self::CosineSigmoid {
+                steepness,
+                midpoint_cos,
+                max_alpha,
+            } => {
+                if !(steepness.is_finite() && steepness >= 0.0) {
+                    return Err(Error::Config {
+                        field: "arbitration.steepness",
+                        value: steepness.to_string(),
+                        expected: "a finite number ≥ 0",
+                    });
+                }
+                if !(-1.0..=1.0).contains(&midpoint_cos) {
+                    return Err(Error::Config {
+                        field: "arbitration.midpoint_cos",
+                        value: midpoint_cos.to_string(),
+                        expected: "a cosine in [-1, 1]",
+                    });
+                }
+                unit(max_alpha, "arbitration.max_alpha")
+            }
+            Self::FullAutonomy {
+                commit_confidence,
+                override_cos,
+            } => {
+                unit(commit_confidence, "arbitration.commit_confidence")?;
+                if (-1.0..=1.0).contains(&override_cos) {
+                    Ok(())
+                } else {
+                    Err(Error::Config {
+                        field: "arbitration.override_cos",
+                        value: override_cos.to_string(),
+                        expected: "a cosine in [-1, 1]",
+                    })
+                }
+            }
+        }
+    }
+
+    /// Decides this tick's blend. `committed` is the rule's memory (used by
+    /// [`Arbitration::FullAutonomy`]); the controller clears it when the goal set changes.
+    /// `cos_of` gives the current alignment of any particle.
+    pub fn decide(
+        &self,
+        input: &ArbitrationInput,
+        committed: &mut Option<ParticleIndex>,
+        cos_of: impl Fn(ParticleIndex) -> Option<f64>,
+    ) -> Blend {
+        let selected = |alpha: f64| Blend {
+            assisted: input.selected.filter(|_| alpha > 0.0),
+            alpha: if input.selected.is_some() { alpha } else { 0.0 },
+        };
+        match *self {
+            Self::Teleop => Blend::default(),
+            Self::Threshold { alpha, confidence } => {
+                selected(if input.selected_weight > confidence {
+                    alpha
+                } else {
+                    0.0
+                })
+            }
+            Self::LinearRamp {
+                confidence_low,
+                confidence_high,
+                max_alpha,
+            } => {
+                let ramp =
+                    (input.selected_weight - confidence_low) / (confidence_high - confidence_low);
+                selected(max_alpha * ramp.clamp(0.0, 1.0))
+            }
+            Self::CosineSigmoid {
+                steepness,
+                midpoint_cos,
+                max_alpha,
+            } => match input.selected_cos {
+                Some(cos) => {
+                    selected(max_alpha / (1.0 + (-steepness * (cos - midpoint_cos)).exp()))
+                }
+                None => Blend::default(),
+            },
+            Self::FullAutonomy {
+                commit_confidence,
+                override_cos,
+            } => {
+                if let Some(k) = *committed {
+                    let overridden =
+                        input.human_active && cos_of(k).is_none_or(|c| c < override_cos);
+                    if overridden {
+                        *committed = None;
+                        return Blend::default();
+                    }
+                    return Blend {
+                        assisted: Some(k),
+                        alpha: 1.0,
+                    };
+                }
+                match input.selected {
+                    Some(k) if input.selected_weight > commit_confidence => {
+                        *committed = Some(k);
+                        Blend {
+                            assisted: Some(k),
+                            alpha: 1.0,
+                        }
+                    }
+                    _ => Blend::default(),
+                }
+            }
+        }
+    }
+}
+
+/// `α·a_R + (1−α)·a_H`.
+pub fn blend(alpha: f64, a_r: &Twist, a_h: &Twist) -> Twist {
+    a_r.scaled(alpha).plus(&a_h.scaled(1.0 - alpha))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn input(weight: f64, cos: Option<f64>) -> ArbitrationInput {
+        ArbitrationInput {
+            selected: Some(ParticleIndex(0)),
+            selected_weight: weight,
+            selected_cos: cos,
+            human_active: true,
+        }
+    }
+
+    #[test]
+    fn the_papers_rule_helps_a_little_above_point_eight() {
+        let rule = Arbitration::default();
+        let mut memory = None;
+        let low = rule.decide(&input(0.8, Some(1.0)), &mut memory, |_| None);
+        assert_eq!(low.alpha, 0.0);
+        assert_eq!(low.assisted, None);
+        let high = rule.decide(&input(0.81, Some(1.0)), &mut memory, |_| None);
+        assert_eq!(high.alpha, 0.1);
+        assert_eq!(high.assisted, Some(ParticleIndex(0)));
+        let gated = ArbitrationInput {
+            selected: None,
+            ..input(0.9, Some(-0.5))
+        };
+        assert_eq!(rule.decide(&gated, &mut memory, |_| None).alpha, 0.0);
+    }
+
+    #[test]
+    fn ramp_and_sigmoid_follow_their_formulas() {
+        let mut memory = None;
+        let ramp = Arbitration::LinearRamp {
+            confidence_low: 0.4,
+            confidence_high: 0.8,
+            max_alpha: 0.5,
+        };
+        let a = ramp.decide(&input(0.6, None), &mut memory, |_| None).alpha;
+        assert!((a - 0.25).abs() < 1e-12);
+        assert_eq!(
+            ramp.decide(&input(0.95, None), &mut memory, |_| None).alpha,
+            0.5
+        );
+        let sigmoid = Arbitration::CosineSigmoid {
+            steepness: 10.0,
+            midpoint_cos: 0.5,
+            max_alpha: 0.8,
+        };
+        let a = sigmoid
+            .decide(&input(0.3, Some(0.5)), &mut memory, |_| None)
+            .alpha;
+        assert!((a - 0.4).abs() < 1e-12);
+        let a = sigmoid
+            .decide(&input(0.3, Some(0.7)), &mut memory, |_| None)
+            .alpha;
+        assert!((a - 0.8 / (1.0 + (-2.0_f64).exp())).abs() < 1e-12);
+    }
+
+    #[test]
+    fn full_autonomy_commits_holds_while_idle_and_yields_to_an_override() {
+        let rule = Arbitration::FullAutonomy {
+            commit_confidence: 0.8,
+            override_cos: 0.0,
+        };
+        let mut memory = None;
+        assert_eq!(
+            rule.decide(&input(0.7, Some(1.0)), &mut memory, |_| Some(1.0))
+                .alpha,
+            0.0
+        );
+        assert_eq!(
+            rule.decide(&input(0.9, Some(1.0)), &mut memory, |_| Some(1.0))
+                .alpha,
+            1.0
+        );
+        let idle = ArbitrationInput {
+            human_active: false,
+            selected: None,
+            ..input(0.1, None)
+        };
+        assert_eq!(rule.decide(&idle, &mut memory, |_| Some(-1.0)).alpha, 1.0);
+        let against = rule.decide(&input(0.9, Some(-0.2)), &mut memory, |_| Some(-0.2));
+        assert_eq!(against.alpha, 0.0);
+        assert_eq!(memory, None);
+    }
+
+    #[test]
+    fn blend_mixes_linearly() {
+        let a = blend(
+            0.25,
+            &Twist::linear(4.0, 0.0, 0.0),
+            &Twist::linear(0.0, 4.0, 0.0),
+        );
+        assert_eq!(a, Twist::linear(1.0, 3.0, 0.0));
+    }
+
+    #[test]
+    fn validate_names_the_field() {
+        let bad = Arbitration::Threshold {
+            alpha: 1.5,
+            confidence: 0.8,
+        };
+        let msg = bad.validate().unwrap_err().to_string();
+        assert!(
+            msg.contains("arbitration.alpha") && msg.contains("1.5"),
+            "{msg}"
+        );
+    }
+}

@@ -1,0 +1,270 @@
+//! The tick: one [`Controller`] owns the belief, one plan tracker per particle and scratch
+//! buffers sized when the goal set changes, so that a tick allocates nothing.
+//!
+//! Each tick: smooth the human's input over the window; compute every particle's `a_R`; if the
+//! human is active, score each `a_R` against the smoothed input, update the weights and decide
+//! the no-match gate; arbitrate; blend with the raw input. Bad numbers never panic: they give a
+//! zero command with a [`Fault`].
+
+use std::time::Duration;
+
+use crate::arbitration::{ArbitrationInput, Blend, blend};
+use crate::belief::{Belief, ParticleIndex};
+use crate::config::Config;
+use crate::error::{Error, Result};
+use crate::geometry::Twist;
+use crate::goal::Goal;
+use crate::input::{Gripper, HumanInput, InputWindow};
+use crate::observation::{Alignment, InputDirection};
+use crate::plan::{Plan, PlanTracker};
+use crate::state::PerceivedState;
+
+/// A problem with this tick's numbers.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Fault {
+    /// The human's twist held NaN or ±∞: the command is zero and the sample was discarded.
+    HumanInputNotFinite,
+    /// The end-effector pose held NaN or ±∞: the command is zero.
+    RobotStateNotFinite,
+    /// Some object's pose held NaN or ±∞: those particles gave no assistance this tick.
+    ObjectStateNotFinite,
+    /// The blended command came out non-finite (e.g. overflow): the command is zero.
+    CommandNotFinite,
+}
+
+/// What one tick commands, with the reasons.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Command {
+    /// The blended end-effector velocity `α·a_R + (1−α)·a_H`.
+    pub twist: Twist,
+    /// The human's gripper command, never blended.
+    pub gripper: Gripper,
+    /// The blending coefficient used.
+    pub alpha: f64,
+    /// The particle whose action was blended in, if any.
+    pub assisted: Option<ParticleIndex>,
+    /// The no-match gate's state after this tick.
+    pub alignment: Alignment,
+    /// True when the weights were updated this tick (the human was active).
+    pub belief_updated: bool,
+    /// A problem with the numbers, if there was one.
+    pub fault: Option<Fault>,
+}
+
+/// The shared-autonomy controller. Time and state are arguments; it reads no clock, does no I/O
+/// and owns no randomness.
+#[derive(Debug, Clone)]
+pub struct Controller {
+    cfg: Config,
+    belief: Belief,
+    trackers: Vec<PlanTracker>,
+    window: InputWindow,
+    a_r: Vec<Twist>,
+    cos: Vec<Option<f64>>,
+    alignment: Alignment,
+    committed: Option<ParticleIndex>,
+    last_input_t: Option<Duration>,
+    smoothed: Twist,
+}
+
+impl Controller {
+    /// A controller with an empty goal set.
+    ///
+    /// # Errors
+    /// [`Error::Config`] when a field of `cfg` is out of range.
+    pub fn new(cfg: Config) -> Result<Self> {
+        cfg.validate()?;
+        let window = InputWindow::new(
+            cfg.observation.smoothing_window,
+            cfg.observation.window_capacity,
+        );
+        Ok(Self {
+            cfg,
+            belief: Belief::default(),
+            trackers: Vec::new(),
+            window,
+            a_r: Vec::new(),
+            cos: Vec::new(),
+            alignment: Alignment::Unknown,
+            committed: None,
+            last_input_t: None,
+            smoothed: Twist::ZERO,
+        })
+    }
+
+    /// The configuration in force.
+    pub fn config(&self) -> &Config {
+        &self.cfg
+    }
+
+    /// The current belief.
+    pub fn belief(&self) -> &Belief {
+        &self.belief
+    }
+
+    /// The last tick's `a_R`, one per particle.
+    pub fn assistive_actions(&self) -> &[Twist] {
+        &self.a_r
+    }
+
+    /// The last active tick's alignments, one per particle (`None`: undefined).
+    pub fn cosines(&self) -> &[Option<f64>] {
+        &self.cos
+    }
+
+    /// The smoothed human input of the last tick.
+    pub fn smoothed_input(&self) -> Twist {
+        self.smoothed
+    }
+
+    /// The no-match gate's state.
+    pub fn alignment(&self) -> Alignment {
+        self.alignment
+    }
+
+    /// The plan tracker of a particle.
+    pub fn tracker(&self, i: ParticleIndex) -> Option<&PlanTracker> {
+        self.trackers.get(i.0)
+    }
+
+    /// Installs a new goal set by the configured merge policy (an empty `prior` keeps the current
+    /// set). Goals that persist keep their plan and progress; new goals start without a plan.
+    /// Allocates; call it outside the real-time path's tick.
+    pub fn set_goal_set(&mut self, prior: &Belief) {
+        if prior.is_empty() {
+            return;
+        }
+        let merged = self.cfg.merge.merge(&self.belief, prior);
+        let trackers = merged
+            .particles()
+            .iter()
+            .map(|p| {
+                self.belief
+                    .position(&p.goal)
+                    .and_then(|i| self.trackers.get(i.0).cloned())
+                    .unwrap_or_default()
+            })
+            .collect();
+        self.trackers = trackers;
+        self.a_r = vec![Twist::ZERO; merged.len()];
+        self.cos = vec![None; merged.len()];
+        self.belief = merged;
+        self.alignment = Alignment::Unknown;
+        self.committed = None;
+    }
+
+    /// Gives a particle a plan (`None`: the straight line). Allocates nothing beyond the plan.
+    ///
+    /// # Errors
+    /// [`Error::Invalid`] when `goal` is not in the current goal set.
+    pub fn set_plan(&mut self, goal: &Goal, plan: Option<Plan>) -> Result<()> {
+        let i = self.belief.position(goal).ok_or_else(|| Error::Invalid {
+            what: "plan assignment",
+            reason: format!("{goal} is not in the goal set"),
+        })?;
+        if let Some(t) = self.trackers.get_mut(i.0) {
+            t.set_plan(plan);
+        }
+        Ok(())
+    }
+
+    /// One control step. Never allocates, never panics, never blocks.
+    pub fn tick(&mut self, input: &HumanInput, state: &PerceivedState) -> Command {
+        let zero = |fault, alignment| Command {
+            twist: Twist::ZERO,
+            gripper: input.gripper,
+            alpha: 0.0,
+            assisted: None,
+            alignment,
+            belief_updated: false,
+            fault: Some(fault),
+        };
+        if !input.twist.is_finite() {
+            return zero(Fault::HumanInputNotFinite, self.alignment);
+        }
+        let dt = match self.last_input_t {
+            Some(last) => input.t.saturating_sub(last),
+            None => Duration::ZERO,
+        }
+        .min(self.cfg.observation.max_update_dt);
+        self.last_input_t = Some(input.t);
+        self.smoothed = self.window.push(input.t, input.twist);
+        if !state.robot.world_from_ee.is_finite() {
+            return zero(Fault::RobotStateNotFinite, self.alignment);
+        }
+
+        let obs = &self.cfg.observation;
+        let active = !obs.is_idle(&input.twist);
+        let direction = InputDirection::new(&self.smoothed, obs.subspace);
+        let mut fault = None;
+        let mut any_aligned = false;
+        for (((tracker, particle), a_r), cos) in self
+            .trackers
+            .iter_mut()
+            .zip(self.belief.particles())
+            .zip(self.a_r.iter_mut())
+            .zip(self.cos.iter_mut())
+        {
+            *a_r = tracker.assistive_action(state, &particle.goal.object, &self.cfg.tracker);
+            if !a_r.is_finite() {
+                *a_r = Twist::ZERO;
+                fault = Some(Fault::ObjectStateNotFinite);
+            }
+            if active {
+                *cos = direction.and_then(|d| d.cosine(a_r));
+                any_aligned |= cos.is_some_and(|c| c >= 0.0);
+            }
+        }
+
+        let mut updated = false;
+        if active {
+            if direction.is_some() {
+                let beta = obs.beta_per_s * dt.as_secs_f64();
+                self.belief
+                    .update(&self.cos, beta, obs.weight_floor, obs.weight_cap);
+                updated = true;
+            }
+            self.alignment = if any_aligned {
+                Alignment::Aligned
+            } else {
+                Alignment::NoneAligned
+            };
+        }
+
+        let map = self.belief.map();
+        let selected = match self.alignment {
+            Alignment::Aligned => map,
+            Alignment::NoneAligned if !obs.no_match_gate => map,
+            _ => None,
+        };
+        let arbitration_input = ArbitrationInput {
+            selected: selected.map(|(i, _)| i),
+            selected_weight: selected.map_or(0.0, |(_, w)| w),
+            selected_cos: selected.and_then(|(i, _)| self.cos.get(i.0).copied().flatten()),
+            human_active: active,
+        };
+        let cos = &self.cos;
+        let Blend { assisted, alpha } =
+            self.cfg
+                .arbitration
+                .decide(&arbitration_input, &mut self.committed, |k| {
+                    cos.get(k.0).copied().flatten()
+                });
+        let twist = match assisted.and_then(|k| self.a_r.get(k.0)) {
+            Some(a_r) => blend(alpha, a_r, &input.twist),
+            None => input.twist,
+        };
+        if !twist.is_finite() {
+            return zero(Fault::CommandNotFinite, self.alignment);
+        }
+        Command {
+            twist,
+            gripper: input.gripper,
+            alpha: if assisted.is_some() { alpha } else { 0.0 },
+            assisted,
+            alignment: self.alignment,
+            belief_updated: updated,
+            fault,
+        }
+    }
+}

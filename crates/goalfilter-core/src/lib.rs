@@ -1,0 +1,96 @@
+//! goalfilter-core: goal-oriented shared autonomy as a particle filter, with no I/O.
+//!
+//! A person drives a robot arm; the robot keeps a belief over semantic goals `ACTION(OBJECT)`
+//! (the particles), re-weights them every tick by how well the human's smoothed input agrees with
+//! each goal's assistive action, and blends a little of the most likely goal's action into the
+//! human's command when it is confident. New goal sets come from a transition model (a backend
+//! crate); this crate holds the machinery that turns its samples into a goal set: semantic bins,
+//! the Good–Turing stop, the prior, merging.
+//!
+//! **Main design decision:** the core is a pure state machine. Time, randomness and the perceived
+//! state are arguments; it reads no clock, touches no file or socket and spawns nothing
+//! (`clippy.toml` beside this crate forbids those APIs). The [`Controller`] owns every buffer the
+//! tick needs, sized when the goal set changes, so [`Controller::tick`] allocates nothing and
+//! cannot panic on any float: bad numbers come back as a [`Fault`] in the [`Command`].
+//!
+//! ```
+//! use std::time::Duration;
+//! use goalfilter_core::{
+//!     Belief, Config, Controller, Gripper, HumanInput, ObjectId, ObjectState, PerceivedState, Pose,
+//!     Twist,
+//! };
+//!
+//! let mut controller = Controller::new(Config::default())?;
+//! let goals = ["open(oven)".parse()?, "wipe(plate)".parse()?];
+//! controller.set_goal_set(&Belief::uniform(goals)?);
+//! let object = |id, x, y, z| ObjectState {
+//!     id: ObjectId::new(id),
+//!     world_from_object: Pose::from_position_m(x, y, z),
+//! };
+//! let state = PerceivedState {
+//!     objects: vec![object("oven", 0.6, 0.2, 0.3), object("plate", 0.3, -0.4, 0.05)],
+//!     ..PerceivedState::default()
+//! };
+//! // One second at 100 Hz of the human pushing the stick toward the oven.
+//! let mut command = None;
+//! for k in 0..100u32 {
+//!     let input = HumanInput {
+//!         t: Duration::from_millis(10) * k,
+//!         twist: Twist::linear(0.06, 0.02, 0.03),
+//!         gripper: Gripper::Open,
+//!     };
+//!     command = Some(controller.tick(&input, &state));
+//! }
+//! let (map, weight) = controller.belief().map().expect("two goals");
+//! assert_eq!(controller.belief().particles()[map.0].goal.to_string(), "open(oven)");
+//! assert!(weight > 0.8);
+//! assert_eq!(command.map(|c| c.alpha), Some(0.1), "the paper's α once confident");
+//! # Ok::<(), goalfilter_core::Error>(())
+//! ```
+//!
+//! Map of the crate: [`goal`] (ids and goals), [`geometry`] (poses, twists), [`input`]
+//! (the human's input and its smoothing), [`belief`] and [`observation`] (the weight update),
+//! [`arbitration`] (blending rules), [`plan`] (plans and the tracker that turns them into `a_R`),
+//! [`transition`] (bins, coverage, prior, merge), [`history`], [`compress`] (trajectories to
+//! waypoints), [`controller`] (the tick), [`config`], [`alloc_counter`] (proof of no allocation),
+//! [`workload`] (the synthetic workload that tests and benchmarks share).
+#![deny(clippy::print_stdout, clippy::print_stderr, clippy::dbg_macro)]
+#![cfg_attr(
+    not(test),
+    deny(clippy::unwrap_used, clippy::expect_used, clippy::panic)
+)]
+
+pub mod alloc_counter;
+pub mod arbitration;
+pub mod belief;
+pub mod compress;
+pub mod config;
+pub mod controller;
+pub mod error;
+pub mod geometry;
+pub mod goal;
+pub mod history;
+pub mod input;
+pub mod observation;
+pub mod plan;
+pub mod state;
+pub mod transition;
+pub mod workload;
+
+pub use arbitration::{Arbitration, Blend};
+pub use belief::{Belief, Particle, ParticleIndex};
+pub use compress::{CompressionConfig, TrajectorySample, compress};
+pub use config::Config;
+pub use controller::{Command, Controller, Fault};
+pub use error::{Error, Result};
+pub use geometry::{Pose, Twist};
+pub use goal::{Action, Goal, ObjectId};
+pub use history::{History, HistoryEvent};
+pub use input::{Gripper, HumanInput, InputWindow};
+pub use observation::{Alignment, CosineSubspace, ObservationConfig};
+pub use plan::{Frame, Plan, PlanTracker, TrackerConfig, Waypoint};
+pub use state::{ObjectState, PerceivedState, RobotState};
+pub use transition::{
+    Canonicaliser, CoverageConfig, CoverageSampler, IdentityCanonicaliser, MapCanonicaliser,
+    MergePolicy, Proposal, ProposedGoalSet, Stopping,
+};

@@ -1,0 +1,300 @@
+//! The observation model: how well the human's smoothed input agrees with each goal's assistance.
+//!
+//! `P(a_H | s, θ) ∝ exp(β·(cos(a_H, a_R(θ)) + 1))` (paper, eq. M2). The paper's β is per update;
+//! we state it per second of input and scale by the time between updates, so that the filter
+//! behaves the same at 100 Hz and at 1 kHz: with a fixed tick period `dt` the paper's β is
+//! `beta_per_s · dt`.
+
+use std::time::Duration;
+
+use nalgebra::Vector3;
+
+use crate::error::{Error, Result};
+use crate::geometry::Twist;
+
+/// Which part of a twist the cosine compares.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum CosineSubspace {
+    /// Linear velocity only: the paper's joystick drives the end effector's position.
+    Linear,
+    /// Linear and angular velocity as one 6-vector; angular rates are multiplied by
+    /// `length_scale_m` (the lever arm at which a rotation is worth a translation) so that both
+    /// halves are in m/s.
+    LinearAngular {
+        /// Metres per radian, e.g. 0.1 m.
+        length_scale_m: f64,
+    },
+}
+
+/// The observation model's parameters.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ObservationConfig {
+    /// Span over which `a_H` is averaged. Paper: 1 s.
+    pub smoothing_window: Duration,
+    /// Samples the smoothing ring holds; at least `smoothing_window × input rate`. Default 2048
+    /// (1 s at 1 kHz with room to spare).
+    pub window_capacity: usize,
+    /// Inference temperature per second of input. The paper gives no value: 10 /s makes a goal
+    /// whose assistance agrees with the input by 0.3 more cosine than its rivals gain a factor
+    /// e³ ≈ 20 in odds per second, so among five equally likely goals the right one passes the
+    /// 0.8 assistance threshold after about half a second of steady input, which the paper's
+    /// 1 s smoothing would have made sluggish anyway. The evaluation sweeps it.
+    pub beta_per_s: f64,
+    /// Longest time step one update may use, so a stall does not turn into one huge jump.
+    /// Default 50 ms.
+    pub max_update_dt: Duration,
+    /// Upper bound on any weight. Paper: 0.95. 1.0 switches the cap off.
+    pub weight_cap: f64,
+    /// Lower bound on any weight, then renormalised. Not in the paper (which is 0.0): we default
+    /// to 1e-9 so weights never become subnormal floats (slow on x86) and a goal the human
+    /// switches to can recover in bounded time (about 2 s at the default β).
+    pub weight_floor: f64,
+    /// What part of the twist the cosine compares. Default: linear only.
+    pub subspace: CosineSubspace,
+    /// Below this linear speed (and the angular one below) the human counts as idle and the
+    /// belief is not updated. Default 1 mm/s.
+    pub idle_linear_m_per_s: f64,
+    /// Angular idle threshold. Default 1 mrad/s.
+    pub idle_angular_rad_per_s: f64,
+    /// The paper's no-match gate: when every alignment is negative no particle is selected.
+    /// `false` is an ablation.
+    pub no_match_gate: bool,
+}
+
+impl Default for ObservationConfig {
+    fn default() -> Self {
+        Self {
+            smoothing_window: Duration::from_secs(1),
+            window_capacity: 2048,
+            beta_per_s: 10.0,
+            max_update_dt: Duration::from_millis(50),
+            weight_cap: 0.95,
+            weight_floor: 1e-9,
+            subspace: CosineSubspace::Linear,
+            idle_linear_m_per_s: 1e-3,
+            idle_angular_rad_per_s: 1e-3,
+            no_match_gate: true,
+        }
+    }
+}
+
+impl ObservationConfig {
+    /// Checks every field's range.
+    ///
+    /// # Errors
+    /// [`Error::Config`] naming the first field out of range.
+    pub fn validate(&self) -> Result<()> {
+        let check = |ok: bool, field, value: String, expected| {
+            if ok {
+                Ok(())
+            } else {
+                Err(Error::Config {
+                    field,
+                    value,
+                    expected,
+                })
+            }
+        };
+        check(
+            !self.smoothing_window.is_zero(),
+            "observation.smoothing_window",
+            format!("{:?}", self.smoothing_window),
+            "a positive duration",
+        )?;
+        check(
+            self.window_capacity >= 1,
+            "observation.window_capacity",
+            self.window_capacity.to_string(),
+            "at least 1",
+        )?;
+        check(
+            self.beta_per_s.is_finite() && self.beta_per_s >= 0.0 && self.beta_per_s <= 1000.0,
+            "observation.beta_per_s",
+            self.beta_per_s.to_string(),
+            "a number in [0, 1000]",
+        )?;
+        check(
+            !self.max_update_dt.is_zero() && self.max_update_dt <= Duration::from_secs(1),
+            "observation.max_update_dt",
+            format!("{:?}", self.max_update_dt),
+            "a duration in (0, 1 s]",
+        )?;
+        check(
+            (0.5..=1.0).contains(&self.weight_cap),
+            "observation.weight_cap",
+            self.weight_cap.to_string(),
+            "a number in [0.5, 1]",
+        )?;
+        check(
+            (0.0..1e-3).contains(&self.weight_floor),
+            "observation.weight_floor",
+            self.weight_floor.to_string(),
+            "a number in [0, 0.001)",
+        )?;
+        if let CosineSubspace::LinearAngular { length_scale_m } = self.subspace {
+            check(
+                length_scale_m.is_finite() && length_scale_m > 0.0,
+                "observation.subspace.length_scale_m",
+                length_scale_m.to_string(),
+                "a positive length in metres",
+            )?;
+        }
+        check(
+            self.idle_linear_m_per_s.is_finite() && self.idle_linear_m_per_s >= 0.0,
+            "observation.idle_linear_m_per_s",
+            self.idle_linear_m_per_s.to_string(),
+            "a speed ≥ 0",
+        )?;
+        check(
+            self.idle_angular_rad_per_s.is_finite() && self.idle_angular_rad_per_s >= 0.0,
+            "observation.idle_angular_rad_per_s",
+            self.idle_angular_rad_per_s.to_string(),
+            "a rate ≥ 0",
+        )
+    }
+
+    /// True when the human's raw input is below both idle thresholds.
+    pub fn is_idle(&self, twist: &Twist) -> bool {
+        let below = |v: &Vector3<f64>, threshold: f64| {
+            let threshold = threshold.max(f64::MIN_POSITIVE);
+            v.norm_squared() < threshold * threshold
+        };
+        below(&twist.linear_m_per_s, self.idle_linear_m_per_s)
+            && below(&twist.angular_rad_per_s, self.idle_angular_rad_per_s)
+    }
+}
+
+/// Vectors shorter than this (squared: 1e-24) have no direction.
+const MIN_NORM_SQUARED: f64 = 1e-24;
+
+/// The human's smoothed input as a unit vector on the chosen sub-space, prepared once per tick
+/// so that scoring each particle costs one square root.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct InputDirection {
+    linear_unit: Vector3<f64>,
+    angular_unit: Vector3<f64>,
+    /// Metres per radian; 0 on the linear sub-space.
+    length_scale_m: f64,
+}
+
+impl InputDirection {
+    /// The direction of `a_h`, or `None` when it has none (zero or not finite).
+    pub fn new(a_h: &Twist, subspace: CosineSubspace) -> Option<Self> {
+        let length_scale_m = match subspace {
+            CosineSubspace::Linear => 0.0,
+            CosineSubspace::LinearAngular { length_scale_m } => length_scale_m,
+        };
+        let angular = a_h.angular_rad_per_s * length_scale_m;
+        let norm_squared = a_h.linear_m_per_s.norm_squared() + angular.norm_squared();
+        if !(norm_squared.is_finite() && norm_squared >= MIN_NORM_SQUARED) {
+            return None;
+        }
+        let inverse_norm = 1.0 / norm_squared.sqrt();
+        Some(Self {
+            linear_unit: a_h.linear_m_per_s * inverse_norm,
+            angular_unit: angular * inverse_norm,
+            length_scale_m,
+        })
+    }
+
+    /// Cosine between this direction and `a_r` on the same sub-space, or `None` when `a_r` has
+    /// no direction.
+    #[inline]
+    pub fn cosine(&self, a_r: &Twist) -> Option<f64> {
+        let s = self.length_scale_m;
+        let mut dot = self.linear_unit.dot(&a_r.linear_m_per_s);
+        let mut norm_squared = a_r.linear_m_per_s.norm_squared();
+        if s > 0.0 {
+            let angular = a_r.angular_rad_per_s * s;
+            dot += self.angular_unit.dot(&angular);
+            norm_squared += angular.norm_squared();
+        }
+        if !(norm_squared.is_finite() && dot.is_finite() && norm_squared >= MIN_NORM_SQUARED) {
+            return None;
+        }
+        Some((dot / norm_squared.sqrt()).clamp(-1.0, 1.0))
+    }
+}
+
+/// Cosine similarity of two twists on a sub-space, or `None` when either has no direction
+/// (zero or not finite, or so large that its square overflows).
+pub fn cosine(a_h: &Twist, a_r: &Twist, subspace: CosineSubspace) -> Option<f64> {
+    InputDirection::new(a_h, subspace)?.cosine(a_r)
+}
+
+/// What the last update said about the goal set as a whole.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Alignment {
+    /// No evidence yet for this goal set (the human has not moved since it was installed).
+    #[default]
+    Unknown,
+    /// Some particle's assistance agrees with the input (cos ≥ 0).
+    Aligned,
+    /// Every particle's assistance disagrees with the input (all cos < 0, or none defined): the
+    /// paper's "none aligned", which the transition model is told about.
+    NoneAligned,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn cosine_on_the_linear_subspace_ignores_rotation() {
+        let h = Twist {
+            linear_m_per_s: Vector3::new(1.0, 0.0, 0.0),
+            angular_rad_per_s: Vector3::new(0.0, 0.0, 5.0),
+        };
+        let r = Twist::linear(1.0, 1.0, 0.0);
+        let c = cosine(&h, &r, CosineSubspace::Linear).unwrap();
+        assert!((c - std::f64::consts::FRAC_1_SQRT_2).abs() < 1e-12);
+        // With rotation counted at 0.1 m/rad: dot = 1, |h|² = 1 + 0.25, |r|² = 2.
+        let c = cosine(
+            &h,
+            &r,
+            CosineSubspace::LinearAngular {
+                length_scale_m: 0.1,
+            },
+        )
+        .unwrap();
+        assert!((c - 1.0 / (1.25_f64 * 2.0).sqrt()).abs() < 1e-12);
+    }
+
+    #[test]
+    fn cosine_is_undefined_for_zero_and_broken_vectors() {
+        let h = Twist::linear(1.0, 0.0, 0.0);
+        assert!(cosine(&h, &Twist::ZERO, CosineSubspace::Linear).is_none());
+        assert!(
+            cosine(
+                &Twist::linear(f64::NAN, 0.0, 0.0),
+                &h,
+                CosineSubspace::Linear
+            )
+            .is_none()
+        );
+        assert!(
+            cosine(
+                &Twist::linear(f64::INFINITY, 0.0, 0.0),
+                &h,
+                CosineSubspace::Linear
+            )
+            .is_none()
+        );
+        let huge = Twist::linear(1e300, 1e300, 0.0);
+        assert!(cosine(&huge, &h, CosineSubspace::Linear).is_none());
+    }
+
+    #[test]
+    fn validate_names_the_field() {
+        let cfg = ObservationConfig {
+            weight_cap: 0.3,
+            ..ObservationConfig::default()
+        };
+        let msg = cfg.validate().unwrap_err().to_string();
+        assert!(
+            msg.contains("observation.weight_cap") && msg.contains("0.3"),
+            "{msg}"
+        );
+        assert!(ObservationConfig::default().validate().is_ok());
+    }
+}

@@ -1,0 +1,383 @@
+//! Plans and the plan tracker: turning a goal's plan into the assistive action `a_R`.
+//!
+//! A skill (generated code, outside the tick) yields a [`Plan`]: waypoints, each in the world or in
+//! an object's frame. The [`PlanTracker`] follows it with speed-limited proportional control,
+//! re-anchoring object-frame waypoints to the object's current pose every tick, so a plan still
+//! fits when the object has moved. A goal without a plan gets the paper's fallback: a straight
+//! line toward its object.
+
+use nalgebra::{UnitQuaternion, Vector3};
+
+use crate::error::{Error, Result};
+use crate::geometry::{Pose, Twist, clamp_norm};
+use crate::goal::ObjectId;
+use crate::input::Gripper;
+use crate::state::PerceivedState;
+
+/// The frame a waypoint is written in.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Frame {
+    /// The world frame.
+    World,
+    /// The frame of an object, which moves with it.
+    Object(ObjectId),
+}
+
+/// One waypoint of a plan.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Waypoint {
+    /// The frame `position_m` and `orientation` are given in.
+    pub frame: Frame,
+    /// Where the end effector should be, metres, in `frame`.
+    pub position_m: Vector3<f64>,
+    /// How it should be turned, in `frame`; `None` when orientation does not matter.
+    pub orientation: Option<UnitQuaternion<f64>>,
+    /// The gripper state the plan expects here; the human presses the button, the tracker waits
+    /// at the waypoint until the gripper matches.
+    pub gripper: Option<Gripper>,
+    /// Distance within which the waypoint counts as reached, metres.
+    pub tolerance_m: f64,
+    /// Rotation within which it counts as reached, radians (when `orientation` is set).
+    pub tolerance_rad: f64,
+}
+
+impl Waypoint {
+    /// A position-only waypoint in the world frame with a 1 cm tolerance.
+    pub fn world(x_m: f64, y_m: f64, z_m: f64) -> Self {
+        Self {
+            frame: Frame::World,
+            position_m: Vector3::new(x_m, y_m, z_m),
+            orientation: None,
+            gripper: None,
+            tolerance_m: 0.01,
+            tolerance_rad: 0.1,
+        }
+    }
+}
+
+/// An ordered list of waypoints; never empty, every number finite, tolerances positive.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Plan {
+    waypoints: Vec<Waypoint>,
+}
+
+impl Plan {
+    /// Checks and wraps waypoints.
+    ///
+    /// # Errors
+    /// [`Error::Invalid`] naming the first bad waypoint and field.
+    pub fn new(waypoints: Vec<Waypoint>) -> Result<Self> {
+        let bad = |i: usize, reason: &str| Error::Invalid {
+            what: "plan",
+            reason: format!("waypoint {i}: {reason}"),
+        };
+        if waypoints.is_empty() {
+            return Err(Error::Invalid {
+                what: "plan",
+                reason: "no waypoints".to_owned(),
+            });
+        }
+        for (i, w) in waypoints.iter().enumerate() {
+            if !w.position_m.iter().all(|v| v.is_finite()) {
+                return Err(bad(i, "position_m is not finite"));
+            }
+            if w.orientation
+                .is_some_and(|q| !q.coords.iter().all(|v| v.is_finite()))
+            {
+                return Err(bad(i, "orientation is not finite"));
+            }
+            if !(w.tolerance_m.is_finite() && w.tolerance_m > 0.0) {
+                return Err(bad(i, "tolerance_m must be a positive distance"));
+            }
+            if !(w.tolerance_rad.is_finite() && w.tolerance_rad > 0.0) {
+                return Err(bad(i, "tolerance_rad must be a positive angle"));
+            }
+        }
+        Ok(Self { waypoints })
+    }
+
+    /// The waypoints in order.
+    pub fn waypoints(&self) -> &[Waypoint] {
+        &self.waypoints
+    }
+}
+
+/// Gains and limits of the tracker. Our values (the paper gives none); assistance is blended at
+/// α = 0.1, so its speed only needs to be of the order of the human's.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TrackerConfig {
+    /// Proportional gain on position error, 1/s. Default 2 /s: full speed beyond 7.5 cm.
+    pub gain_per_s: f64,
+    /// Largest linear speed of `a_R`, m/s. Default 0.15 m/s.
+    pub max_speed_m_per_s: f64,
+    /// Proportional gain on rotation error, 1/s. Default 2 /s.
+    pub angular_gain_per_s: f64,
+    /// Largest angular speed of `a_R`, rad/s. Default 0.5 rad/s.
+    pub max_angular_speed_rad_per_s: f64,
+}
+
+impl Default for TrackerConfig {
+    fn default() -> Self {
+        Self {
+            gain_per_s: 2.0,
+            max_speed_m_per_s: 0.15,
+            angular_gain_per_s: 2.0,
+            max_angular_speed_rad_per_s: 0.5,
+        }
+    }
+}
+
+impl TrackerConfig {
+    /// Checks that every gain and limit is a positive finite number.
+    ///
+    /// # Errors
+    /// [`Error::Config`] naming the field.
+    pub fn validate(&self) -> Result<()> {
+        for (field, v) in [
+            ("tracker.gain_per_s", self.gain_per_s),
+            ("tracker.max_speed_m_per_s", self.max_speed_m_per_s),
+            ("tracker.angular_gain_per_s", self.angular_gain_per_s),
+            (
+                "tracker.max_angular_speed_rad_per_s",
+                self.max_angular_speed_rad_per_s,
+            ),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(Error::Config {
+                    field,
+                    value: v.to_string(),
+                    expected: "a positive finite number",
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// Speed-limited proportional control from `world_from_ee` toward a world position and,
+    /// optionally, orientation.
+    #[inline]
+    pub fn steer(
+        &self,
+        world_from_ee: &Pose,
+        target_m: &Vector3<f64>,
+        target_orientation: Option<&UnitQuaternion<f64>>,
+    ) -> Twist {
+        let linear = clamp_norm(
+            (target_m - world_from_ee.position_m) * self.gain_per_s,
+            self.max_speed_m_per_s,
+        );
+        let angular = target_orientation.map_or_else(Vector3::zeros, |q| {
+            let error = (q * world_from_ee.orientation.inverse()).scaled_axis();
+            clamp_norm(
+                error * self.angular_gain_per_s,
+                self.max_angular_speed_rad_per_s,
+            )
+        });
+        Twist {
+            linear_m_per_s: linear,
+            angular_rad_per_s: angular,
+        }
+    }
+}
+
+/// Follows one particle's plan; holds the index of the current waypoint and object-lookup caches.
+#[derive(Debug, Clone, Default)]
+pub struct PlanTracker {
+    plan: Option<Plan>,
+    current: usize,
+    frame_cache: Option<usize>,
+    goal_object_cache: Option<usize>,
+}
+
+impl PlanTracker {
+    /// A tracker with no plan: it gives the straight-line action.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Starts following `plan` from its first waypoint (`None`: straight line).
+    pub fn set_plan(&mut self, plan: Option<Plan>) {
+        self.plan = plan;
+        self.current = 0;
+        self.frame_cache = None;
+    }
+
+    /// The plan being followed.
+    pub fn plan(&self) -> Option<&Plan> {
+        self.plan.as_ref()
+    }
+
+    /// Index of the waypoint being approached (equal to the plan's length once it is finished).
+    pub fn current_waypoint(&self) -> usize {
+        self.current
+    }
+
+    /// True when a plan was followed to its end.
+    pub fn is_finished(&self) -> bool {
+        self.plan
+            .as_ref()
+            .is_some_and(|p| self.current >= p.waypoints.len())
+    }
+
+    /// This tick's assistive action for a goal whose object is `goal_object`.
+    ///
+    /// Advances past every waypoint already reached (position within tolerance, orientation within
+    /// tolerance when given, gripper as expected), then steers toward the next one. A finished
+    /// plan gives zero; a waypoint whose frame object is not perceived, or no plan at all, gives
+    /// the straight line toward the goal's object; an object not perceived at all gives zero.
+    /// Allocates nothing.
+    #[inline]
+    pub fn assistive_action(
+        &mut self,
+        state: &PerceivedState,
+        goal_object: &ObjectId,
+        cfg: &TrackerConfig,
+    ) -> Twist {
+        let ee = &state.robot.world_from_ee;
+        if let Some(plan) = &self.plan {
+            while let Some(wp) = plan.waypoints.get(self.current) {
+                let world_from_frame = match &wp.frame {
+                    Frame::World => Some(Pose::IDENTITY),
+                    Frame::Object(id) => state
+                        .find_object(id, &mut self.frame_cache)
+                        .map(|o| o.world_from_object),
+                };
+                let Some(world_from_frame) = world_from_frame else {
+                    break;
+                };
+                let target_m = world_from_frame.transform_point_m(&wp.position_m);
+                let target_q = wp.orientation.map(|q| world_from_frame.orientation * q);
+                let position_ok =
+                    (target_m - ee.position_m).norm_squared() <= wp.tolerance_m * wp.tolerance_m;
+                let orientation_ok =
+                    target_q.is_none_or(|q| q.angle_to(&ee.orientation) <= wp.tolerance_rad);
+                let gripper_ok = wp.gripper.is_none_or(|g| g == state.robot.gripper);
+                if position_ok && orientation_ok && gripper_ok {
+                    self.current += 1;
+                    self.frame_cache = None;
+                    continue;
+                }
+                return cfg.steer(ee, &target_m, target_q.as_ref());
+            }
+            if self.current >= plan.waypoints.len() {
+                return Twist::ZERO;
+            }
+        }
+        match state.find_object(goal_object, &mut self.goal_object_cache) {
+            Some(object) => cfg.steer(ee, &object.world_from_object.position_m, None),
+            None => Twist::ZERO,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::state::ObjectState;
+
+    fn state_with(object_at: Vector3<f64>) -> PerceivedState {
+        PerceivedState {
+            objects: vec![ObjectState {
+                id: ObjectId::new("box"),
+                world_from_object: Pose {
+                    position_m: object_at,
+                    ..Pose::IDENTITY
+                },
+            }],
+            ..PerceivedState::default()
+        }
+    }
+
+    /// Integrates `a_R` for a point end effector at 100 Hz for `ticks` ticks or until the plan is
+    /// finished; returns the ticks taken.
+    fn drive(tracker: &mut PlanTracker, state: &mut PerceivedState, ticks: usize) -> usize {
+        let cfg = TrackerConfig::default();
+        let goal = ObjectId::new("box");
+        for tick in 0..ticks {
+            if tracker.is_finished() {
+                return tick;
+            }
+            let a_r = tracker.assistive_action(state, &goal, &cfg);
+            assert!(a_r.linear_m_per_s.norm() <= cfg.max_speed_m_per_s + 1e-12);
+            state.robot.world_from_ee.position_m += a_r.linear_m_per_s * 0.01;
+        }
+        ticks
+    }
+
+    #[test]
+    fn reaches_a_three_waypoint_plan_with_an_object_frame_and_a_grasp() {
+        let mut state = state_with(Vector3::new(0.5, 0.0, 0.0));
+        let in_box_frame = |x, y, z| Waypoint {
+            frame: Frame::Object(ObjectId::new("box")),
+            ..Waypoint::world(x, y, z)
+        };
+        let above = in_box_frame(0.0, 0.0, 0.1);
+        let grasp = Waypoint {
+            gripper: Some(Gripper::Closed),
+            ..in_box_frame(0.0, 0.0, 0.0)
+        };
+        let lift = Waypoint::world(0.5, 0.0, 0.3);
+        let mut tracker = PlanTracker::new();
+        tracker.set_plan(Some(Plan::new(vec![above, grasp, lift]).unwrap()));
+        // Ten seconds: it reaches the grasp point and waits there for the human's button.
+        assert_eq!(drive(&mut tracker, &mut state, 1000), 1000);
+        assert_eq!(tracker.current_waypoint(), 1);
+        let ee = state.robot.world_from_ee.position_m;
+        assert!((ee - Vector3::new(0.5, 0.0, 0.0)).norm() <= 0.01, "{ee:?}");
+        state.robot.gripper = Gripper::Closed;
+        let ticks = drive(&mut tracker, &mut state, 2000);
+        assert!(ticks < 2000, "plan not finished");
+        let ee = state.robot.world_from_ee.position_m;
+        assert!((ee - Vector3::new(0.5, 0.0, 0.3)).norm() <= 0.01, "{ee:?}");
+        let cfg = TrackerConfig::default();
+        assert_eq!(
+            tracker.assistive_action(&state, &ObjectId::new("box"), &cfg),
+            Twist::ZERO
+        );
+    }
+
+    #[test]
+    fn object_frame_waypoints_follow_the_object() {
+        let mut state = state_with(Vector3::new(0.5, 0.0, 0.0));
+        let wp = Waypoint {
+            frame: Frame::Object(ObjectId::new("box")),
+            ..Waypoint::world(0.0, 0.0, 0.1)
+        };
+        let mut tracker = PlanTracker::new();
+        tracker.set_plan(Some(Plan::new(vec![wp]).unwrap()));
+        let cfg = TrackerConfig::default();
+        let goal = ObjectId::new("box");
+        let before = tracker.assistive_action(&state, &goal, &cfg);
+        assert!(before.linear_m_per_s.x > 0.0);
+        state.objects[0].world_from_object.position_m = Vector3::new(-0.5, 0.0, 0.0);
+        let after = tracker.assistive_action(&state, &goal, &cfg);
+        assert!(after.linear_m_per_s.x < 0.0, "{after:?}");
+    }
+
+    #[test]
+    fn without_a_plan_it_heads_straight_for_the_object() {
+        let state = state_with(Vector3::new(0.0, 0.3, 0.4));
+        let mut tracker = PlanTracker::new();
+        let a = tracker.assistive_action(&state, &ObjectId::new("box"), &TrackerConfig::default());
+        let direction = a.linear_m_per_s.normalize();
+        assert!((direction - Vector3::new(0.0, 0.6, 0.8)).norm() < 1e-12);
+        assert!((a.linear_m_per_s.norm() - 0.15).abs() < 1e-12);
+        let missing =
+            tracker.assistive_action(&state, &ObjectId::new("ghost"), &TrackerConfig::default());
+        assert_eq!(missing, Twist::ZERO);
+    }
+
+    #[test]
+    fn plans_with_bad_numbers_are_refused() {
+        let mut wp = Waypoint::world(0.0, 0.0, 0.0);
+        wp.tolerance_m = 0.0;
+        let msg = Plan::new(vec![Waypoint::world(0.0, 0.0, 0.0), wp])
+            .unwrap_err()
+            .to_string();
+        assert!(msg.contains("waypoint 1: tolerance_m"), "{msg}");
+        let msg = Plan::new(vec![Waypoint::world(f64::NAN, 0.0, 0.0)])
+            .unwrap_err()
+            .to_string();
+        assert!(msg.contains("waypoint 0: position_m"), "{msg}");
+    }
+}

@@ -1,0 +1,233 @@
+//! Behaviour of the whole tick: the update by hand, the gate, arbitration, idle, faults.
+
+use std::time::Duration;
+
+use goalfilter_core::{
+    Alignment, Belief, Config, Controller, Fault, Goal, Gripper, HumanInput, ObjectId, ObjectState,
+    ParticleIndex, PerceivedState, Plan, Pose, RobotState, Twist, Waypoint,
+};
+
+/// The end effector at the origin; `ahead` at +x, `side` at +y, `behind` at −x.
+fn scene() -> PerceivedState {
+    let object = |id: &str, x, y| ObjectState {
+        id: ObjectId::new(id),
+        world_from_object: Pose::from_position_m(x, y, 0.0),
+    };
+    PerceivedState {
+        robot: RobotState {
+            world_from_ee: Pose::IDENTITY,
+            gripper: Gripper::Open,
+        },
+        objects: vec![
+            object("ahead", 1.0, 0.0),
+            object("side", 0.0, 1.0),
+            object("behind", -1.0, 0.0),
+        ],
+    }
+}
+
+fn controller(goals: &[&str]) -> Controller {
+    let mut c = Controller::new(Config::default()).unwrap();
+    let goals = goals.iter().map(|o| Goal::new("reach", o));
+    c.set_goal_set(&Belief::uniform(goals).unwrap());
+    c
+}
+
+fn input(t_ms: u64, x: f64, y: f64) -> HumanInput {
+    HumanInput {
+        t: Duration::from_millis(t_ms),
+        twist: Twist::linear(x, y, 0.0),
+        gripper: Gripper::Open,
+    }
+}
+
+fn weights(c: &Controller) -> Vec<f64> {
+    c.belief().particles().iter().map(|p| p.weight).collect()
+}
+
+#[test]
+fn two_goals_update_as_worked_out_by_hand() {
+    // Input along +x: cos(ahead) = 1, cos(side) = 0. β = 10 /s, ticks 10 ms apart, so each update
+    // multiplies the odds ahead:side by exp(10·0.01·(1+1)) / exp(10·0.01·(0+1)) = e^0.1.
+    let state = scene();
+    let mut c = controller(&["ahead", "side"]);
+    let first = c.tick(&input(0, 0.1, 0.0), &state);
+    assert!(first.belief_updated);
+    assert_eq!(
+        weights(&c),
+        [0.5, 0.5],
+        "the first tick has no elapsed time"
+    );
+    c.tick(&input(10, 0.1, 0.0), &state);
+    let w = weights(&c);
+    let want = 1.0 / (1.0 + (-0.1_f64).exp()); // 0.524979
+    assert!(
+        (w[0] - want).abs() < 1e-12 && (w[1] - (1.0 - want)).abs() < 1e-12,
+        "{w:?}"
+    );
+    for k in 2..=10 {
+        c.tick(&input(10 * k, 0.1, 0.0), &state);
+    }
+    let want = 1.0 / (1.0 + (-1.0_f64).exp()); // ten updates: odds e^1
+    assert!((weights(&c)[0] - want).abs() < 1e-12);
+}
+
+#[test]
+fn three_goals_update_as_worked_out_by_hand() {
+    // Input along (1, 1)/√2: cos = (√½, √½, −√½). One update of 10 ms: exponents
+    // 0.1·(1 + c). Weights ∝ exp(0.1·c): (e^0.0707, e^0.0707, e^−0.0707).
+    let state = scene();
+    let mut c = controller(&["ahead", "side", "behind"]);
+    c.tick(&input(0, 0.1, 0.1), &state);
+    c.tick(&input(10, 0.1, 0.1), &state);
+    let h = 0.1 * std::f64::consts::FRAC_1_SQRT_2;
+    let z = 2.0 * h.exp() + (-h).exp();
+    let w = weights(&c);
+    let want = [h.exp() / z, h.exp() / z, (-h).exp() / z];
+    for (g, e) in w.iter().zip(want) {
+        assert!((g - e).abs() < 1e-12, "{w:?} vs {want:?}");
+    }
+}
+
+#[test]
+fn assistance_engages_above_point_eight_and_blends_exactly() {
+    let state = scene();
+    let mut c = controller(&["ahead", "side", "behind"]);
+    let mut engaged_at = None;
+    for k in 0..200 {
+        let cmd = c.tick(&input(10 * k, 0.1, 0.0), &state);
+        if cmd.alpha > 0.0 && engaged_at.is_none() {
+            engaged_at = Some(k);
+            // a = 0.1·a_R + 0.9·a_H, with a_R the straight line to `ahead` at the 0.15 m/s limit.
+            assert_eq!(cmd.assisted, Some(ParticleIndex(0)));
+            let want = 0.1 * 0.15 + 0.9 * 0.1;
+            assert!((cmd.twist.linear_m_per_s.x - want).abs() < 1e-12, "{cmd:?}");
+            assert!(c.belief().particles()[0].weight > 0.8);
+        }
+    }
+    // Odds ahead:each other grow e^0.1 then e^0.2 per 10 ms; 0.8 needs odds 8:1 against both.
+    let k = engaged_at.expect("assistance never engaged");
+    assert!((10..40).contains(&k), "engaged after {k} ticks");
+    let w = weights(&c);
+    assert!(
+        (w[0] - 0.95).abs() < 1e-12,
+        "the cap holds the MAP at 0.95: {w:?}"
+    );
+}
+
+#[test]
+fn the_gate_closes_when_every_goal_is_behind_the_human() {
+    let state = scene();
+    let mut c = controller(&["ahead", "side"]);
+    // Build confidence in `ahead`, then turn round: the smoothed input turns within 1 s.
+    for k in 0..100 {
+        c.tick(&input(10 * k, 0.1, 0.0), &state);
+    }
+    assert_eq!(c.alignment(), Alignment::Aligned);
+    let mut closed_at = None;
+    for k in 100..300 {
+        let cmd = c.tick(&input(10 * k, -0.1, -0.01), &state);
+        if cmd.alignment == Alignment::NoneAligned {
+            closed_at.get_or_insert(k);
+            assert_eq!(cmd.alpha, 0.0);
+            assert_eq!(cmd.assisted, None);
+            assert_eq!(
+                cmd.twist,
+                Twist::linear(-0.1, -0.01, 0.0),
+                "pure teleoperation"
+            );
+        }
+    }
+    // The window holds 100 samples; at tick k, k − 99 of them are new. The mean's x reaches 0 at
+    // k = 149 (half new; rounding may tip it) and is negative from k = 150; its y is negative
+    // from the first new sample, so both goals are behind from then on.
+    let k = closed_at.expect("the gate never closed");
+    assert!((149..=150).contains(&k), "closed at tick {k}");
+}
+
+#[test]
+fn an_idle_human_leaves_the_belief_alone_and_the_gripper_is_always_theirs() {
+    let state = scene();
+    let mut c = controller(&["ahead", "side"]);
+    for k in 0..20 {
+        c.tick(&input(10 * k, 0.1, 0.0), &state);
+    }
+    let before = weights(&c);
+    for k in 20..120 {
+        let mut i = input(10 * k, 0.0, 0.0);
+        i.gripper = Gripper::Closed;
+        let cmd = c.tick(&i, &state);
+        assert!(!cmd.belief_updated);
+        assert_eq!(cmd.gripper, Gripper::Closed);
+    }
+    assert_eq!(weights(&c), before);
+}
+
+#[test]
+fn no_assistance_before_any_evidence() {
+    // A strong prior alone does not move the robot: the gate starts unknown.
+    let state = scene();
+    let mut c = Controller::new(Config::default()).unwrap();
+    let prior = Belief::from_weights([
+        (Goal::new("reach", "ahead"), 9.0),
+        (Goal::new("reach", "side"), 1.0),
+    ]);
+    c.set_goal_set(&prior.unwrap());
+    let cmd = c.tick(&input(0, 0.0, 0.0), &state);
+    assert_eq!(cmd.alignment, Alignment::Unknown);
+    assert_eq!(cmd.twist, Twist::ZERO);
+}
+
+#[test]
+fn bad_numbers_give_zero_and_a_fault_never_a_panic() {
+    let mut state = scene();
+    let mut c = controller(&["ahead", "side"]);
+    let cmd = c.tick(&input(0, f64::NAN, 0.0), &state);
+    assert_eq!(
+        (cmd.twist, cmd.fault),
+        (Twist::ZERO, Some(Fault::HumanInputNotFinite))
+    );
+    state.robot.world_from_ee.position_m.x = f64::INFINITY;
+    let cmd = c.tick(&input(10, 0.1, 0.0), &state);
+    assert_eq!(
+        (cmd.twist, cmd.fault),
+        (Twist::ZERO, Some(Fault::RobotStateNotFinite))
+    );
+    state.robot.world_from_ee = Pose::IDENTITY;
+    state.objects[1].world_from_object.position_m.y = f64::NAN;
+    let cmd = c.tick(&input(20, 0.1, 0.0), &state);
+    assert_eq!(cmd.fault, Some(Fault::ObjectStateNotFinite));
+    assert_eq!(c.assistive_actions()[1], Twist::ZERO);
+    assert!(cmd.twist.is_finite());
+    // The NaN sample never entered the smoothing window.
+    assert!(c.smoothed_input().is_finite());
+}
+
+#[test]
+fn a_new_goal_set_keeps_the_plans_of_goals_that_persist() {
+    let state = scene();
+    let mut c = controller(&["ahead", "side"]);
+    let plan = Plan::new(vec![Waypoint::world(0.0, 0.0, 1.0)]).unwrap();
+    c.set_plan(&Goal::new("reach", "ahead"), Some(plan.clone()))
+        .unwrap();
+    let next =
+        Belief::uniform([Goal::new("reach", "behind"), Goal::new("reach", "ahead")]).unwrap();
+    c.set_goal_set(&next);
+    assert_eq!(
+        c.tracker(ParticleIndex(1)).and_then(|t| t.plan()),
+        Some(&plan)
+    );
+    assert_eq!(c.tracker(ParticleIndex(0)).and_then(|t| t.plan()), None);
+    // Nothing proposed twice: the set stays.
+    c.set_goal_set(&Belief::default());
+    assert_eq!(c.belief(), &next);
+    let err = c
+        .set_plan(&Goal::new("open", "oven"), None)
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("open(oven) is not in the goal set"), "{err}");
+    // The plan steers: up toward (0, 0, 1) rather than along the straight line.
+    c.tick(&input(0, 0.0, 0.0), &state);
+    assert!(c.assistive_actions()[1].linear_m_per_s.z > 0.0);
+    assert_eq!(c.assistive_actions()[1].linear_m_per_s.x, 0.0);
+}

@@ -1,0 +1,77 @@
+//! Architecture invariant: after warm-up the tick allocates nothing, whatever the human does.
+
+use std::time::Duration;
+
+use goalfilter_core::alloc_counter::{CountingAllocator, allocations_on_this_thread};
+use goalfilter_core::workload::Workload;
+use goalfilter_core::{Alignment, Arbitration, Config};
+
+#[global_allocator]
+static ALLOCATOR: CountingAllocator = CountingAllocator;
+
+fn ticks_allocate_nothing(particles: usize, cfg: Config) {
+    let mut w = Workload::ring(particles, Duration::from_millis(1), cfg).unwrap();
+    for _ in 0..2_000 {
+        w.step();
+    }
+    let mut seen_gate = [false; 2];
+    let before = allocations_on_this_thread();
+    // One whole cycle of the workload: moving, idle, pulling up (gate closed), plans advancing.
+    for _ in 0..4_000 {
+        let cmd = w.step();
+        seen_gate[0] |= cmd.alignment == Alignment::Aligned;
+        seen_gate[1] |= cmd.alignment == Alignment::NoneAligned;
+    }
+    let allocations = allocations_on_this_thread() - before;
+    assert_eq!(
+        allocations, 0,
+        "{particles} particles: {allocations} allocations in 4000 ticks"
+    );
+    assert_eq!(
+        seen_gate,
+        [true, true],
+        "the workload exercises both gate states"
+    );
+}
+
+#[test]
+fn the_counter_counts() {
+    let before = allocations_on_this_thread();
+    let v: Vec<u64> = Vec::with_capacity(3);
+    drop(std::hint::black_box(v));
+    assert_eq!(allocations_on_this_thread() - before, 1);
+}
+
+#[test]
+fn the_papers_tick_allocates_nothing() {
+    for n in [1, 4, 32, 128] {
+        ticks_allocate_nothing(n, Config::default());
+    }
+}
+
+#[test]
+fn every_arbitration_rule_allocates_nothing() {
+    for rule in [
+        Arbitration::Teleop,
+        Arbitration::LinearRamp {
+            confidence_low: 0.4,
+            confidence_high: 0.9,
+            max_alpha: 0.5,
+        },
+        Arbitration::CosineSigmoid {
+            steepness: 10.0,
+            midpoint_cos: 0.5,
+            max_alpha: 1.0,
+        },
+        Arbitration::FullAutonomy {
+            commit_confidence: 0.8,
+            override_cos: 0.0,
+        },
+    ] {
+        let cfg = Config {
+            arbitration: rule,
+            ..Config::default()
+        };
+        ticks_allocate_nothing(16, cfg);
+    }
+}
