@@ -7,20 +7,77 @@ use crate::goal::Goal;
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub struct ParticleIndex(pub usize);
 
-/// One hypothesis about the human's goal.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Particle {
-    /// The goal this particle stands for.
-    pub goal: Goal,
-    /// Its probability; the weights of a belief sum to one.
-    pub weight: f64,
-}
-
 /// The particle set `G_t` with weights `w_t`. Goals are distinct; weights are finite, non-negative
-/// and sum to one (an empty belief has no weights at all).
+/// and sum to one (an empty belief has no weights at all). Goals and weights are kept in two
+/// parallel vectors so the per-tick update runs over a dense slice of `f64`.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Belief {
-    particles: Vec<Particle>,
+    goals: Vec<Goal>,
+    weights: Vec<f64>,
+}
+
+/// Largest exponent step one update may take; keeps `exp` far inside f64's range.
+const MAX_BETA_PER_UPDATE: f64 = 300.0;
+
+/// `exp_small` is used for exponents in [−`SMALL_EXPONENT`, 0].
+const SMALL_EXPONENT: f64 = 0.25;
+
+/// `w_i *= exp(β·(cos_i − 1))` for every weight (undefined or missing alignments count as 0);
+/// returns the new sum. Generic over `exp` so that each variant is compiled with it inlined.
+#[inline]
+fn multiply_by_likelihoods(
+    weights: &mut [f64],
+    cos: &[Option<f64>],
+    beta: f64,
+    exp: impl Fn(f64) -> f64,
+) -> f64 {
+    let factor = |c: &Option<f64>| {
+        let c = match c {
+            Some(c) if c.is_finite() => c.clamp(-1.0, 1.0),
+            _ => 0.0,
+        };
+        exp(beta * (c - 1.0))
+    };
+    let scored_len = cos.len().min(weights.len());
+    let (scored, unscored) = weights.split_at_mut(scored_len);
+    let mut total = 0.0;
+    for (w, c) in scored.iter_mut().zip(cos) {
+        *w *= factor(c);
+        total += *w;
+    }
+    let undefined = factor(&None);
+    for w in unscored {
+        *w *= undefined;
+        total += *w;
+    }
+    total
+}
+
+/// `e^x` for `x` in [−0.25, 0] by its Taylor series to degree 13 (Horner form). The first term
+/// left out is below 0.25¹⁴/14! ≈ 4·10⁻²⁰, far under f64's half-ulp of 1.1·10⁻¹⁶, so the result
+/// is libm's to rounding.
+#[inline]
+fn exp_small(x: f64) -> f64 {
+    const INVERSE_FACTORIALS: [f64; 14] = [
+        1.0,
+        1.0,
+        1.0 / 2.0,
+        1.0 / 6.0,
+        1.0 / 24.0,
+        1.0 / 120.0,
+        1.0 / 720.0,
+        1.0 / 5_040.0,
+        1.0 / 40_320.0,
+        1.0 / 362_880.0,
+        1.0 / 3_628_800.0,
+        1.0 / 39_916_800.0,
+        1.0 / 479_001_600.0,
+        1.0 / 6_227_020_800.0,
+    ];
+    INVERSE_FACTORIALS
+        .iter()
+        .rev()
+        .fold(0.0, |acc, &k| acc * x + k)
 }
 
 impl Belief {
@@ -30,36 +87,30 @@ impl Belief {
     /// [`Error::Invalid`] when a goal repeats, a weight is negative or not finite, or all weights
     /// are zero while there are goals.
     pub fn from_weights(goals: impl IntoIterator<Item = (Goal, f64)>) -> Result<Self> {
-        let particles: Vec<Particle> = goals
-            .into_iter()
-            .map(|(goal, weight)| Particle { goal, weight })
-            .collect();
-        for (i, p) in particles.iter().enumerate() {
-            if !(p.weight.is_finite() && p.weight >= 0.0) {
+        let (goals, weights): (Vec<Goal>, Vec<f64>) = goals.into_iter().unzip();
+        for (i, (goal, &weight)) in goals.iter().zip(&weights).enumerate() {
+            if !(weight.is_finite() && weight >= 0.0) {
                 return Err(Error::Invalid {
                     what: "goal set",
-                    reason: format!(
-                        "weight of {} is {}: expected a finite number ≥ 0",
-                        p.goal, p.weight
-                    ),
+                    reason: format!("weight of {goal} is {weight}: expected a finite number ≥ 0"),
                 });
             }
-            if particles[..i].iter().any(|q| q.goal == p.goal) {
+            if goals[..i].contains(goal) {
                 return Err(Error::Invalid {
                     what: "goal set",
-                    reason: format!("{} appears twice", p.goal),
+                    reason: format!("{goal} appears twice"),
                 });
             }
         }
-        let total: f64 = particles.iter().map(|p| p.weight).sum();
-        if !particles.is_empty() && total <= 0.0 {
+        let total: f64 = weights.iter().sum();
+        if !goals.is_empty() && total <= 0.0 {
             return Err(Error::Invalid {
                 what: "goal set",
                 reason: "every weight is zero".to_owned(),
             });
         }
-        let mut belief = Self { particles };
-        belief.normalise();
+        let mut belief = Self { goals, weights };
+        belief.scale_to_one(total, 0.0);
         Ok(belief)
     }
 
@@ -71,35 +122,52 @@ impl Belief {
         Self::from_weights(goals.into_iter().map(|g| (g, 1.0)))
     }
 
-    /// The particles in order.
-    pub fn particles(&self) -> &[Particle] {
-        &self.particles
+    /// The goals, in particle order.
+    pub fn goals(&self) -> &[Goal] {
+        &self.goals
+    }
+
+    /// The weights, in particle order; they sum to one.
+    pub fn weights(&self) -> &[f64] {
+        &self.weights
+    }
+
+    /// Goals with their weights.
+    pub fn iter(&self) -> impl Iterator<Item = (&Goal, f64)> {
+        self.goals.iter().zip(self.weights.iter().copied())
     }
 
     /// Number of particles `N_t`.
     pub fn len(&self) -> usize {
-        self.particles.len()
+        self.goals.len()
     }
 
     /// True when there is no goal to believe in.
     pub fn is_empty(&self) -> bool {
-        self.particles.is_empty()
+        self.goals.is_empty()
     }
 
     /// Where a goal sits in this belief, if it does.
     pub fn position(&self, goal: &Goal) -> Option<ParticleIndex> {
-        self.particles
-            .iter()
-            .position(|p| &p.goal == goal)
-            .map(ParticleIndex)
+        self.goals.iter().position(|g| g == goal).map(ParticleIndex)
+    }
+
+    /// The goal of a particle.
+    pub fn goal(&self, i: ParticleIndex) -> Option<&Goal> {
+        self.goals.get(i.0)
+    }
+
+    /// The weight of a particle.
+    pub fn weight(&self, i: ParticleIndex) -> Option<f64> {
+        self.weights.get(i.0).copied()
     }
 
     /// The maximum a-posteriori particle and its weight (the first of equals).
     pub fn map(&self) -> Option<(ParticleIndex, f64)> {
         let mut best: Option<(ParticleIndex, f64)> = None;
-        for (i, p) in self.particles.iter().enumerate() {
-            if best.is_none_or(|(_, w)| p.weight > w) {
-                best = Some((ParticleIndex(i), p.weight));
+        for (i, &w) in self.weights.iter().enumerate() {
+            if best.is_none_or(|(_, b)| w > b) {
+                best = Some((ParticleIndex(i), w));
             }
         }
         best
@@ -108,29 +176,27 @@ impl Belief {
     /// The paper's update, `w_i ∝ w_i·exp(β·(cos_i + 1))`, then a floor and the cap.
     ///
     /// `cos[i]` is particle `i`'s cosine alignment, or `None` when it is undefined (a zero or
-    /// broken assistive action); an undefined alignment counts as 0, neither for nor against.
-    /// The exponent is shifted by its maximum before `exp`, which changes nothing after
-    /// normalisation but cannot overflow. `floor` (≥ 0) keeps every weight at least that large
-    /// so a goal can recover; `cap` (in [0.5, 1]) is the paper's upper bound, the excess going to
-    /// the other particles in proportion to their weights. Extra entries of `cos` are ignored,
-    /// missing ones count as undefined. Allocates nothing.
+    /// broken assistive action); an undefined alignment counts as 0, neither for nor against, and
+    /// values are clamped to [-1, 1]. Each factor is computed as `exp(β·(cos_i − 1))`, which
+    /// differs from the paper's by the constant `exp(2β)` (gone after normalisation) and cannot
+    /// overflow; β above 300 per update is treated as 300 so it cannot underflow either. `floor`
+    /// (≥ 0) keeps every weight at least that large so a goal can recover; `cap` (in [0.5, 1]) is
+    /// the paper's upper bound, the excess going to the other particles in proportion to their
+    /// weights. Extra entries of `cos` are ignored, missing ones count as undefined. Allocates
+    /// nothing.
     pub fn update(&mut self, cos: &[Option<f64>], beta: f64, floor: f64, cap: f64) {
-        let alignment = |i: usize| match cos.get(i) {
-            Some(Some(c)) => *c,
-            _ => 0.0,
-        };
-        let max_alignment = (0..self.particles.len())
-            .map(alignment)
-            .fold(f64::NEG_INFINITY, f64::max);
-        if !(beta.is_finite() && max_alignment.is_finite()) {
+        if beta.is_nan() || beta < 0.0 || self.weights.is_empty() {
             return;
         }
-        // exp(β(c_i + 1)) / exp(β(c_max + 1)) = exp(β(c_i − c_max)) ≤ 1.
-        let mut total = 0.0;
-        for (i, p) in self.particles.iter_mut().enumerate() {
-            p.weight *= (beta * (alignment(i) - max_alignment)).exp();
-            total += p.weight;
-        }
+        let beta = beta.min(MAX_BETA_PER_UPDATE);
+        // Exponents lie in [−2β, 0]. At control rates β per update is small (0.01 at 1 kHz with
+        // the default 10 /s), where a short polynomial is exact to rounding and, unlike a libm
+        // call, is inlined into the loop.
+        let total = if 2.0 * beta <= SMALL_EXPONENT {
+            multiply_by_likelihoods(&mut self.weights, cos, beta, exp_small)
+        } else {
+            multiply_by_likelihoods(&mut self.weights, cos, beta, f64::exp)
+        };
         self.scale_to_one(total, floor);
         self.apply_cap(cap);
     }
@@ -142,31 +208,28 @@ impl Belief {
         let Some((ParticleIndex(m), w_max)) = self.map() else {
             return;
         };
-        let n = self.particles.len();
+        let n = self.weights.len();
         if n < 2 || w_max <= cap {
             return;
         }
         // Summed, not `1 − w_max`: near the cap that subtraction would cancel catastrophically.
-        let rest: f64 = (self.particles.iter().enumerate())
+        let rest: f64 = (self.weights.iter().enumerate())
             .filter(|&(i, _)| i != m)
-            .map(|(_, p)| p.weight)
+            .map(|(_, w)| w)
             .sum();
         let others_total = 1.0 - cap;
-        for (i, p) in self.particles.iter_mut().enumerate() {
-            if i == m {
-                p.weight = cap;
-            } else if rest > 0.0 {
-                p.weight *= others_total / rest;
-            } else {
-                p.weight = others_total / (n - 1) as f64;
+        if rest > 0.0 {
+            let scale = others_total / rest;
+            for w in &mut self.weights {
+                *w *= scale;
+            }
+        } else {
+            let even = others_total / (n - 1) as f64;
+            for w in &mut self.weights {
+                *w = even;
             }
         }
-    }
-
-    /// Rescales the weights to sum to one.
-    fn normalise(&mut self) {
-        let total = self.particles.iter().map(|p| p.weight).sum();
-        self.scale_to_one(total, 0.0);
+        self.weights[m] = cap;
     }
 
     /// Divides by `total` (the weights' sum), raises each weight to at least `floor` and
@@ -174,35 +237,33 @@ impl Belief {
     /// is all the filter knows when its numbers have gone bad.
     fn scale_to_one(&mut self, total: f64, floor: f64) {
         if !(total.is_finite() && total > 0.0) {
-            let uniform = 1.0 / self.particles.len() as f64;
-            for p in &mut self.particles {
-                p.weight = uniform;
-            }
+            let uniform = 1.0 / self.weights.len() as f64;
+            self.weights.fill(uniform);
             return;
         }
         let inverse = 1.0 / total;
         let mut lowest = f64::INFINITY;
-        for p in &mut self.particles {
-            p.weight *= inverse;
-            lowest = lowest.min(p.weight);
+        for w in &mut self.weights {
+            *w *= inverse;
+            lowest = lowest.min(*w);
         }
         if lowest >= floor {
             return;
         }
         let mut floored_total = 0.0;
-        for p in &mut self.particles {
-            p.weight = p.weight.max(floor);
-            floored_total += p.weight;
+        for w in &mut self.weights {
+            *w = w.max(floor);
+            floored_total += *w;
         }
         let inverse = 1.0 / floored_total;
-        for p in &mut self.particles {
-            p.weight *= inverse;
+        for w in &mut self.weights {
+            *w *= inverse;
         }
     }
 
-    /// Mutable weights for the merge policies; callers must renormalise via [`Belief::from_weights`].
-    pub(crate) fn particles_mut(&mut self) -> &mut [Particle] {
-        &mut self.particles
+    /// Mutable weights for the merge policies; callers renormalise through [`Belief::from_weights`].
+    pub(crate) fn weights_mut(&mut self) -> &mut [f64] {
+        &mut self.weights
     }
 }
 
@@ -215,13 +276,25 @@ mod tests {
     }
 
     fn weights(b: &Belief) -> Vec<f64> {
-        b.particles().iter().map(|p| p.weight).collect()
+        b.weights().to_vec()
     }
 
     fn assert_close(got: &[f64], want: &[f64], tol: f64) {
         assert_eq!(got.len(), want.len());
         for (g, w) in got.iter().zip(want) {
             assert!((g - w).abs() < tol, "got {got:?}, want {want:?}");
+        }
+    }
+
+    #[test]
+    fn the_small_exponential_agrees_with_libm() {
+        for k in 0..=10_000 {
+            let x = -0.25 * f64::from(k) / 10_000.0;
+            let (ours, libm) = (exp_small(x), x.exp());
+            assert!(
+                (ours - libm).abs() <= 4.0 * f64::EPSILON * libm,
+                "{x}: {ours} vs {libm}"
+            );
         }
     }
 

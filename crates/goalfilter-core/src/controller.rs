@@ -136,11 +136,11 @@ impl Controller {
         }
         let merged = self.cfg.merge.merge(&self.belief, prior);
         let trackers = merged
-            .particles()
+            .goals()
             .iter()
-            .map(|p| {
+            .map(|goal| {
                 self.belief
-                    .position(&p.goal)
+                    .position(goal)
                     .and_then(|i| self.trackers.get(i.0).cloned())
                     .unwrap_or_default()
             })
@@ -198,20 +198,22 @@ impl Controller {
         let direction = InputDirection::new(&self.smoothed, obs.subspace);
         let mut fault = None;
         let mut any_aligned = false;
-        for (((tracker, particle), a_r), cos) in self
+        for (((tracker, goal), a_r), cos) in self
             .trackers
             .iter_mut()
-            .zip(self.belief.particles())
+            .zip(self.belief.goals())
             .zip(self.a_r.iter_mut())
             .zip(self.cos.iter_mut())
         {
-            *a_r = tracker.assistive_action(state, &particle.goal.object, &self.cfg.tracker);
-            if !a_r.is_finite() {
+            *a_r = tracker.assistive_action(state, &goal.object, &self.cfg.tracker);
+            // One test for six numbers: NaN and ±∞ survive into the sum of squares.
+            let size = a_r.linear_m_per_s.norm_squared() + a_r.angular_rad_per_s.norm_squared();
+            if !size.is_finite() {
                 *a_r = Twist::ZERO;
                 fault = Some(Fault::ObjectStateNotFinite);
             }
             if active {
-                *cos = direction.and_then(|d| d.cosine(a_r));
+                *cos = direction.as_ref().and_then(|d| d.cosine(a_r));
                 any_aligned |= cos.is_some_and(|c| c >= 0.0);
             }
         }

@@ -117,11 +117,8 @@ impl Twist {
 /// Scales `v` down so that its norm is at most `max_norm`; leaves shorter vectors alone.
 pub(crate) fn clamp_norm(v: Vector3<f64>, max_norm: f64) -> Vector3<f64> {
     let n = v.norm();
-    if n > max_norm && n > 0.0 {
-        v * (max_norm / n)
-    } else {
-        v
-    }
+    // Also false for NaN, which passes through for the caller to catch.
+    if n > max_norm { v * (max_norm / n) } else { v }
 }
 
 #[cfg(test)]

@@ -42,7 +42,7 @@
 //!     command = Some(controller.tick(&input, &state));
 //! }
 //! let (map, weight) = controller.belief().map().expect("two goals");
-//! assert_eq!(controller.belief().particles()[map.0].goal.to_string(), "open(oven)");
+//! assert_eq!(controller.belief().goals()[map.0].to_string(), "open(oven)");
 //! assert!(weight > 0.8);
 //! assert_eq!(command.map(|c| c.alpha), Some(0.1), "the paper's α once confident");
 //! # Ok::<(), goalfilter_core::Error>(())
@@ -78,7 +78,7 @@ pub mod transition;
 pub mod workload;
 
 pub use arbitration::{Arbitration, Blend};
-pub use belief::{Belief, Particle, ParticleIndex};
+pub use belief::{Belief, ParticleIndex};
 pub use compress::{CompressionConfig, TrajectorySample, compress};
 pub use config::Config;
 pub use controller::{Command, Controller, Fault};

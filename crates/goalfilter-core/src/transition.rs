@@ -383,19 +383,12 @@ impl MergePolicy {
             Self::Replace => prior.clone(),
             Self::CarryOver { posterior_share } => {
                 let mut merged = prior.clone();
-                for p in merged.particles_mut() {
-                    let old = current
-                        .position(&p.goal)
-                        .map_or(0.0, |i| current.particles()[i.0].weight);
-                    p.weight = (1.0 - posterior_share) * p.weight + posterior_share * old;
+                for (goal, w) in prior.goals().iter().zip(merged.weights_mut()) {
+                    let old = current.position(goal).and_then(|i| current.weight(i));
+                    *w = (1.0 - posterior_share) * *w + posterior_share * old.unwrap_or(0.0);
                 }
-                Belief::from_weights(
-                    merged
-                        .particles()
-                        .iter()
-                        .map(|p| (p.goal.clone(), p.weight)),
-                )
-                .unwrap_or_else(|_| prior.clone())
+                Belief::from_weights(merged.iter().map(|(g, w)| (g.clone(), w)))
+                    .unwrap_or_else(|_| prior.clone())
             }
         }
     }
@@ -444,15 +437,10 @@ mod tests {
         assert_eq!(set.counted, 40);
         assert!((set.coverage - 0.95).abs() < 1e-12);
         // Singletons dropped; prior = counts over accepted bins: open 20 of 38, wipe 18 of 38.
-        let names: Vec<String> = set
-            .prior
-            .particles()
-            .iter()
-            .map(|p| p.goal.to_string())
-            .collect();
+        let names: Vec<String> = set.prior.goals().iter().map(ToString::to_string).collect();
         assert_eq!(names, ["open(oven)", "wipe(plate)"]);
-        assert!((set.prior.particles()[0].weight - 20.0 / 38.0).abs() < 1e-12);
-        assert!((set.prior.particles()[1].weight - 18.0 / 38.0).abs() < 1e-12);
+        assert!((set.prior.weights()[0] - 20.0 / 38.0).abs() < 1e-12);
+        assert!((set.prior.weights()[1] - 18.0 / 38.0).abs() < 1e-12);
         assert_eq!(set.bins.len(), 4);
     }
 
@@ -545,7 +533,7 @@ mod tests {
         }
         .merge(&current, &prior);
         // oven: 0.5·0.5 + 0.5·0.9 = 0.70; sponge: 0.5·0.5 + 0 = 0.25; sum 0.95.
-        let w: Vec<f64> = merged.particles().iter().map(|p| p.weight).collect();
+        let w = merged.weights();
         assert!((w[0] - 0.70 / 0.95).abs() < 1e-12 && (w[1] - 0.25 / 0.95).abs() < 1e-12);
         assert_eq!(MergePolicy::Replace.merge(&current, &prior), prior);
     }

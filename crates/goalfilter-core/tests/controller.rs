@@ -42,7 +42,7 @@ fn input(t_ms: u64, x: f64, y: f64) -> HumanInput {
 }
 
 fn weights(c: &Controller) -> Vec<f64> {
-    c.belief().particles().iter().map(|p| p.weight).collect()
+    c.belief().weights().to_vec()
 }
 
 #[test]
@@ -102,7 +102,7 @@ fn assistance_engages_above_point_eight_and_blends_exactly() {
             assert_eq!(cmd.assisted, Some(ParticleIndex(0)));
             let want = 0.1 * 0.15 + 0.9 * 0.1;
             assert!((cmd.twist.linear_m_per_s.x - want).abs() < 1e-12, "{cmd:?}");
-            assert!(c.belief().particles()[0].weight > 0.8);
+            assert!(c.belief().weights()[0] > 0.8);
         }
     }
     // Odds ahead:each other grow e^0.1 then e^0.2 per 10 ms; 0.8 needs odds 8:1 against both.

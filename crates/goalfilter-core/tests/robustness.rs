@@ -84,7 +84,7 @@ proptest! {
             prop_assert!(cmd.twist.is_finite(), "{cmd:?}");
             prop_assert!((0.0..=1.0).contains(&cmd.alpha));
             prop_assert_eq!(cmd.gripper, input.gripper);
-            let weights: Vec<f64> = w.controller.belief().particles().iter().map(|p| p.weight).collect();
+            let weights = w.controller.belief().weights();
             prop_assert!(weights.iter().all(|v| v.is_finite() && *v >= 0.0 && *v <= 0.95 + 1e-12), "{weights:?}");
             prop_assert!((weights.iter().sum::<f64>() - 1.0).abs() < 1e-9, "{weights:?}");
             if input.twist.is_finite() && cmd.fault.is_none() && cmd.assisted.is_none() {
