@@ -19,9 +19,6 @@ pub struct Belief {
 /// Largest exponent step one update may take; keeps `exp` far inside f64's range.
 const MAX_BETA_PER_UPDATE: f64 = 300.0;
 
-/// `exp_small` is used for exponents in [−`SMALL_EXPONENT`, 0].
-const SMALL_EXPONENT: f64 = 0.25;
-
 /// `w_i *= exp(β·(cos_i − 1))` for every weight (undefined or missing alignments count as 0);
 /// returns the new sum. Generic over `exp` so that each variant is compiled with it inlined.
 #[inline]
@@ -53,28 +50,30 @@ fn multiply_by_likelihoods(
     total
 }
 
-/// `e^x` for `x` in [−0.25, 0] by its Taylor series to degree 13 (Horner form). The first term
-/// left out is below 0.25¹⁴/14! ≈ 4·10⁻²⁰, far under f64's half-ulp of 1.1·10⁻¹⁶, so the result
-/// is libm's to rounding.
+/// `1/k!` for k = 0..=13.
+const INVERSE_FACTORIALS: [f64; 14] = [
+    1.0,
+    1.0,
+    1.0 / 2.0,
+    1.0 / 6.0,
+    1.0 / 24.0,
+    1.0 / 120.0,
+    1.0 / 720.0,
+    1.0 / 5_040.0,
+    1.0 / 40_320.0,
+    1.0 / 362_880.0,
+    1.0 / 3_628_800.0,
+    1.0 / 39_916_800.0,
+    1.0 / 479_001_600.0,
+    1.0 / 6_227_020_800.0,
+];
+
+/// `e^x` by its Taylor series to degree `DEGREE` (Horner form), for small `|x|`. Degree 7 is exact
+/// to rounding for `|x| ≤ 1/32` (the first term left out is below (1/32)⁸/8! ≈ 2·10⁻¹⁷, under
+/// f64's half-ulp of 1.1·10⁻¹⁶), degree 13 for `|x| ≤ 1/4` (0.25¹⁴/14! ≈ 4·10⁻²⁰).
 #[inline]
-fn exp_small(x: f64) -> f64 {
-    const INVERSE_FACTORIALS: [f64; 14] = [
-        1.0,
-        1.0,
-        1.0 / 2.0,
-        1.0 / 6.0,
-        1.0 / 24.0,
-        1.0 / 120.0,
-        1.0 / 720.0,
-        1.0 / 5_040.0,
-        1.0 / 40_320.0,
-        1.0 / 362_880.0,
-        1.0 / 3_628_800.0,
-        1.0 / 39_916_800.0,
-        1.0 / 479_001_600.0,
-        1.0 / 6_227_020_800.0,
-    ];
-    INVERSE_FACTORIALS
+fn exp_taylor<const DEGREE: usize>(x: f64) -> f64 {
+    INVERSE_FACTORIALS[..=DEGREE]
         .iter()
         .rev()
         .fold(0.0, |acc, &k| acc * x + k)
@@ -192,10 +191,13 @@ impl Belief {
         // Exponents lie in [−2β, 0]. At control rates β per update is small (0.01 at 1 kHz with
         // the default 10 /s), where a short polynomial is exact to rounding and, unlike a libm
         // call, is inlined into the loop.
-        let total = if 2.0 * beta <= SMALL_EXPONENT {
-            multiply_by_likelihoods(&mut self.weights, cos, beta, exp_small)
+        let weights = &mut self.weights;
+        let total = if 2.0 * beta <= 1.0 / 32.0 {
+            multiply_by_likelihoods(weights, cos, beta, exp_taylor::<7>)
+        } else if 2.0 * beta <= 0.25 {
+            multiply_by_likelihoods(weights, cos, beta, exp_taylor::<13>)
         } else {
-            multiply_by_likelihoods(&mut self.weights, cos, beta, f64::exp)
+            multiply_by_likelihoods(weights, cos, beta, f64::exp)
         };
         self.scale_to_one(total, floor);
         self.apply_cap(cap);
@@ -242,18 +244,16 @@ impl Belief {
             return;
         }
         let inverse = 1.0 / total;
-        let mut lowest = f64::INFINITY;
-        for w in &mut self.weights {
-            *w *= inverse;
-            lowest = lowest.min(*w);
-        }
-        if lowest >= floor {
-            return;
-        }
         let mut floored_total = 0.0;
+        let mut raised = false;
         for w in &mut self.weights {
-            *w = w.max(floor);
+            let scaled = *w * inverse;
+            raised |= scaled < floor;
+            *w = scaled.max(floor);
             floored_total += *w;
+        }
+        if !raised {
+            return;
         }
         let inverse = 1.0 / floored_total;
         for w in &mut self.weights {
@@ -287,15 +287,23 @@ mod tests {
     }
 
     #[test]
-    fn the_small_exponential_agrees_with_libm() {
+    fn the_short_exponentials_agree_with_libm_on_their_ranges() {
         for k in 0..=10_000 {
             let x = -0.25 * f64::from(k) / 10_000.0;
-            let (ours, libm) = (exp_small(x), x.exp());
+            let (ours, libm) = (exp_taylor::<13>(x), x.exp());
+            assert!(
+                (ours - libm).abs() <= 4.0 * f64::EPSILON * libm,
+                "{x}: {ours} vs {libm}"
+            );
+            let x = x / 8.0;
+            let (ours, libm) = (exp_taylor::<7>(x), x.exp());
             assert!(
                 (ours - libm).abs() <= 4.0 * f64::EPSILON * libm,
                 "{x}: {ours} vs {libm}"
             );
         }
+        // Outside its range the short series is measurably off: the ranges are not slack.
+        assert!((exp_taylor::<7>(-0.25) - (-0.25f64).exp()).abs() > 1e-10);
     }
 
     #[test]

@@ -197,13 +197,11 @@ impl Controller {
         let active = !obs.is_idle(&input.twist);
         let direction = InputDirection::new(&self.smoothed, obs.subspace);
         let mut fault = None;
-        let mut any_aligned = false;
-        for (((tracker, goal), a_r), cos) in self
+        for ((tracker, goal), a_r) in self
             .trackers
             .iter_mut()
             .zip(self.belief.goals())
             .zip(self.a_r.iter_mut())
-            .zip(self.cos.iter_mut())
         {
             *a_r = tracker.assistive_action(state, &goal.object, &self.cfg.tracker);
             // One test for six numbers: NaN and ±∞ survive into the sum of squares.
@@ -212,7 +210,11 @@ impl Controller {
                 *a_r = Twist::ZERO;
                 fault = Some(Fault::ObjectStateNotFinite);
             }
-            if active {
+        }
+        // A loop of its own, so the square roots and divisions of different particles overlap.
+        let mut any_aligned = false;
+        if active {
+            for (cos, a_r) in self.cos.iter_mut().zip(&self.a_r) {
                 *cos = direction.as_ref().and_then(|d| d.cosine(a_r));
                 any_aligned |= cos.is_some_and(|c| c >= 0.0);
             }

@@ -155,7 +155,7 @@ impl TrackerConfig {
 
     /// Speed-limited proportional control from `world_from_ee` toward a world position and,
     /// optionally, orientation.
-    #[allow(clippy::inline_always)] // Measured: inlining it into the tick's loop saves ~10 %.
+    #[allow(clippy::inline_always)] // Measured: inlined into the tick, ~4 % fewer instructions.
     #[inline(always)]
     pub fn steer(
         &self,
@@ -227,7 +227,7 @@ impl PlanTracker {
     /// plan gives zero; a waypoint whose frame object is not perceived, or no plan at all, gives
     /// the straight line toward the goal's object; an object not perceived at all gives zero.
     /// Allocates nothing.
-    #[allow(clippy::inline_always)] // Measured: inlining it into the tick's loop saves ~10 %.
+    #[allow(clippy::inline_always)] // Measured: inlined into the tick, ~4 % fewer instructions.
     #[inline(always)]
     pub fn assistive_action(
         &mut self,

@@ -96,6 +96,18 @@ impl Workload {
         })
     }
 
+    /// The same workload with every plan removed: all goals get the straight-line action, as in
+    /// the numpy baseline (`bench/numpy_reference.py`).
+    #[must_use]
+    pub fn without_plans(mut self) -> Self {
+        let goals = self.controller.belief().goals().to_vec();
+        for goal in &goals {
+            // Every goal is in the set, so this cannot fail.
+            let _ = self.controller.set_plan(goal, None);
+        }
+        self
+    }
+
     /// Ticks so far.
     pub fn ticks(&self) -> u64 {
         self.k

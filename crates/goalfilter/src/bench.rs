@@ -32,6 +32,9 @@ pub(crate) struct TickArgs {
     /// Control rate the workload's timestamps assume, Hz.
     #[arg(long, default_value_t = 1000.0)]
     rate_hz: f64,
+    /// Give every goal the straight-line action (no plans), as the numpy baseline does.
+    #[arg(long)]
+    no_plans: bool,
     /// Print one JSON object instead of a table.
     #[arg(long)]
     json: bool,
@@ -43,12 +46,15 @@ struct TickReport {
     particles: usize,
     ticks: usize,
     rate_hz: f64,
+    plans: bool,
     p50_ns: u64,
     p90_ns: u64,
     p99_ns: u64,
     max_ns: u64,
     mean_ns: f64,
     allocs_per_tick: f64,
+    /// Median cost of the two clock reads around each tick, included in every sample above.
+    timer_overhead_ns: u64,
     ticks_aligned: usize,
     ticks_none_aligned: usize,
     ticks_assisted: usize,
@@ -87,6 +93,9 @@ fn bench_tick(args: &TickArgs) -> Result<TickReport> {
     let dt = Duration::from_secs_f64(1.0 / args.rate_hz);
     let mut w = Workload::ring(args.particles, dt, Config::default())
         .context("building the synthetic workload")?;
+    if args.no_plans {
+        w = w.without_plans();
+    }
     for _ in 0..args.warmup {
         w.step();
     }
@@ -108,6 +117,7 @@ fn bench_tick(args: &TickArgs) -> Result<TickReport> {
         w.advance(&command);
     }
     let allocations = allocations_on_this_thread() - allocations_before;
+    let timer_overhead_ns = timer_overhead_ns(&mut samples_ns.clone());
     let mean_ns = samples_ns.iter().map(|&v| v as f64).sum::<f64>() / samples_ns.len() as f64;
     samples_ns.sort_unstable();
     // Nearest-rank percentile, in thousandths.
@@ -117,22 +127,42 @@ fn bench_tick(args: &TickArgs) -> Result<TickReport> {
         particles: args.particles,
         ticks: args.ticks,
         rate_hz: args.rate_hz,
+        plans: !args.no_plans,
         p50_ns: pct(500),
         p90_ns: pct(900),
         p99_ns: pct(990),
         max_ns: pct(1000),
         mean_ns,
         allocs_per_tick: allocations as f64 / args.ticks as f64,
+        timer_overhead_ns,
         ticks_aligned: aligned,
         ticks_none_aligned: none_aligned,
         ticks_assisted: assisted,
     })
 }
 
+/// The median time of two back-to-back clock reads, measured into `buffer` (reused storage).
+fn timer_overhead_ns(buffer: &mut [u64]) -> u64 {
+    for slot in buffer.iter_mut() {
+        let start = Instant::now();
+        let elapsed = std::hint::black_box(start).elapsed();
+        *slot = u64::try_from(elapsed.as_nanos()).unwrap_or(u64::MAX);
+    }
+    buffer.sort_unstable();
+    buffer[buffer.len() / 2]
+}
+
 fn print_table(r: &TickReport) {
     println!(
-        "tick with {} particles, {} ticks at {} Hz",
-        r.particles, r.ticks, r.rate_hz
+        "tick with {} particles ({}), {} ticks at {} Hz",
+        r.particles,
+        if r.plans {
+            "half with plans"
+        } else {
+            "no plans"
+        },
+        r.ticks,
+        r.rate_hz
     );
     println!("  p50  {:>9} ns", r.p50_ns);
     println!("  p90  {:>9} ns", r.p90_ns);
@@ -140,6 +170,10 @@ fn print_table(r: &TickReport) {
     println!("  max  {:>9} ns", r.max_ns);
     println!("  mean {:>9.0} ns", r.mean_ns);
     println!("  allocations per tick: {}", r.allocs_per_tick);
+    println!(
+        "  timer overhead (included above): {} ns",
+        r.timer_overhead_ns
+    );
     println!(
         "  ticks aligned / none aligned / assisted: {} / {} / {}",
         r.ticks_aligned, r.ticks_none_aligned, r.ticks_assisted
@@ -156,6 +190,7 @@ mod tests {
             ticks: 5_000,
             warmup: 1_000,
             rate_hz: 1000.0,
+            no_plans: false,
             json: true,
         }
     }
