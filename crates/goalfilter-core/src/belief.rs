@@ -181,11 +181,17 @@ impl Belief {
     /// overflow; β above 300 per update is treated as 300 so it cannot underflow either. `floor`
     /// (≥ 0) keeps every weight at least that large so a goal can recover; `cap` (in [0.5, 1]) is
     /// the paper's upper bound, the excess going to the other particles in proportion to their
-    /// weights. Extra entries of `cos` are ignored, missing ones count as undefined. Allocates
-    /// nothing.
-    pub fn update(&mut self, cos: &[Option<f64>], beta: f64, floor: f64, cap: f64) {
+    /// weights. Extra entries of `cos` are ignored, missing ones count as undefined. Returns the
+    /// MAP particle afterwards, as [`Belief::map`] would. Allocates nothing.
+    pub fn update(
+        &mut self,
+        cos: &[Option<f64>],
+        beta: f64,
+        floor: f64,
+        cap: f64,
+    ) -> Option<(ParticleIndex, f64)> {
         if beta.is_nan() || beta < 0.0 || self.weights.is_empty() {
-            return;
+            return self.map();
         }
         let beta = beta.min(MAX_BETA_PER_UPDATE);
         // Exponents lie in [−2β, 0]. At control rates β per update is small (0.01 at 1 kHz with
@@ -199,20 +205,25 @@ impl Belief {
         } else {
             multiply_by_likelihoods(weights, cos, beta, f64::exp)
         };
-        self.scale_to_one(total, floor);
-        self.apply_cap(cap);
+        let map = self.scale_to_one(total, floor)?;
+        Some(self.cap_at(map, cap))
     }
 
     /// Enforces `w_i ≤ cap` by giving the excess of the largest weight to the others, in
     /// proportion to their weights (evenly if they are all zero). With `cap ≥ 0.5` only one weight
     /// can exceed it, so one pass is exact. A single particle keeps weight 1.
     pub fn apply_cap(&mut self, cap: f64) {
-        let Some((ParticleIndex(m), w_max)) = self.map() else {
-            return;
-        };
+        if let Some(map) = self.map() {
+            self.cap_at(map, cap);
+        }
+    }
+
+    /// [`Belief::apply_cap`] with the MAP particle already known; returns it after capping.
+    fn cap_at(&mut self, map: (ParticleIndex, f64), cap: f64) -> (ParticleIndex, f64) {
+        let (ParticleIndex(m), w_max) = map;
         let n = self.weights.len();
         if n < 2 || w_max <= cap {
-            return;
+            return map;
         }
         // Summed, not `1 − w_max`: near the cap that subtraction would cancel catastrophically.
         let rest: f64 = (self.weights.iter().enumerate())
@@ -232,33 +243,41 @@ impl Belief {
             }
         }
         self.weights[m] = cap;
+        (ParticleIndex(m), cap)
     }
 
     /// Divides by `total` (the weights' sum), raises each weight to at least `floor` and
-    /// renormalises. A degenerate sum (zero or not finite) resets the weights to uniform, which
-    /// is all the filter knows when its numbers have gone bad.
-    fn scale_to_one(&mut self, total: f64, floor: f64) {
+    /// renormalises; returns the MAP particle (`None` when empty). A degenerate sum (zero or not
+    /// finite) resets the weights to uniform, which is all the filter knows when its numbers have
+    /// gone bad.
+    fn scale_to_one(&mut self, total: f64, floor: f64) -> Option<(ParticleIndex, f64)> {
         if !(total.is_finite() && total > 0.0) {
             let uniform = 1.0 / self.weights.len() as f64;
             self.weights.fill(uniform);
-            return;
+            return self.map();
         }
         let inverse = 1.0 / total;
         let mut floored_total = 0.0;
         let mut raised = false;
-        for w in &mut self.weights {
+        let mut best: Option<(ParticleIndex, f64)> = None;
+        for (i, w) in self.weights.iter_mut().enumerate() {
             let scaled = *w * inverse;
             raised |= scaled < floor;
             *w = scaled.max(floor);
             floored_total += *w;
+            if best.is_none_or(|(_, b)| *w > b) {
+                best = Some((ParticleIndex(i), *w));
+            }
         }
         if !raised {
-            return;
+            return best;
         }
+        // Scaling by a positive number keeps the MAP where it is.
         let inverse = 1.0 / floored_total;
         for w in &mut self.weights {
             *w *= inverse;
         }
+        best.map(|(i, w)| (i, w * inverse))
     }
 
     /// Mutable weights for the merge policies; callers renormalise through [`Belief::from_weights`].

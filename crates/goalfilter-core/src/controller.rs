@@ -220,22 +220,22 @@ impl Controller {
             }
         }
 
-        let mut updated = false;
         if active {
-            if direction.is_some() {
-                let beta = obs.beta_per_s * dt.as_secs_f64();
-                self.belief
-                    .update(&self.cos, beta, obs.weight_floor, obs.weight_cap);
-                updated = true;
-            }
             self.alignment = if any_aligned {
                 Alignment::Aligned
             } else {
                 Alignment::NoneAligned
             };
         }
-
-        let map = self.belief.map();
+        // No update while the human is idle, nor when their smoothed input has no direction.
+        let updated = active && direction.is_some();
+        let map = if updated {
+            let beta = obs.beta_per_s * dt.as_secs_f64();
+            self.belief
+                .update(&self.cos, beta, obs.weight_floor, obs.weight_cap)
+        } else {
+            self.belief.map()
+        };
         let selected = match self.alignment {
             Alignment::Aligned => map,
             Alignment::NoneAligned if !obs.no_match_gate => map,

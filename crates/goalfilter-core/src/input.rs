@@ -82,7 +82,7 @@ impl InputWindow {
         if self.len == self.ring.len() {
             self.pop_oldest();
         }
-        let slot = (self.head + self.len) % self.ring.len();
+        let slot = self.wrap(self.head + self.len);
         self.ring[slot] = Sample { t, twist };
         self.len += 1;
         self.sum_linear += twist.linear_m_per_s;
@@ -137,19 +137,28 @@ impl InputWindow {
         self.sum_angular = Vector3::zeros();
     }
 
+    /// Ring index of `i`, for `i < 2 × capacity` (all callers): a compare instead of a division.
+    fn wrap(&self, i: usize) -> usize {
+        if i >= self.ring.len() {
+            i - self.ring.len()
+        } else {
+            i
+        }
+    }
+
     fn oldest(&self) -> Option<Duration> {
         (self.len > 0).then(|| self.ring[self.head].t)
     }
 
     fn newest(&self) -> Option<Duration> {
-        (self.len > 0).then(|| self.ring[(self.head + self.len - 1) % self.ring.len()].t)
+        (self.len > 0).then(|| self.ring[self.wrap(self.head + self.len - 1)].t)
     }
 
     fn pop_oldest(&mut self) {
         let s = self.ring[self.head];
         self.sum_linear -= s.twist.linear_m_per_s;
         self.sum_angular -= s.twist.angular_rad_per_s;
-        self.head = (self.head + 1) % self.ring.len();
+        self.head = self.wrap(self.head + 1);
         self.len -= 1;
     }
 
@@ -157,7 +166,7 @@ impl InputWindow {
         self.sum_linear = Vector3::zeros();
         self.sum_angular = Vector3::zeros();
         for k in 0..self.len {
-            let s = self.ring[(self.head + k) % self.ring.len()];
+            let s = self.ring[self.wrap(self.head + k)];
             self.sum_linear += s.twist.linear_m_per_s;
             self.sum_angular += s.twist.angular_rad_per_s;
         }
