@@ -402,6 +402,22 @@ mod tests {
     }
 
     #[test]
+    fn update_returns_the_map_it_leaves() {
+        let mut b =
+            Belief::from_weights(goals(&["a", "b", "c"]).into_iter().zip([1.0, 3.0, 2.0])).unwrap();
+        for cos in [
+            [Some(1.0), None, Some(-1.0)],
+            [Some(-1.0), Some(1.0), Some(0.5)],
+        ] {
+            for _ in 0..40 {
+                let returned = b.update(&cos, 0.3, 1e-9, 0.95);
+                assert_eq!(returned, b.map());
+            }
+        }
+        assert_eq!(b.map().map(|(i, _)| i), Some(ParticleIndex(1)));
+    }
+
+    #[test]
     fn map_picks_the_heaviest() {
         let b =
             Belief::from_weights(goals(&["a", "b", "c"]).into_iter().zip([1.0, 3.0, 2.0])).unwrap();

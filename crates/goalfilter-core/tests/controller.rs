@@ -231,3 +231,41 @@ fn a_new_goal_set_keeps_the_plans_of_goals_that_persist() {
     assert!(c.assistive_actions()[1].linear_m_per_s.z > 0.0);
     assert_eq!(c.assistive_actions()[1].linear_m_per_s.x, 0.0);
 }
+
+#[test]
+fn full_autonomy_drives_alone_while_the_human_lets_go_until_overridden() {
+    let state = scene();
+    let cfg = Config {
+        arbitration: goalfilter_core::Arbitration::FullAutonomy {
+            commit_confidence: 0.8,
+            override_cos: 0.0,
+        },
+        ..Config::default()
+    };
+    let mut c = Controller::new(cfg).unwrap();
+    c.set_goal_set(
+        &Belief::uniform([Goal::new("reach", "ahead"), Goal::new("reach", "side")]).unwrap(),
+    );
+    let mut k = 0;
+    while c.tick(&input(10 * k, 0.1, 0.0), &state).alpha < 1.0 {
+        k += 1;
+        assert!(k < 500, "never committed");
+    }
+    // The human lets go: the robot carries on alone along its own action.
+    for j in 1..=50 {
+        let cmd = c.tick(&input(10 * (k + j), 0.0, 0.0), &state);
+        assert_eq!(cmd.alpha, 1.0);
+        assert_eq!(cmd.twist, c.assistive_actions()[0]);
+    }
+    // The human pushes the other way long enough for the smoothed input to turn: control returns.
+    let mut released = false;
+    for j in 51..=200 {
+        let cmd = c.tick(&input(10 * (k + j), -0.1, 0.0), &state);
+        if cmd.alpha == 0.0 {
+            released = true;
+            assert_eq!(cmd.twist, Twist::linear(-0.1, 0.0, 0.0));
+            break;
+        }
+    }
+    assert!(released, "the override never took control back");
+}

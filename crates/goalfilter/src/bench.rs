@@ -11,10 +11,12 @@ use serde::Serialize;
 
 #[derive(Debug, Subcommand)]
 pub(crate) enum BenchCommand {
-    /// Time the core's control tick (smoothing, every particle's assistive action, the weight
-    /// update, arbitration, blending) on a synthetic workload: N goals on a ring, half with
-    /// three-waypoint plans, a simulated human who moves, pauses and pulls away. Reports
-    /// per-tick percentiles and allocations per tick (which must be 0).
+    /// Time the core's control tick and count its allocations.
+    ///
+    /// The tick (smoothing, every particle's assistive action, the weight update, arbitration,
+    /// blending) runs on a synthetic workload: N goals on a ring, half with three-waypoint plans,
+    /// a simulated human who moves, pauses and pulls away. Reports per-tick percentiles and
+    /// allocations per tick (which must be 0).
     Tick(TickArgs),
 }
 

@@ -6,6 +6,8 @@
 
 mod bench;
 
+use std::process::ExitCode;
+
 use anyhow::Result;
 use clap::{Parser, Subcommand};
 use goalfilter_core::alloc_counter::CountingAllocator;
@@ -15,10 +17,12 @@ use goalfilter_core::alloc_counter::CountingAllocator;
 #[global_allocator]
 static ALLOCATOR: CountingAllocator = CountingAllocator;
 
-/// Goal-oriented shared autonomy for teleoperated robot arms: a particle filter over semantic
-/// goals ACTION(OBJECT) that blends a little assistance into the human's command when it is sure.
+/// Goal-oriented shared autonomy for teleoperated robot arms.
+///
+/// A particle filter over semantic goals ACTION(OBJECT): it infers from the human's input which goal
+/// they pursue and blends a little assistance into their command when it is sure.
 #[derive(Debug, Parser)]
-#[command(name = "goalfilter", version, about, long_about = None)]
+#[command(name = "goalfilter", version)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -31,9 +35,19 @@ enum Command {
     Bench(bench::BenchCommand),
 }
 
-fn main() -> Result<()> {
+fn main() -> ExitCode {
     let cli = Cli::parse();
-    match cli.command {
-        Command::Bench(b) => bench::run(&b),
+    match run(&cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(error) => {
+            eprintln!("goalfilter: {error:#}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+fn run(cli: &Cli) -> Result<()> {
+    match &cli.command {
+        Command::Bench(b) => bench::run(b),
     }
 }
