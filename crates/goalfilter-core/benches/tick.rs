@@ -1,4 +1,5 @@
-//! The tick's cost at N = 4, 16, 64, 256 particles, on the shared synthetic workload
+//! One workload step (input, tick, integrate) at N = 4, 16, 64, 256 particles, on the shared
+//! synthetic workload
 //! (`cargo bench -p goalfilter-core`). `goalfilter bench tick --json` reports percentiles.
 
 use std::time::Duration;
@@ -10,7 +11,7 @@ fn main() {
     divan::main();
 }
 
-#[divan::bench(args = [4, 16, 64, 256])]
+#[divan::bench(args = [4, 16, 64, 256], sample_count = 1000, sample_size = 100)]
 fn tick(bencher: divan::Bencher, particles: usize) {
     let mut w = Workload::ring(particles, Duration::from_millis(1), Config::default())
         .expect("the default config is valid");
