@@ -1,0 +1,34 @@
+//! goalfilter-sim: a deterministic kinematic tabletop simulator to assist in.
+//!
+//! Scenes hold what a robot would perceive (objects with poses, sizes, affordances and one-joint
+//! articulations); a [`World`](world::World) steps them at a fixed rate under an end-effector
+//! twist and a gripper command, with grasping, doors and drawers driven through their handles,
+//! and a few semantic effects (pouring, wiping, pressing, pushing) that household goals need.
+//! Goal predicates say whether an `ACTION(OBJECT)` goal holds in a world state.
+//!
+//! **Main design decision:** kinematics, not physics. Every effect is a small explicit rule on
+//! the state (attach within a tolerance, project onto a joint's degree of freedom, settle onto the
+//! highest support below), so a step is a few microseconds, bit-for-bit deterministic, and every
+//! rule can be tested against hand-worked numbers. Scenarios (what simulated users want) live in
+//! their own module and types, and nothing that the system under test receives refers to them.
+#![cfg_attr(
+    not(test),
+    deny(clippy::unwrap_used, clippy::expect_used, clippy::panic)
+)]
+
+pub mod builtin;
+mod effects;
+pub mod error;
+pub mod predicates;
+pub mod scenario;
+pub mod scene;
+pub mod scene_file;
+pub mod world;
+
+pub use builtin::{BUILTINS, builtin_scenario, builtin_scene};
+pub use error::{Result, SimError};
+pub use predicates::{Truth, Verb, evaluate};
+pub use scenario::{Scenario, Task, parse_scenario};
+pub use scene::{Affordances, Joint, JointKind, ObjectKind, Scene, SceneObject, Shape, Workspace};
+pub use scene_file::parse_scene;
+pub use world::{Held, ObjectRuntime, SimConfig, Support, World};

@@ -1,0 +1,190 @@
+//! Goal predicates: whether an `ACTION(OBJECT)` goal holds in a world state.
+//!
+//! The simulator knows a closed set of verbs ([`Verb`]). A goal with any other verb is *unknown
+//! to the simulator*: the system under test may still propose it and assist it, but the simulator
+//! cannot mark it done, so an evaluation counts it as not achieved and says so.
+
+use goalfilter_core::{Goal, ObjectId};
+
+use crate::scene::ObjectKind;
+use crate::world::{Held, Support, World};
+
+/// The verbs the simulator can judge.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Verb {
+    /// `pick(o)`: `o` is held and lifted above where it was grasped.
+    Pick,
+    /// `place(o, t)`: `o` is not held and rests on or in `t`.
+    Place,
+    /// `open(o)`: `o`'s joint is open (at least `open_fraction` of its range).
+    Open,
+    /// `close(o)`: `o`'s joint is closed (at most `closed_fraction` of its range).
+    Close,
+    /// `pour(o, t)`: `o` has been poured into `t`.
+    Pour,
+    /// `wipe(t)` or `wipe(w, t)`: `t` has been wiped (by `w`, if named).
+    Wipe,
+    /// `push(o)`: `o` has been pushed at least `push_distance_m` from where it started.
+    Push,
+    /// `press(o)`: the button `o` has been pressed.
+    Press,
+    /// `stack(o, t)`: `o` is not held and rests on the rigid object `t`.
+    Stack,
+}
+
+impl Verb {
+    /// Every verb, in a stable order.
+    pub const ALL: [Verb; 9] = [
+        Verb::Pick,
+        Verb::Place,
+        Verb::Open,
+        Verb::Close,
+        Verb::Pour,
+        Verb::Wipe,
+        Verb::Push,
+        Verb::Press,
+        Verb::Stack,
+    ];
+
+    /// The verb a canonical action names, if the simulator knows it.
+    pub fn from_action(action: &str) -> Option<Verb> {
+        Some(match action {
+            "pick" => Verb::Pick,
+            "place" => Verb::Place,
+            "open" => Verb::Open,
+            "close" => Verb::Close,
+            "pour" => Verb::Pour,
+            "wipe" => Verb::Wipe,
+            "push" => Verb::Push,
+            "press" => Verb::Press,
+            "stack" => Verb::Stack,
+            _ => return None,
+        })
+    }
+
+    /// The action's canonical spelling.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Verb::Pick => "pick",
+            Verb::Place => "place",
+            Verb::Open => "open",
+            Verb::Close => "close",
+            Verb::Pour => "pour",
+            Verb::Wipe => "wipe",
+            Verb::Push => "push",
+            Verb::Press => "press",
+            Verb::Stack => "stack",
+        }
+    }
+
+    /// True for verbs whose goals need a target: `place`, `pour`, `stack`.
+    pub fn needs_target(self) -> bool {
+        matches!(self, Verb::Place | Verb::Pour | Verb::Stack)
+    }
+}
+
+/// A predicate's answer.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Truth {
+    /// The goal is achieved.
+    Holds,
+    /// The goal is not (yet) achieved.
+    DoesNotHold,
+    /// The simulator cannot judge this goal, and says why.
+    Unknown(String),
+}
+
+/// Whether `goal` holds in `world`.
+pub fn evaluate(world: &World, goal: &Goal) -> Truth {
+    let Some(verb) = Verb::from_action(goal.action.as_str()) else {
+        return Truth::Unknown(format!(
+            "the simulator has no predicate for the verb {:?}",
+            goal.action.as_str()
+        ));
+    };
+    let find = |id: &ObjectId| world.scene().index_of(id);
+    let Some(object) = find(&goal.object) else {
+        return Truth::Unknown(format!("no object {:?} in the scene", goal.object.as_str()));
+    };
+    let target = match &goal.target {
+        Some(t) => match find(t) {
+            Some(i) => Some(i),
+            None => return Truth::Unknown(format!("no object {:?} in the scene", t.as_str())),
+        },
+        None if verb.needs_target() => {
+            return Truth::Unknown(format!(
+                "{goal} needs a target, e.g. {}({}, TARGET)",
+                verb.as_str(),
+                goal.object
+            ));
+        }
+        None => None,
+    };
+    let cfg = world.config();
+    let runtime = &world.objects()[object];
+    let scene_object = &world.scene().objects[object];
+    let joint_fraction = || {
+        scene_object
+            .joint
+            .as_ref()
+            .map(|j| j.fraction_open(runtime.joint_value))
+    };
+    let holds = match verb {
+        Verb::Pick => match world.held() {
+            Held::Object {
+                index,
+                grasped_bottom_z_m,
+                ..
+            } if index == object => {
+                let bottom = runtime.world_from_object.position_m.z - scene_object.half_size_m().z;
+                bottom - grasped_bottom_z_m >= cfg.lift_height_m
+            }
+            _ => false,
+        },
+        Verb::Place => {
+            let t = target.unwrap_or(usize::MAX);
+            !is_held(world, object)
+                && matches!(runtime.support, Support::On(s) | Support::In(s) if s == t)
+        }
+        Verb::Stack => {
+            let t = target.unwrap_or(usize::MAX);
+            !is_held(world, object)
+                && runtime.support == Support::On(t)
+                && world.scene().objects[t].kind == ObjectKind::Rigid
+        }
+        Verb::Open => match joint_fraction() {
+            Some(f) => f >= cfg.open_fraction,
+            None => return Truth::Unknown(format!("{} has no joint to open", goal.object)),
+        },
+        Verb::Close => match joint_fraction() {
+            Some(f) => f <= cfg.closed_fraction,
+            None => return Truth::Unknown(format!("{} has no joint to close", goal.object)),
+        },
+        Verb::Pour => runtime.poured_into.contains(&target.unwrap_or(usize::MAX)),
+        Verb::Wipe => match target {
+            // wipe(wiper, surface)
+            Some(surface) => runtime.wiped.contains(&surface),
+            // wipe(surface), by any wiper
+            None => world.objects().iter().any(|r| r.wiped.contains(&object)),
+        },
+        Verb::Push => {
+            let moved = runtime.world_from_object.position_m - runtime.start_position_m;
+            moved.xy().norm() >= cfg.push_distance_m
+        }
+        Verb::Press => {
+            if !scene_object.affordances.button {
+                return Truth::Unknown(format!("{} is not a button", goal.object));
+            }
+            runtime.pressed
+        }
+    };
+    if holds {
+        Truth::Holds
+    } else {
+        Truth::DoesNotHold
+    }
+}
+
+fn is_held(world: &World, object: usize) -> bool {
+    matches!(world.held(), Held::Object { index, .. } if index == object)
+}

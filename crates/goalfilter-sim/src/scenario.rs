@@ -1,0 +1,136 @@
+//! Scenarios: what the simulated users want, as ordered task lists of goals.
+//!
+//! A scenario is the evaluation's secret. These types are kept apart from [`crate::scene`] and
+//! nothing that the system under test receives (a [`Scene`], a perceived state, a state
+//! description) refers to them.
+
+use serde::Deserialize;
+use toml::Spanned;
+
+use goalfilter_core::Goal;
+
+use crate::error::Result;
+use crate::predicates::Verb;
+use crate::scene::Scene;
+use crate::scene_file::{Checker, parse_error};
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ScenarioFile {
+    scene: String,
+    tasks: Vec<Spanned<TaskFile>>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct TaskFile {
+    name: String,
+    goals: Vec<String>,
+}
+
+/// One task: a name for people and the goals that make it up, in order.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Task {
+    /// E.g. "make a snack".
+    pub name: String,
+    /// E.g. `open(oven)`, `place(bread, oven)`, `close(oven)`.
+    pub goals: Vec<Goal>,
+}
+
+/// The tasks simulated users carry out in one scene, in order.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Scenario {
+    /// Name of the scene it is written for.
+    pub scene: String,
+    /// The tasks, in order.
+    pub tasks: Vec<Task>,
+}
+
+/// Parses a scenario and checks it against its scene: every goal reads as `ACTION(OBJECT)` or
+/// `ACTION(OBJECT, TARGET)`, uses a verb the simulator can judge (with a target where the verb
+/// needs one) and names objects of the scene by id.
+///
+/// # Errors
+/// [`crate::SimError::Parse`] or [`crate::SimError::Invalid`], naming the file, line and field.
+pub fn parse_scenario(file: &str, text: &str, scene: &Scene) -> Result<Scenario> {
+    let raw: ScenarioFile = toml::from_str(text).map_err(|e| parse_error(file, text, &e))?;
+    let check = Checker { file, text };
+    if raw.scene != scene.name {
+        return Err(check.invalid(
+            0,
+            "scene",
+            format!(
+                "{:?}: expected the scene's name {:?}",
+                raw.scene, scene.name
+            ),
+        ));
+    }
+    if raw.tasks.is_empty() {
+        return Err(check.invalid(0, "tasks", "expected at least one [[tasks]] table"));
+    }
+    let mut tasks = Vec::with_capacity(raw.tasks.len());
+    for (i, spanned) in raw.tasks.into_iter().enumerate() {
+        let at = spanned.span().start;
+        let task = spanned.into_inner();
+        if task.goals.is_empty() {
+            return Err(check.invalid(
+                at,
+                format!("tasks[{i}].goals"),
+                "expected at least one goal",
+            ));
+        }
+        let mut goals = Vec::with_capacity(task.goals.len());
+        for (j, text) in task.goals.iter().enumerate() {
+            let field = format!("tasks[{i}] ({}).goals[{j}]", task.name);
+            let goal: Goal = text
+                .parse()
+                .map_err(|e| check.invalid(at, &field, format!("{e}")))?;
+            let Some(verb) = Verb::from_action(goal.action.as_str()) else {
+                let known: Vec<&str> = Verb::ALL.iter().map(|v| v.as_str()).collect();
+                return Err(check.invalid(
+                    at,
+                    &field,
+                    format!(
+                        "{goal}: the simulator cannot judge the verb {:?}; expected one of {}",
+                        goal.action.as_str(),
+                        known.join(", ")
+                    ),
+                ));
+            };
+            if verb.needs_target() && goal.target.is_none() {
+                return Err(check.invalid(
+                    at,
+                    &field,
+                    format!(
+                        "{goal}: {} needs a target, e.g. {}({}, TARGET)",
+                        verb.as_str(),
+                        verb.as_str(),
+                        goal.object
+                    ),
+                ));
+            }
+            for id in std::iter::once(&goal.object).chain(goal.target.as_ref()) {
+                if scene.object(id).is_none() {
+                    return Err(check.invalid(
+                        at,
+                        &field,
+                        format!(
+                            "{goal}: no object with id {:?} in scene {:?}",
+                            id.as_str(),
+                            scene.name
+                        ),
+                    ));
+                }
+            }
+            goals.push(goal);
+        }
+        tasks.push(Task {
+            name: task.name,
+            goals,
+        });
+    }
+    Ok(Scenario {
+        scene: raw.scene,
+        tasks,
+    })
+}

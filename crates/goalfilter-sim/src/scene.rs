@@ -1,0 +1,217 @@
+//! The scene: what the robot perceives. Objects with poses, sizes, affordances and joints, the
+//! robot's home pose and its workspace. Loaded from TOML (`scene_file`), validated once, then
+//! read-only; the moving state lives in [`crate::world::World`].
+//!
+//! Frames: the world's z is up, the robot's base is at the origin, the table top is near z = 0.
+//! An object's frame sits at the centre of its box (or cylinder), turned by its yaw; joint axes,
+//! hinge origins and handles are given in that frame.
+
+use nalgebra::{Unit, UnitQuaternion, Vector3};
+
+use goalfilter_core::{ObjectId, Pose};
+
+/// How an object behaves.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ObjectKind {
+    /// A free body that can be grasped, carried, pushed and set down.
+    Rigid,
+    /// Fixed to the world: tables, shelves, hooks, buttons.
+    Fixture,
+    /// Fixed, with one moving part on a joint: doors and drawers.
+    Articulated,
+}
+
+/// The solid an object's size describes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Shape {
+    /// A box of `size_m` = (x, y, z) extents.
+    #[default]
+    Box,
+    /// An upright cylinder of diameter `size_m.x` and height `size_m.z`.
+    Cylinder,
+}
+
+/// What can be done with an object.
+#[allow(clippy::struct_excessive_bools)] // Independent yes/no affordances, as scene files write them.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Affordances {
+    /// The gripper can hold it.
+    pub graspable: bool,
+    /// Things can be put inside it.
+    pub container: bool,
+    /// Things can be put on top of it.
+    pub surface: bool,
+    /// It wipes (a sponge, a cloth).
+    pub wiper: bool,
+    /// It can be poured from (a pot, a watering can).
+    pub pourable: bool,
+    /// It is a button that can be pressed.
+    pub button: bool,
+}
+
+/// The type of a one-degree-of-freedom joint.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum JointKind {
+    /// A hinge: values are angles in radians (degrees in files).
+    Revolute,
+    /// A slide: values are distances in metres.
+    Prismatic,
+}
+
+/// A door's hinge or a drawer's slide, in its object's frame.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Joint {
+    /// Hinge or slide.
+    pub kind: JointKind,
+    /// Rotation axis (right-hand rule: positive values open) or slide direction.
+    pub axis: Unit<Vector3<f64>>,
+    /// A point on the hinge line (unused by slides), metres.
+    pub origin_m: Vector3<f64>,
+    /// Closed end of the range (rad or m).
+    pub lower: f64,
+    /// Open end of the range (rad or m).
+    pub upper: f64,
+    /// The value the scene starts with (rad or m).
+    pub initial: f64,
+    /// Where the handle is when the joint is at zero, metres.
+    pub handle_m: Vector3<f64>,
+}
+
+impl Joint {
+    /// The handle's position in the object's frame at joint value `value`.
+    pub fn handle_at(&self, value: f64) -> Vector3<f64> {
+        match self.kind {
+            JointKind::Revolute => {
+                let turn = UnitQuaternion::from_axis_angle(&self.axis, value);
+                self.origin_m + turn * (self.handle_m - self.origin_m)
+            }
+            JointKind::Prismatic => self.handle_m + self.axis.into_inner() * value,
+        }
+    }
+
+    /// How far open `value` is: 0 closed, 1 fully open.
+    pub fn fraction_open(&self, value: f64) -> f64 {
+        ((value - self.lower) / (self.upper - self.lower)).clamp(0.0, 1.0)
+    }
+
+    /// `value` in the unit people read: degrees for hinges, centimetres for slides.
+    pub fn readable(&self, value: f64) -> (f64, &'static str) {
+        match self.kind {
+            JointKind::Revolute => (value.to_degrees(), "degrees"),
+            JointKind::Prismatic => (value * 100.0, "cm"),
+        }
+    }
+}
+
+/// One perceived object.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SceneObject {
+    /// Its id, as goals name it.
+    pub id: ObjectId,
+    /// What a detector would call it, e.g. "coffee pot".
+    pub label: String,
+    /// Other names people use for it.
+    pub aliases: Vec<String>,
+    /// Rigid, fixture or articulated.
+    pub kind: ObjectKind,
+    /// Box or cylinder.
+    pub shape: Shape,
+    /// Where it starts: the centre of its solid, turned by its yaw.
+    pub world_from_object: Pose,
+    /// Extents (x, y, z), metres; a cylinder's diameter is `x`.
+    pub size_m: Vector3<f64>,
+    /// What can be done with it.
+    pub affordances: Affordances,
+    /// Its joint, for articulated objects.
+    pub joint: Option<Joint>,
+}
+
+impl SceneObject {
+    /// Half its extents, metres.
+    pub fn half_size_m(&self) -> Vector3<f64> {
+        self.size_m / 2.0
+    }
+
+    /// True when the world point's horizontal position lies over the object's footprint, grown by
+    /// `margin_m` on every side, for the object placed at `world_from_object`.
+    pub fn footprint_contains(
+        &self,
+        world_from_object: &Pose,
+        point_m: &Vector3<f64>,
+        margin_m: f64,
+    ) -> bool {
+        let local =
+            world_from_object.orientation.inverse() * (point_m - world_from_object.position_m);
+        let half = self.half_size_m();
+        match self.shape {
+            Shape::Box => local.x.abs() <= half.x + margin_m && local.y.abs() <= half.y + margin_m,
+            Shape::Cylinder => local.xy().norm() <= half.x + margin_m,
+        }
+    }
+
+    /// The radius of the smallest vertical cylinder around the object's axis holding its footprint.
+    pub fn footprint_radius_m(&self) -> f64 {
+        let half = self.half_size_m();
+        match self.shape {
+            Shape::Box => half.xy().norm(),
+            Shape::Cylinder => half.x,
+        }
+    }
+}
+
+/// An axis-aligned box in the world, metres.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Workspace {
+    /// Lowest corner.
+    pub min_m: Vector3<f64>,
+    /// Highest corner.
+    pub max_m: Vector3<f64>,
+}
+
+impl Workspace {
+    /// True when the point lies inside (boundary included).
+    pub fn contains(&self, p: &Vector3<f64>) -> bool {
+        (0..3).all(|i| p[i] >= self.min_m[i] && p[i] <= self.max_m[i])
+    }
+
+    /// The nearest point inside.
+    pub fn clamp(&self, p: &Vector3<f64>) -> Vector3<f64> {
+        Vector3::new(
+            p.x.clamp(self.min_m.x, self.max_m.x),
+            p.y.clamp(self.min_m.y, self.max_m.y),
+            p.z.clamp(self.min_m.z, self.max_m.z),
+        )
+    }
+}
+
+/// A validated scene.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Scene {
+    /// Short name, e.g. "kitchen".
+    pub name: String,
+    /// One or two sentences for people.
+    pub description: String,
+    /// True for scenes no starter skill was written for (the study's scene 3).
+    pub out_of_distribution: bool,
+    /// Where the end effector starts.
+    pub home: Pose,
+    /// Where the end effector may go.
+    pub workspace: Workspace,
+    /// The objects, in file order.
+    pub objects: Vec<SceneObject>,
+}
+
+impl Scene {
+    /// The object with this id.
+    pub fn object(&self, id: &ObjectId) -> Option<&SceneObject> {
+        self.objects.iter().find(|o| &o.id == id)
+    }
+
+    /// Where the object with this id sits in [`Scene::objects`].
+    pub fn index_of(&self, id: &ObjectId) -> Option<usize> {
+        self.objects.iter().position(|o| &o.id == id)
+    }
+}
