@@ -57,16 +57,23 @@ pub(crate) fn grasp(world: &mut World) {
     }
     let ee = world.ee.position_m;
     let tolerance = world.cfg.grasp_tolerance_m;
-    let mut best: Option<(f64, Held)> = None;
+    // Nearest surface first; among equals (inside a container the gripper is at distance 0 from
+    // both), the nearest centre, then the smaller object: it takes the bowl's contents, not the bowl.
+    let mut best: Option<((f64, f64, f64), Held)> = None;
     for (i, (object, runtime)) in world.scene.objects.iter().zip(&world.objects).enumerate() {
         let candidate = if object.joint.is_some() {
-            world
-                .handle_position_m(i)
-                .map(|h| ((h - ee).norm(), Held::Handle { index: i }))
+            world.handle_position_m(i).map(|h| {
+                let d = (h - ee).norm();
+                ((d, d, 0.0), Held::Handle { index: i })
+            })
         } else if object.affordances.graspable {
             let pose = runtime.world_from_object;
             Some((
-                distance_to(object, &pose, &ee),
+                (
+                    distance_to(object, &pose, &ee),
+                    (pose.position_m - ee).norm(),
+                    object.size_m.product(),
+                ),
                 Held::Object {
                     index: i,
                     ee_from_object: relative(&world.ee, &pose),
@@ -77,7 +84,7 @@ pub(crate) fn grasp(world: &mut World) {
             None
         };
         if let Some((d, held)) = candidate
-            && d <= tolerance
+            && d.0 <= tolerance
             && best.is_none_or(|(b, _)| d < b)
         {
             best = Some((d, held));
@@ -314,18 +321,20 @@ pub(crate) fn wipe(world: &mut World, before: Vector3<f64>) {
     let pose = world.objects[index].world_from_object;
     let bottom = bottom_z(wiper, &pose);
     let height = world.cfg.wipe_height_m;
-    let surface = world
-        .scene
-        .objects
-        .iter()
-        .zip(&world.objects)
-        .enumerate()
-        .position(|(j, (o, r))| {
-            j != index
-                && o.affordances.surface
-                && o.footprint_contains(&r.world_from_object, &pose.position_m, 0.0)
-                && (bottom - top_z(o, &r.world_from_object)).abs() <= height
-        });
+    // The surface just under the wiper: of those within reach, the one whose top is nearest.
+    let mut surface: Option<(usize, f64)> = None;
+    for (j, (o, r)) in world.scene.objects.iter().zip(&world.objects).enumerate() {
+        let gap = (bottom - top_z(o, &r.world_from_object)).abs();
+        if j != index
+            && o.affordances.surface
+            && gap <= height
+            && o.footprint_contains(&r.world_from_object, &pose.position_m, 0.0)
+            && surface.is_none_or(|(_, g)| gap < g)
+        {
+            surface = Some((j, gap));
+        }
+    }
+    let surface = surface.map(|(j, _)| j);
     let Some(j) = surface else {
         world.progress.wiping = None;
         return;

@@ -11,6 +11,21 @@
 //! highest support below), so a step is a few microseconds, bit-for-bit deterministic, and every
 //! rule can be tested against hand-worked numbers. Scenarios (what simulated users want) live in
 //! their own module and types, and nothing that the system under test receives refers to them.
+//!
+//! ```
+//! use goalfilter_core::{Gripper, Pose, RobotCommand, Twist};
+//! use goalfilter_sim::{SimConfig, Truth, World, builtin_scene, evaluate};
+//!
+//! let mut world = World::new(builtin_scene("storage")?, SimConfig::default());
+//! // Put the gripper on the light switch and push down 2 cm.
+//! world.teleport_ee(Pose::from_position_m(0.30, -0.45, 0.04));
+//! let down = RobotCommand { twist: Twist::linear(0.0, 0.0, -0.1), gripper: Gripper::Closed };
+//! for _ in 0..40 {
+//!     world.step(&down);
+//! }
+//! assert_eq!(evaluate(&world, &"press(light_switch)".parse()?), Truth::Holds);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 #![cfg_attr(
     not(test),
     deny(clippy::unwrap_used, clippy::expect_used, clippy::panic)

@@ -120,7 +120,43 @@ pub(crate) struct Checker<'a> {
 }
 
 impl Checker<'_> {
+    /// An error about `field` (a dotted path) inside the table that starts at `span_start`: the
+    /// line is that of the field's own key when the table spells it out, else the table's.
     pub(crate) fn invalid(
+        &self,
+        span_start: usize,
+        field: impl Into<String>,
+        problem: impl Into<String>,
+    ) -> SimError {
+        let field = field.into();
+        let key = field.rsplit('.').next().unwrap_or(&field);
+        let key = key.split(['[', ' ']).next().unwrap_or(key);
+        let at = self.key_offset(span_start, key).unwrap_or(span_start);
+        self.invalid_at(at, field, problem)
+    }
+
+    /// Where `key = …` is written in the table starting at `span_start` (up to the next array
+    /// table header), if it is.
+    fn key_offset(&self, span_start: usize, key: &str) -> Option<usize> {
+        let rest = self.text.get(span_start..)?;
+        let end = rest
+            .get(1..)
+            .and_then(|r| r.find("\n[["))
+            .map_or(rest.len(), |i| i + 1);
+        let mut offset = 0;
+        for line in rest[..end].split_inclusive('\n') {
+            let trimmed = line.trim_start();
+            if let Some(after) = trimmed.strip_prefix(key)
+                && after.trim_start().starts_with('=')
+            {
+                return Some(span_start + offset + (line.len() - trimmed.len()));
+            }
+            offset += line.len();
+        }
+        None
+    }
+
+    pub(crate) fn invalid_at(
         &self,
         span_start: usize,
         field: impl Into<String>,
@@ -338,7 +374,7 @@ fn bounds(o: &SceneObject) -> (Vector3<f64>, Vector3<f64>) {
 
 fn check_overlaps(check: &Checker<'_>, objects: &[(usize, SceneObject)]) -> Result<()> {
     for (j, (at, b)) in objects.iter().enumerate() {
-        for (a_at, a) in &objects[..j] {
+        for (_, a) in &objects[..j] {
             let holds = |outer: &SceneObject, inner: &SceneObject| {
                 outer.affordances.container && {
                     let (lo, hi) = bounds(outer);
@@ -355,10 +391,9 @@ fn check_overlaps(check: &Checker<'_>, objects: &[(usize, SceneObject)]) -> Resu
                 .map(|k| ahi[k].min(bhi[k]) - alo[k].max(blo[k]))
                 .fold(f64::INFINITY, f64::min);
             if depth > OVERLAP_TOLERANCE_M {
-                let _ = a_at;
                 return Err(check.invalid(
                     *at,
-                    format!("objects ({})", b.id),
+                    format!("objects[{j}] ({}).position_m", b.id),
                     format!(
                         "overlaps {} by {:.3} m; expected objects to touch at most",
                         a.id, depth

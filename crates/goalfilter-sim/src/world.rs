@@ -222,6 +222,14 @@ impl World {
         self.follow_held();
     }
 
+    /// Sets an articulated object's joint (clamped to its limits), for tests and scripts. Objects
+    /// without a joint are left alone.
+    pub fn set_joint_value(&mut self, index: usize, value: f64) {
+        if let Some(joint) = self.scene.objects.get(index).and_then(|o| o.joint.as_ref()) {
+            self.objects[index].joint_value = value.clamp(joint.lower, joint.upper);
+        }
+    }
+
     /// One fixed step under `command`.
     pub fn step(&mut self, command: &RobotCommand) {
         let dt_s = self.cfg.step.as_secs_f64();
