@@ -32,6 +32,7 @@
 )]
 
 pub mod builtin;
+pub mod describe;
 mod effects;
 pub mod error;
 pub mod predicates;
@@ -41,9 +42,10 @@ pub mod scene_file;
 pub mod world;
 
 pub use builtin::{BUILTINS, builtin_scenario, builtin_scene};
+pub use describe::describe;
 pub use error::{Result, SimError};
 pub use predicates::{Truth, Verb, evaluate};
-pub use scenario::{Scenario, Task, parse_scenario};
+pub use scenario::{Scenario, Task, parse_scenario, scene_name_of};
 pub use scene::{Affordances, Joint, JointKind, ObjectKind, Scene, SceneObject, Shape, Workspace};
 pub use scene_file::parse_scene;
 pub use world::{Held, ObjectRuntime, SimConfig, Support, World};

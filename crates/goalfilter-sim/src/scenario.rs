@@ -46,6 +46,19 @@ pub struct Scenario {
     pub tasks: Vec<Task>,
 }
 
+/// The name of the scene a scenario file is written for, read before the scene is at hand.
+///
+/// # Errors
+/// [`crate::SimError::Parse`] when the file is not TOML or has no `scene = "NAME"`.
+pub fn scene_name_of(file: &str, text: &str) -> Result<String> {
+    #[derive(Deserialize)]
+    struct Header {
+        scene: String,
+    }
+    let header: Header = toml::from_str(text).map_err(|e| parse_error(file, text, &e))?;
+    Ok(header.scene)
+}
+
 /// Parses a scenario and checks it against its scene: every goal reads as `ACTION(OBJECT)` or
 /// `ACTION(OBJECT, TARGET)`, uses a verb the simulator can judge (with a target where the verb
 /// needs one) and names objects of the scene by id.

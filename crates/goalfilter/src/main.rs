@@ -1,10 +1,11 @@
 //! `goalfilter`: the command-line tool of goal-oriented shared autonomy.
 //!
-//! Today it holds one subcommand, `bench tick`, which measures the core's control tick. Later
-//! issues add the demo, the evaluation and the dashboard. The binary is the only place that
+//! Subcommands: `bench` (the control tick, the simulator) and `scene` (list, check, describe).
+//! Later issues add the demo, the evaluation and the dashboard. The binary is the only place that
 //! reads clocks, prints and uses `anyhow`; the libraries return typed errors.
 
 mod bench;
+mod scene_cmd;
 
 use std::process::ExitCode;
 
@@ -33,6 +34,9 @@ enum Command {
     /// Measure parts of goalfilter on this machine and print the figures.
     #[command(subcommand)]
     Bench(bench::BenchCommand),
+    /// List, check and describe the scenes the simulator runs.
+    #[command(subcommand)]
+    Scene(scene_cmd::SceneCommand),
 }
 
 fn main() -> ExitCode {
@@ -49,5 +53,6 @@ fn main() -> ExitCode {
 fn run(cli: &Cli) -> Result<()> {
     match &cli.command {
         Command::Bench(b) => bench::run(b),
+        Command::Scene(s) => scene_cmd::run(s),
     }
 }
