@@ -45,7 +45,7 @@ pub use builtin::{BUILTINS, builtin_scenario, builtin_scene};
 pub use describe::describe;
 pub use error::{Result, SimError};
 pub use predicates::{Truth, Verb, evaluate};
-pub use scenario::{Scenario, Task, parse_scenario, scene_name_of};
+pub use scenario::{Participant, Scenario, Task, parse_scenario, scene_name_of};
 pub use scene::{Affordances, Joint, JointKind, ObjectKind, Scene, SceneObject, Shape, Workspace};
 pub use scene_file::parse_scene;
 pub use world::{Held, ObjectRuntime, SimConfig, Support, World};

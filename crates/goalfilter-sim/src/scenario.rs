@@ -19,6 +19,15 @@ use crate::scene_file::{Checker, parse_error};
 struct ScenarioFile {
     scene: String,
     tasks: Vec<Spanned<TaskFile>>,
+    #[serde(default)]
+    participants: Vec<Spanned<ParticipantFile>>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ParticipantFile {
+    id: String,
+    tasks: Vec<String>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -37,13 +46,38 @@ pub struct Task {
     pub goals: Vec<Goal>,
 }
 
+/// A participant with a task order of their own.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Participant {
+    /// E.g. "p01".
+    pub id: String,
+    /// Indices into [`Scenario::tasks`], in the order this participant does them.
+    pub task_order: Vec<usize>,
+}
+
 /// The tasks simulated users carry out in one scene, in order.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Scenario {
     /// Name of the scene it is written for.
     pub scene: String,
-    /// The tasks, in order.
+    /// The tasks, in the shared order.
     pub tasks: Vec<Task>,
+    /// Participants with orders of their own; everyone else follows the shared order.
+    pub participants: Vec<Participant>,
+}
+
+impl Scenario {
+    /// The tasks participant `id` does, in their order (the shared order if they have none).
+    pub fn tasks_for(&self, id: &str) -> Vec<&Task> {
+        match self.participants.iter().find(|p| p.id == id) {
+            Some(p) => p
+                .task_order
+                .iter()
+                .filter_map(|&i| self.tasks.get(i))
+                .collect(),
+            None => self.tasks.iter().collect(),
+        }
+    }
 }
 
 /// The name of the scene a scenario file is written for, read before the scene is at hand.
@@ -137,13 +171,49 @@ pub fn parse_scenario(file: &str, text: &str, scene: &Scene) -> Result<Scenario>
             }
             goals.push(goal);
         }
+        if tasks.iter().any(|t: &Task| t.name == task.name) {
+            return Err(check.invalid(
+                at,
+                format!("tasks[{i}].name"),
+                format!("{:?} is used twice", task.name),
+            ));
+        }
         tasks.push(Task {
             name: task.name,
             goals,
         });
     }
+    let mut participants: Vec<Participant> = Vec::with_capacity(raw.participants.len());
+    for (i, spanned) in raw.participants.into_iter().enumerate() {
+        let at = spanned.span().start;
+        let p = spanned.into_inner();
+        if p.id.trim().is_empty() || participants.iter().any(|q| q.id == p.id) {
+            return Err(check.invalid(
+                at,
+                format!("participants[{i}].id"),
+                format!("{:?}: expected a non-empty id used once", p.id),
+            ));
+        }
+        let mut task_order = Vec::with_capacity(p.tasks.len());
+        for (j, name) in p.tasks.iter().enumerate() {
+            let Some(k) = tasks.iter().position(|t| &t.name == name) else {
+                let known: Vec<&str> = tasks.iter().map(|t| t.name.as_str()).collect();
+                return Err(check.invalid(
+                    at,
+                    format!("participants[{i}] ({}).tasks[{j}]", p.id),
+                    format!("{name:?}: expected a task name, one of {known:?}"),
+                ));
+            };
+            task_order.push(k);
+        }
+        participants.push(Participant {
+            id: p.id,
+            task_order,
+        });
+    }
     Ok(Scenario {
         scene: raw.scene,
         tasks,
+        participants,
     })
 }

@@ -260,3 +260,34 @@ fn scenario_errors_name_the_task_and_goal() {
     .unwrap_err();
     assert_names(&e.to_string(), &["s.toml:2:", "secret"]);
 }
+
+#[test]
+fn participants_have_orders_of_their_own_over_named_tasks() {
+    let scene = builtin_scene("kitchen").unwrap();
+    let scenario = goalfilter_sim::builtin_scenario("kitchen").unwrap();
+    let names = |id: &str| {
+        scenario
+            .tasks_for(id)
+            .iter()
+            .map(|t| t.name.clone())
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(names("p02")[0], "pour coffee");
+    assert_eq!(
+        names("p01")[0],
+        "make a snack",
+        "unlisted participants use the shared order"
+    );
+    let text = "scene = \"kitchen\"\n[[tasks]]\nname = \"a\"\ngoals = [\"open(oven)\"]\n[[participants]]\nid = \"p1\"\ntasks = [\"b\"]\n";
+    let e = parse_scenario("s.toml", text, &scene)
+        .unwrap_err()
+        .to_string();
+    assert_names(
+        &e,
+        &[
+            "s.toml:7:",
+            "participants[0] (p1).tasks[0]",
+            "\"b\": expected a task name",
+        ],
+    );
+}
