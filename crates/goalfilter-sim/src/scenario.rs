@@ -103,19 +103,16 @@ pub fn parse_scenario(file: &str, text: &str, scene: &Scene) -> Result<Scenario>
     let raw: ScenarioFile = toml::from_str(text).map_err(|e| parse_error(file, text, &e))?;
     let check = Checker { file, text };
     if raw.scene != scene.name {
-        return Err(check.invalid(
-            0,
-            "scene",
-            format!(
-                "{:?}: expected the scene's name {:?}",
-                raw.scene, scene.name
-            ),
-        ));
+        let problem = format!(
+            "{:?}: expected the scene's name {:?}",
+            raw.scene, scene.name
+        );
+        return Err(check.invalid(0, "scene", problem));
     }
     if raw.tasks.is_empty() {
         return Err(check.invalid(0, "tasks", "expected at least one [[tasks]] table"));
     }
-    let mut tasks = Vec::with_capacity(raw.tasks.len());
+    let mut tasks: Vec<Task> = Vec::with_capacity(raw.tasks.len());
     for (i, spanned) in raw.tasks.into_iter().enumerate() {
         let at = spanned.span().start;
         let task = spanned.into_inner();
@@ -126,58 +123,21 @@ pub fn parse_scenario(file: &str, text: &str, scene: &Scene) -> Result<Scenario>
                 "expected at least one goal",
             ));
         }
-        let mut goals = Vec::with_capacity(task.goals.len());
-        for (j, text) in task.goals.iter().enumerate() {
-            let field = format!("tasks[{i}] ({}).goals[{j}]", task.name);
-            let goal: Goal = text
-                .parse()
-                .map_err(|e| check.invalid(at, &field, format!("{e}")))?;
-            let Some(verb) = Verb::from_action(goal.action.as_str()) else {
-                let known: Vec<&str> = Verb::ALL.iter().map(|v| v.as_str()).collect();
-                return Err(check.invalid(
-                    at,
-                    &field,
-                    format!(
-                        "{goal}: the simulator cannot judge the verb {:?}; expected one of {}",
-                        goal.action.as_str(),
-                        known.join(", ")
-                    ),
-                ));
-            };
-            if verb.needs_target() && goal.target.is_none() {
-                return Err(check.invalid(
-                    at,
-                    &field,
-                    format!(
-                        "{goal}: {} needs a target, e.g. {}({}, TARGET)",
-                        verb.as_str(),
-                        verb.as_str(),
-                        goal.object
-                    ),
-                ));
-            }
-            for id in std::iter::once(&goal.object).chain(goal.target.as_ref()) {
-                if scene.object(id).is_none() {
-                    return Err(check.invalid(
-                        at,
-                        &field,
-                        format!(
-                            "{goal}: no object with id {:?} in scene {:?}",
-                            id.as_str(),
-                            scene.name
-                        ),
-                    ));
-                }
-            }
-            goals.push(goal);
+        if tasks.iter().any(|t| t.name == task.name) {
+            let problem = format!("{:?} is used twice", task.name);
+            return Err(check.invalid(at, format!("tasks[{i}].name"), problem));
         }
-        if tasks.iter().any(|t: &Task| t.name == task.name) {
-            return Err(check.invalid(
-                at,
-                format!("tasks[{i}].name"),
-                format!("{:?} is used twice", task.name),
-            ));
-        }
+        let goals = (task.goals.iter().enumerate())
+            .map(|(j, text)| {
+                check_goal(
+                    &check,
+                    at,
+                    &format!("tasks[{i}] ({}).goals[{j}]", task.name),
+                    text,
+                    scene,
+                )
+            })
+            .collect::<Result<Vec<Goal>>>()?;
         tasks.push(Task {
             name: task.name,
             goals,
@@ -188,24 +148,22 @@ pub fn parse_scenario(file: &str, text: &str, scene: &Scene) -> Result<Scenario>
         let at = spanned.span().start;
         let p = spanned.into_inner();
         if p.id.trim().is_empty() || participants.iter().any(|q| q.id == p.id) {
-            return Err(check.invalid(
-                at,
-                format!("participants[{i}].id"),
-                format!("{:?}: expected a non-empty id used once", p.id),
-            ));
+            let problem = format!("{:?}: expected a non-empty id used once", p.id);
+            return Err(check.invalid(at, format!("participants[{i}].id"), problem));
         }
-        let mut task_order = Vec::with_capacity(p.tasks.len());
-        for (j, name) in p.tasks.iter().enumerate() {
-            let Some(k) = tasks.iter().position(|t| &t.name == name) else {
-                let known: Vec<&str> = tasks.iter().map(|t| t.name.as_str()).collect();
-                return Err(check.invalid(
-                    at,
-                    format!("participants[{i}] ({}).tasks[{j}]", p.id),
-                    format!("{name:?}: expected a task name, one of {known:?}"),
-                ));
-            };
-            task_order.push(k);
-        }
+        let task_order = (p.tasks.iter().enumerate())
+            .map(|(j, name)| {
+                tasks.iter().position(|t| &t.name == name).ok_or_else(|| {
+                    let known: Vec<&str> = tasks.iter().map(|t| t.name.as_str()).collect();
+                    let field = format!("participants[{i}] ({}).tasks[{j}]", p.id);
+                    check.invalid(
+                        at,
+                        field,
+                        format!("{name:?}: expected a task name, one of {known:?}"),
+                    )
+                })
+            })
+            .collect::<Result<Vec<usize>>>()?;
         participants.push(Participant {
             id: p.id,
             task_order,
@@ -216,4 +174,46 @@ pub fn parse_scenario(file: &str, text: &str, scene: &Scene) -> Result<Scenario>
         tasks,
         participants,
     })
+}
+
+/// One goal of a task: it parses, its verb is one the simulator judges (with a target where the
+/// verb needs one), and its objects are the scene's.
+fn check_goal(
+    check: &Checker<'_>,
+    at: usize,
+    field: &str,
+    text: &str,
+    scene: &Scene,
+) -> Result<Goal> {
+    let goal: Goal = text
+        .parse()
+        .map_err(|e| check.invalid(at, field, format!("{e}")))?;
+    let Some(verb) = Verb::from_action(goal.action.as_str()) else {
+        let known: Vec<&str> = Verb::ALL.iter().map(|v| v.as_str()).collect();
+        let problem = format!(
+            "{goal}: the simulator cannot judge the verb {:?}; expected one of {}",
+            goal.action.as_str(),
+            known.join(", ")
+        );
+        return Err(check.invalid(at, field, problem));
+    };
+    if verb.needs_target() && goal.target.is_none() {
+        let v = verb.as_str();
+        let problem = format!(
+            "{goal}: {v} needs a target, e.g. {v}({}, TARGET)",
+            goal.object
+        );
+        return Err(check.invalid(at, field, problem));
+    }
+    for id in std::iter::once(&goal.object).chain(goal.target.as_ref()) {
+        if scene.object(id).is_none() {
+            let problem = format!(
+                "{goal}: no object with id {:?} in scene {:?}",
+                id.as_str(),
+                scene.name
+            );
+            return Err(check.invalid(at, field, problem));
+        }
+    }
+    Ok(goal)
 }
