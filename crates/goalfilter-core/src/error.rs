@@ -36,6 +36,14 @@ pub enum Error {
         /// Why it was refused, e.g. "unknown verb".
         reason: String,
     },
+    /// A transition backend failed: unreachable, timed out, refused or talking nonsense.
+    #[error("{backend}: {message}")]
+    Backend {
+        /// Which backend, e.g. "llm".
+        backend: &'static str,
+        /// What went wrong.
+        message: String,
+    },
     /// A plan, goal set or trajectory is malformed.
     #[error("invalid {what}: {reason}")]
     Invalid {

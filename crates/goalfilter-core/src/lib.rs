@@ -51,7 +51,8 @@
 //! Map of the crate: [`goal`] (ids and goals), [`geometry`] (poses, twists), [`input`]
 //! (the human's input and its smoothing), [`belief`] and [`observation`] (the weight update),
 //! [`arbitration`] (blending rules), [`plan`] (plans and the tracker that turns them into `a_R`),
-//! [`transition`] (bins, coverage, prior, merge), [`history`], [`seams`] (`Robot`, `SceneSource` and their fakes), [`compress`] (trajectories to
+//! [`transition`] (bins, coverage, prior, merge), [`proposer`] (the `GoalProposer` seam and the
+//! transition loop), [`history`], [`facts`] (what a transition may know of the scene), [`seams`] (`Robot`, `SceneSource` and their fakes), [`compress`] (trajectories to
 //! waypoints), [`controller`] (the tick), [`config`], [`alloc_counter`] (proof of no allocation),
 //! [`workload`] (the synthetic workload that tests and benchmarks share).
 #![deny(clippy::print_stdout, clippy::print_stderr, clippy::dbg_macro)]
@@ -67,12 +68,14 @@ pub mod compress;
 pub mod config;
 pub mod controller;
 pub mod error;
+pub mod facts;
 pub mod geometry;
 pub mod goal;
 pub mod history;
 pub mod input;
 pub mod observation;
 pub mod plan;
+pub mod proposer;
 pub mod seams;
 pub mod state;
 pub mod transition;
@@ -90,6 +93,10 @@ pub use history::{History, HistoryEvent};
 pub use input::{Gripper, HumanInput, InputWindow};
 pub use observation::{Alignment, CosineSubspace, ObservationConfig};
 pub use plan::{Frame, Plan, PlanTracker, TrackerConfig, Waypoint};
+pub use proposer::{
+    GoalProposer, ProposalContext, ProposalFate, ScriptedProposer, TransitionOutcome,
+    run_transition,
+};
 pub use seams::{FakeRobot, FixedScene, Robot, RobotCommand, SceneSource};
 pub use state::{ObjectState, PerceivedState, RobotState};
 pub use transition::{

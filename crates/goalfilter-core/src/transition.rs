@@ -227,6 +227,7 @@ pub struct CoverageSampler {
     seen: usize,
     refusals: Vec<Refusal>,
     stopped: Option<StopReason>,
+    last: Option<usize>,
 }
 
 /// The outcome of a transition.
@@ -256,6 +257,7 @@ impl CoverageSampler {
             seen: 0,
             refusals: Vec::new(),
             stopped: None,
+            last: None,
         }
     }
 
@@ -279,6 +281,16 @@ impl CoverageSampler {
         self.seen
     }
 
+    /// The refusals so far, in order.
+    pub fn refusals(&self) -> &[Refusal] {
+        &self.refusals
+    }
+
+    /// The canonical goal of the last proposal that counted.
+    pub fn last_goal(&self) -> Option<&Goal> {
+        self.last.and_then(|i| self.bins.get(i)).map(|b| &b.goal)
+    }
+
     /// Processes one proposal; returns true when processing should stop.
     pub fn push(&mut self, proposal: &Proposal, canonicaliser: &dyn Canonicaliser) -> bool {
         if self.stopped.is_some() {
@@ -292,10 +304,14 @@ impl CoverageSampler {
         {
             Ok(goal) => {
                 self.counted += 1;
-                match self.bins.iter_mut().find(|b| b.goal == goal) {
-                    Some(bin) => bin.count += 1,
-                    None => self.bins.push(Bin { goal, count: 1 }),
-                }
+                let i = if let Some(i) = self.bins.iter().position(|b| b.goal == goal) {
+                    self.bins[i].count += 1;
+                    i
+                } else {
+                    self.bins.push(Bin { goal, count: 1 });
+                    self.bins.len() - 1
+                };
+                self.last = Some(i);
             }
             Err(error) => self.refusals.push(Refusal {
                 raw: proposal.raw.clone(),

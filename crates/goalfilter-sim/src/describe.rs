@@ -9,6 +9,7 @@
 use std::fmt::Write as _;
 
 use goalfilter_core::Gripper;
+use goalfilter_core::facts::{ObjectFacts, Relation, SceneFacts};
 
 use crate::scene::{JointKind, SceneObject};
 use crate::world::{Held, Support, World};
@@ -69,6 +70,35 @@ pub fn joint_phrase(world: &World, index: usize) -> Option<String> {
         format!("partly open, {} {unit}", rounded(amount, 0))
     };
     Some(format!("Its {part} is {state}."))
+}
+
+/// The structured facts beside the text: kinds, affordances, joint states, relations, what is held.
+pub fn facts(world: &World) -> SceneFacts {
+    let scene = world.scene();
+    let id = |j: usize| scene.objects[j].id.clone();
+    let objects = (scene.objects.iter().zip(world.objects()))
+        .map(|(o, r)| ObjectFacts {
+            id: o.id.clone(),
+            label: o.label.clone(),
+            aliases: o.aliases.clone(),
+            kind: o.kind,
+            affordances: o.affordances,
+            joint: o
+                .joint
+                .as_ref()
+                .map(|j| (j.kind, j.fraction_open(r.joint_value))),
+            relation: match r.support {
+                Support::On(j) => Some(Relation::On(id(j))),
+                Support::In(j) => Some(Relation::In(id(j))),
+                Support::None => None,
+            },
+        })
+        .collect();
+    let held = match world.held() {
+        Held::Nothing => None,
+        Held::Object { index, .. } | Held::Handle { index } => Some(id(index)),
+    };
+    SceneFacts { objects, held }
 }
 
 /// The full description of the world's state, one sentence per line.

@@ -31,6 +31,14 @@ pub enum SimError {
         /// What is wrong and what was expected.
         problem: String,
     },
+    /// A scripted operator could not carry out a goal.
+    #[error("script for {goal}: {reason}")]
+    Script {
+        /// The goal.
+        goal: String,
+        /// What went wrong.
+        reason: String,
+    },
     /// No built-in scene or scenario has this name.
     #[error("no built-in scene named {name:?} (built-in: {known})")]
     UnknownScene {

@@ -39,13 +39,15 @@ pub mod predicates;
 pub mod scenario;
 pub mod scene;
 pub mod scene_file;
+pub mod script;
 pub mod world;
 
 pub use builtin::{BUILTINS, builtin_scenario, builtin_scene};
-pub use describe::describe;
+pub use describe::{describe, facts};
 pub use error::{Result, SimError};
 pub use predicates::{Truth, Verb, evaluate};
 pub use scenario::{Participant, Scenario, Task, parse_scenario, scene_name_of};
 pub use scene::{Affordances, Joint, JointKind, ObjectKind, Scene, SceneObject, Shape, Workspace};
 pub use scene_file::parse_scene;
+pub use script::ScriptedOperator;
 pub use world::{Held, ObjectRuntime, SimConfig, Support, World};

@@ -8,19 +8,8 @@
 
 use nalgebra::{Unit, UnitQuaternion, Vector3};
 
+pub use goalfilter_core::facts::{Affordances, JointKind, ObjectKind};
 use goalfilter_core::{ObjectId, Pose};
-
-/// How an object behaves.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum ObjectKind {
-    /// A free body that can be grasped, carried, pushed and set down.
-    Rigid,
-    /// Fixed to the world: tables, shelves, hooks, buttons.
-    Fixture,
-    /// Fixed, with one moving part on a joint: doors and drawers.
-    Articulated,
-}
 
 /// The solid an object's size describes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Deserialize)]
@@ -31,34 +20,6 @@ pub enum Shape {
     Box,
     /// An upright cylinder of diameter `size_m.x` and height `size_m.z`.
     Cylinder,
-}
-
-/// What can be done with an object.
-#[allow(clippy::struct_excessive_bools)] // Independent yes/no affordances, as scene files write them.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub struct Affordances {
-    /// The gripper can hold it.
-    pub graspable: bool,
-    /// Things can be put inside it.
-    pub container: bool,
-    /// Things can be put on top of it.
-    pub surface: bool,
-    /// It wipes (a sponge, a cloth).
-    pub wiper: bool,
-    /// It can be poured from (a pot, a watering can).
-    pub pourable: bool,
-    /// It is a button that can be pressed.
-    pub button: bool,
-}
-
-/// The type of a one-degree-of-freedom joint.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum JointKind {
-    /// A hinge: values are angles in radians (degrees in files).
-    Revolute,
-    /// A slide: values are distances in metres.
-    Prismatic,
 }
 
 /// A door's hinge or a drawer's slide, in its object's frame.

@@ -1,10 +1,12 @@
 //! `goalfilter`: the command-line tool of goal-oriented shared autonomy.
 //!
-//! Subcommands: `bench` (the control tick, the simulator) and `scene` (list, check, describe).
+//! Subcommands: `bench` (the control tick, the simulator), `scene` (list, check, describe) and
+//! `propose` (one transition of the transition model).
 //! Later issues add the demo, the evaluation and the dashboard. The binary is the only place that
 //! reads clocks, prints and uses `anyhow`; the libraries return typed errors.
 
 mod bench;
+mod propose_cmd;
 mod scene_cmd;
 
 use std::process::ExitCode;
@@ -34,6 +36,9 @@ enum Command {
     /// Measure parts of goalfilter on this machine and print the figures.
     #[command(subcommand)]
     Bench(bench::BenchCommand),
+    /// Run the transition model once on a scene and show the goal set it proposes, with the
+    /// coverage reached and the fate of every raw proposal.
+    Propose(propose_cmd::ProposeArgs),
     /// List, check and describe the scenes the simulator runs.
     #[command(subcommand)]
     Scene(scene_cmd::SceneCommand),
@@ -54,5 +59,6 @@ fn run(cli: &Cli) -> Result<()> {
     match &cli.command {
         Command::Bench(b) => bench::run(b),
         Command::Scene(s) => scene_cmd::run(s),
+        Command::Propose(p) => propose_cmd::run(p),
     }
 }

@@ -1,0 +1,93 @@
+//! What the transition model may know about the scene besides its text description: each
+//! object's kind, affordances, joint state and what it rests on or in, and what the gripper holds.
+//!
+//! These are facts a robot's perception could supply. They are built once per transition (never
+//! in the tick) by whoever owns the scene — the simulator, or a perception pipeline.
+
+use serde::Deserialize;
+
+use crate::goal::ObjectId;
+
+/// How an object behaves.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ObjectKind {
+    /// A free body that can be grasped, carried, pushed and set down.
+    Rigid,
+    /// Fixed to the world: tables, shelves, hooks, buttons.
+    Fixture,
+    /// Fixed, with one moving part on a joint: doors and drawers.
+    Articulated,
+}
+
+/// The type of a one-degree-of-freedom joint.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum JointKind {
+    /// A hinge: values are angles in radians (degrees in files).
+    Revolute,
+    /// A slide: values are distances in metres.
+    Prismatic,
+}
+
+/// What can be done with an object.
+#[allow(clippy::struct_excessive_bools)] // Independent yes/no affordances, as scene files write them.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub struct Affordances {
+    /// The gripper can hold it.
+    pub graspable: bool,
+    /// Things can be put inside it.
+    pub container: bool,
+    /// Things can be put on top of it.
+    pub surface: bool,
+    /// It wipes (a sponge, a cloth).
+    pub wiper: bool,
+    /// It can be poured from (a pot, a watering can).
+    pub pourable: bool,
+    /// It is a button that can be pressed.
+    pub button: bool,
+}
+
+/// Where an object rests.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Relation {
+    /// On top of another object.
+    On(ObjectId),
+    /// Inside a container.
+    In(ObjectId),
+}
+
+/// One object as the transition model may know it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ObjectFacts {
+    /// Its id, as goals name it.
+    pub id: ObjectId,
+    /// What a detector would call it.
+    pub label: String,
+    /// Other names people use for it.
+    pub aliases: Vec<String>,
+    /// Rigid, fixture or articulated.
+    pub kind: ObjectKind,
+    /// What can be done with it.
+    pub affordances: Affordances,
+    /// For articulated objects: the joint's type and how far open it is (0 closed, 1 open).
+    pub joint: Option<(JointKind, f64)>,
+    /// What it rests on or in, if known.
+    pub relation: Option<Relation>,
+}
+
+/// The whole scene as the transition model may know it.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct SceneFacts {
+    /// The objects, in a stable order.
+    pub objects: Vec<ObjectFacts>,
+    /// What the gripper holds, if anything (a handle counts as its object).
+    pub held: Option<ObjectId>,
+}
+
+impl SceneFacts {
+    /// The facts of the object with this id.
+    pub fn object(&self, id: &ObjectId) -> Option<&ObjectFacts> {
+        self.objects.iter().find(|o| &o.id == id)
+    }
+}

@@ -1,0 +1,290 @@
+//! `goalfilter propose`: one transition of the transition model on a scene, with its workings.
+
+use std::time::Duration;
+
+use anyhow::{Context, Result, bail};
+use clap::{Args, ValueEnum};
+use goalfilter_core::{
+    Belief, CoverageConfig, Goal, GoalProposer, History, HistoryEvent, ProposalContext,
+    TransitionOutcome, run_transition,
+};
+use goalfilter_llm::{BuiltinProposer, SceneCanonicaliser};
+use goalfilter_sim::{ScriptedOperator, SimConfig, World, describe, facts};
+use serde_json::json;
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub(crate) enum ProposerKind {
+    /// The offline commonsense table, sampled with the seed.
+    Builtin,
+}
+
+#[derive(Debug, Args)]
+pub(crate) struct ProposeArgs {
+    /// A scene file, or the name of a built-in scene.
+    #[arg(long)]
+    scene: String,
+    /// What happened so far, oldest first: GOAL=done or GOAL=rejected, comma-separated, e.g.
+    /// "open(oven)=done,pick(sponge)=rejected". Done goals are carried out in the simulator first,
+    /// so the state matches.
+    #[arg(long, default_value = "")]
+    history: String,
+    /// Which transition model.
+    #[arg(long, value_enum, default_value_t = ProposerKind::Builtin)]
+    proposer: ProposerKind,
+    /// Proposals per batch (K).
+    #[arg(long, default_value_t = 20)]
+    samples: usize,
+    /// Seed of the transition's randomness.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Tell the model that no goal explained the human's input lately.
+    #[arg(long)]
+    none_aligned: bool,
+    /// Print one JSON object instead of text.
+    #[arg(long)]
+    json: bool,
+}
+
+/// One `--history` entry.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct Entry {
+    goal: Goal,
+    done: bool,
+}
+
+/// Splits on commas outside parentheses and reads each `GOAL=done|rejected`.
+pub(crate) fn parse_history(text: &str) -> Result<Vec<Entry>> {
+    let mut entries = Vec::new();
+    let (mut depth, mut start) = (0i32, 0usize);
+    let mut pieces = Vec::new();
+    for (i, c) in text.char_indices() {
+        match c {
+            '(' => depth += 1,
+            ')' => depth -= 1,
+            ',' if depth == 0 => {
+                pieces.push(&text[start..i]);
+                start = i + 1;
+            }
+            _ => {}
+        }
+    }
+    pieces.push(&text[start..]);
+    for piece in pieces.into_iter().map(str::trim).filter(|p| !p.is_empty()) {
+        let Some((goal, fate)) = piece.rsplit_once('=') else {
+            bail!("--history entry {piece:?}: expected GOAL=done or GOAL=rejected");
+        };
+        let goal: Goal = goal
+            .parse()
+            .with_context(|| format!("--history entry {piece:?}"))?;
+        let done = match fate.trim() {
+            "done" | "completed" => true,
+            "rejected" => false,
+            other => bail!("--history entry {piece:?}: {other:?} is neither done nor rejected"),
+        };
+        entries.push(Entry { goal, done });
+    }
+    Ok(entries)
+}
+
+pub(crate) fn run(args: &ProposeArgs) -> Result<()> {
+    let entries = parse_history(&args.history)?;
+    let scene = crate::scene_cmd::load_scene(&args.scene)?;
+    let mut operator = ScriptedOperator::new(World::new(scene, SimConfig::default()));
+    let mut history = History::default();
+    for (k, entry) in entries.iter().enumerate() {
+        let t = Duration::from_secs(u64::try_from(k).unwrap_or(u64::MAX));
+        if entry.done {
+            operator.achieve(&entry.goal).with_context(|| {
+                format!("--history: carrying out {} in the simulator", entry.goal)
+            })?;
+            history.push(HistoryEvent::Completed {
+                goal: entry.goal.clone(),
+                t,
+            });
+        } else {
+            history.push(HistoryEvent::Rejected {
+                goal: entry.goal.clone(),
+                t,
+            });
+        }
+    }
+    let world = &operator.world;
+    let facts = facts(world);
+    let description = describe(world);
+    let current = Belief::default();
+    let context = ProposalContext {
+        description: &description,
+        facts: &facts,
+        history: &history,
+        current: &current,
+        none_aligned: args.none_aligned,
+        now: Duration::from_secs(u64::try_from(entries.len()).unwrap_or(u64::MAX)),
+        seed: args.seed,
+    };
+    anyhow::ensure!(args.samples >= 1, "--samples must be at least 1");
+    let cfg = CoverageConfig {
+        samples_per_batch: args.samples,
+        max_samples: (5 * args.samples).max(CoverageConfig::default().max_samples),
+        ..CoverageConfig::default()
+    };
+    let mut proposer: Box<dyn GoalProposer> = match args.proposer {
+        ProposerKind::Builtin => Box::new(BuiltinProposer::default()),
+    };
+    let outcome = run_transition(
+        proposer.as_mut(),
+        &context,
+        &cfg,
+        &SceneCanonicaliser::new(&facts),
+    );
+    let report = report(
+        &outcome,
+        proposer.name(),
+        &world.scene().name,
+        args.seed,
+        &description,
+    );
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&report)?);
+    } else {
+        print_report(&report);
+    }
+    if let Some(e) = &outcome.error {
+        bail!("the transition stopped early: {e}");
+    }
+    Ok(())
+}
+
+fn fate(outcome: &TransitionOutcome, i: usize) -> (&'static str, Option<String>) {
+    let f = &outcome.proposals[i];
+    if !f.processed {
+        return ("not processed (coverage was reached)", None);
+    }
+    if let Some(reason) = &f.refused {
+        return ("rejected", Some(reason.clone()));
+    }
+    let kept = f
+        .goal
+        .as_ref()
+        .is_some_and(|g| outcome.set.prior.position(g).is_some());
+    if kept {
+        ("binned", None)
+    } else {
+        ("dropped as singleton", None)
+    }
+}
+
+fn report(
+    outcome: &TransitionOutcome,
+    proposer: &str,
+    scene: &str,
+    seed: u64,
+    description: &str,
+) -> serde_json::Value {
+    let set = &outcome.set;
+    let goals: Vec<serde_json::Value> = set
+        .prior
+        .iter()
+        .map(|(goal, weight)| {
+            let count = set
+                .bins
+                .iter()
+                .find(|b| &b.goal == goal)
+                .map_or(0, |b| b.count);
+            json!({ "goal": goal.to_string(), "weight": weight, "count": count })
+        })
+        .collect();
+    let proposals: Vec<serde_json::Value> = (0..outcome.proposals.len())
+        .map(|i| {
+            let (fate, reason) = fate(outcome, i);
+            let p = &outcome.proposals[i];
+            json!({
+                "raw": p.raw,
+                "goal": p.goal.as_ref().map(ToString::to_string),
+                "fate": fate,
+                "reason": reason,
+            })
+        })
+        .collect();
+    json!({
+        "scene": scene,
+        "proposer": proposer,
+        "seed": seed,
+        "goals": goals,
+        "coverage": set.coverage,
+        "samples": set.counted,
+        "stop": format!("{:?}", set.stop).to_lowercase(),
+        "requests": outcome.batches,
+        "llm_calls": if proposer == "llm" { outcome.batches } else { 0 },
+        "error": outcome.error.as_ref().map(ToString::to_string),
+        "proposals": proposals,
+        "description": description,
+    })
+}
+
+fn print_report(r: &serde_json::Value) {
+    println!("{}", r["description"].as_str().unwrap_or_default());
+    println!(
+        "goal set from {} (seed {}): {} samples in {} requests, coverage {:.3} ({}), {} LLM calls",
+        r["proposer"].as_str().unwrap_or_default(),
+        r["seed"],
+        r["samples"],
+        r["requests"],
+        r["coverage"].as_f64().unwrap_or(0.0),
+        r["stop"].as_str().unwrap_or_default(),
+        r["llm_calls"],
+    );
+    for g in r["goals"].as_array().into_iter().flatten() {
+        println!(
+            "  {:<32} {:>6.3}  ({}×)",
+            g["goal"].as_str().unwrap_or_default(),
+            g["weight"].as_f64().unwrap_or(0.0),
+            g["count"]
+        );
+    }
+    println!("proposals:");
+    for p in r["proposals"].as_array().into_iter().flatten() {
+        let reason = p["reason"]
+            .as_str()
+            .map(|r| format!(": {r}"))
+            .unwrap_or_default();
+        println!(
+            "  {:<36} {}{reason}",
+            p["raw"].as_str().unwrap_or_default(),
+            p["fate"].as_str().unwrap_or_default()
+        );
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn history_entries_split_outside_parentheses() {
+        let entries =
+            parse_history("open(oven)=done, place(bread, oven)=done,pick(sponge)=rejected")
+                .unwrap();
+        assert_eq!(entries.len(), 3);
+        assert_eq!(entries[1].goal.to_string(), "place(bread, oven)");
+        assert!(!entries[2].done);
+        assert!(parse_history("").unwrap().is_empty());
+    }
+
+    #[test]
+    fn a_bad_history_entry_is_named() {
+        for (text, want) in [
+            (
+                "open(oven)=done,pick(sponge)",
+                "\"pick(sponge)\": expected GOAL=done",
+            ),
+            (
+                "open(oven)=maybe",
+                "\"open(oven)=maybe\": \"maybe\" is neither",
+            ),
+            ("open oven=done", "\"open oven=done\""),
+        ] {
+            let e = format!("{:#}", parse_history(text).unwrap_err());
+            assert!(e.contains(want), "{text}: {e}");
+        }
+    }
+}
