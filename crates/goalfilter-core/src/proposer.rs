@@ -53,6 +53,11 @@ pub trait GoalProposer {
         n: usize,
         batch: usize,
     ) -> Result<Vec<String>>;
+
+    /// Calls to a language model made so far (0 for backends that make none).
+    fn calls(&self) -> usize {
+        0
+    }
 }
 
 /// A proposer that replays scripted batches: the seam's in-memory fake.

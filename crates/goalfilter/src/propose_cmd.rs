@@ -8,7 +8,7 @@ use goalfilter_core::{
     Belief, CoverageConfig, Goal, GoalProposer, History, HistoryEvent, ProposalContext,
     TransitionOutcome, run_transition,
 };
-use goalfilter_llm::{BuiltinProposer, SceneCanonicaliser};
+use goalfilter_llm::{BuiltinProposer, LlmConfig, LlmProposer, SceneCanonicaliser};
 use goalfilter_sim::{ScriptedOperator, SimConfig, World, describe, facts};
 use serde_json::json;
 
@@ -16,6 +16,8 @@ use serde_json::json;
 pub(crate) enum ProposerKind {
     /// The offline commonsense table, sampled with the seed.
     Builtin,
+    /// An OpenAI-compatible chat-completions server (--llm-url, --model).
+    Llm,
 }
 
 #[derive(Debug, Args)]
@@ -31,6 +33,18 @@ pub(crate) struct ProposeArgs {
     /// Which transition model.
     #[arg(long, value_enum, default_value_t = ProposerKind::Builtin)]
     proposer: ProposerKind,
+    /// Base URL of the OpenAI-compatible server, up to and including /v1.
+    #[arg(long, default_value = "http://127.0.0.1:8080/v1")]
+    llm_url: String,
+    /// Model name the server knows.
+    #[arg(long, default_value = "default")]
+    model: String,
+    /// Environment variable holding the server's API key, if it needs one.
+    #[arg(long, default_value = "OPENAI_API_KEY")]
+    api_key_env: String,
+    /// Completions per request (n); llama.cpp's server allows at most its --parallel slots.
+    #[arg(long, default_value_t = 5)]
+    per_request: usize,
     /// Proposals per batch (K).
     #[arg(long, default_value_t = 20)]
     samples: usize,
@@ -129,6 +143,15 @@ pub(crate) fn run(args: &ProposeArgs) -> Result<()> {
     };
     let mut proposer: Box<dyn GoalProposer> = match args.proposer {
         ProposerKind::Builtin => Box::new(BuiltinProposer::default()),
+        ProposerKind::Llm => Box::new(LlmProposer::new(LlmConfig {
+            base_url: args.llm_url.clone(),
+            model: args.model.clone(),
+            api_key: std::env::var(&args.api_key_env)
+                .ok()
+                .filter(|k| !k.is_empty()),
+            samples_per_request: args.per_request,
+            ..LlmConfig::default()
+        })?),
     };
     let outcome = run_transition(
         proposer.as_mut(),
@@ -138,7 +161,7 @@ pub(crate) fn run(args: &ProposeArgs) -> Result<()> {
     );
     let report = report(
         &outcome,
-        proposer.name(),
+        proposer.as_ref(),
         &world.scene().name,
         args.seed,
         &description,
@@ -175,7 +198,7 @@ fn fate(outcome: &TransitionOutcome, i: usize) -> (&'static str, Option<String>)
 
 fn report(
     outcome: &TransitionOutcome,
-    proposer: &str,
+    proposer: &dyn GoalProposer,
     scene: &str,
     seed: u64,
     description: &str,
@@ -207,14 +230,14 @@ fn report(
         .collect();
     json!({
         "scene": scene,
-        "proposer": proposer,
+        "proposer": proposer.name(),
         "seed": seed,
         "goals": goals,
         "coverage": set.coverage,
         "samples": set.counted,
         "stop": format!("{:?}", set.stop).to_lowercase(),
         "requests": outcome.batches,
-        "llm_calls": if proposer == "llm" { outcome.batches } else { 0 },
+        "llm_calls": proposer.calls(),
         "error": outcome.error.as_ref().map(ToString::to_string),
         "proposals": proposals,
         "description": description,
