@@ -53,9 +53,14 @@
 pub mod builtin;
 pub mod canon;
 pub mod client;
+pub mod job;
 pub mod parse;
 pub mod prompt;
 
 pub use builtin::{BuiltinConfig, BuiltinProposer};
 pub use canon::SceneCanonicaliser;
 pub use client::{LlmConfig, LlmProposer, StructuredOutput};
+pub use job::{
+    Refused, ThreadedTransitions, TransitionAnswer, TransitionJobs, TransitionRequest,
+    VirtualTransitions,
+};
