@@ -1,0 +1,36 @@
+//! `goalfilter bench …`: measurements that print figures (JSON with `--json`).
+
+mod sim;
+mod tick;
+mod transition;
+
+use anyhow::Result;
+use clap::Subcommand;
+
+#[derive(Debug, Subcommand)]
+pub(crate) enum BenchCommand {
+    /// Time the core's control tick and count its allocations.
+    ///
+    /// The tick (smoothing, every particle's assistive action, the weight update, arbitration,
+    /// blending) runs on a synthetic workload: N goals on a ring, half with three-waypoint plans,
+    /// a simulated human who moves, pauses and pulls away. Reports per-tick percentiles and
+    /// allocations per tick (which must be 0).
+    Tick(tick::TickArgs),
+    /// Time the simulator: a session in a built-in scene with a straight-line scripted operator.
+    ///
+    /// The operator visits every graspable object in turn in straight lines, grasps it, carries
+    /// it to the home pose and lets go; every step also perceives the scene and evaluates a goal,
+    /// as a session does. Reports simulated seconds per wall second (`real_time_factor`).
+    Sim(sim::SimArgs),
+    /// Time the transition model's machinery: binning and the coverage stop over 1,000
+    /// proposals, and one whole transition of the built-in proposer on a built-in scene.
+    Transition(transition::TransitionArgs),
+}
+
+pub(crate) fn run(cmd: &BenchCommand) -> Result<()> {
+    match cmd {
+        BenchCommand::Tick(args) => tick::run(args),
+        BenchCommand::Sim(args) => sim::run(args),
+        BenchCommand::Transition(args) => transition::run(args),
+    }
+}
