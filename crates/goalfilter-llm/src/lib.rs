@@ -52,6 +52,7 @@
 
 pub mod builtin;
 pub mod canon;
+pub mod chat;
 pub mod client;
 pub mod job;
 pub mod parse;
@@ -59,7 +60,8 @@ pub mod prompt;
 
 pub use builtin::{BuiltinConfig, BuiltinProposer};
 pub use canon::SceneCanonicaliser;
-pub use client::{LlmConfig, LlmProposer, StructuredOutput};
+pub use chat::{ChatClient, LlmConfig, StructuredOutput};
+pub use client::LlmProposer;
 pub use job::{
     Refused, ThreadedTransitions, TransitionAnswer, TransitionJobs, TransitionRequest,
     VirtualTransitions,
