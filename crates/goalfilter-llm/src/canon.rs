@@ -131,6 +131,11 @@ impl SceneCanonicaliser {
         Self { verbs, objects }
     }
 
+    /// True when `wording` (normalised) is in the verb table.
+    pub fn knows_verb(&self, wording: &str) -> bool {
+        self.verbs.contains_key(&normalise(wording))
+    }
+
     /// The object a name resolves to, if it resolves.
     pub fn object(&self, name: &str) -> Option<&ObjectId> {
         self.objects.get(&normalise(name))

@@ -54,6 +54,7 @@ pub mod builtin;
 pub mod canon;
 pub mod chat;
 pub mod client;
+pub mod filter;
 pub mod job;
 pub mod parse;
 pub mod prompt;
@@ -62,6 +63,7 @@ pub use builtin::{BuiltinConfig, BuiltinProposer};
 pub use canon::SceneCanonicaliser;
 pub use chat::{ChatClient, LlmConfig, StructuredOutput};
 pub use client::LlmProposer;
+pub use filter::LlmFilter;
 pub use job::{
     Refused, ThreadedTransitions, TransitionAnswer, TransitionJobs, TransitionRequest,
     VirtualTransitions,

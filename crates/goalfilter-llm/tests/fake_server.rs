@@ -321,3 +321,43 @@ fn an_unreachable_server_and_a_bad_url_are_errors_not_panics() {
         .to_string();
     assert!(e.contains("expected http://"), "{e}");
 }
+
+#[test]
+fn the_llm_filter_maps_an_unknown_verb_once_and_counts_its_calls() {
+    let facts = facts();
+    let server = serve(vec![
+        ok(&["shut_tight(oven)"; 20], "stop"),
+        ok(&[r#"{"action": "close"}"#], "stop"),
+    ]);
+    let mut proposer = LlmProposer::new(config(&server.url)).unwrap();
+    let client = goalfilter_llm::ChatClient::new(config(&server.url)).unwrap();
+    let base = SceneCanonicaliser::new(&facts);
+    let filter =
+        goalfilter_llm::LlmFilter::new(&base, &client, Instant::now() + Duration::from_secs(2));
+    let (history, current) = (History::default(), Belief::default());
+    let context = ProposalContext {
+        description: "",
+        facts: &facts,
+        history: &history,
+        current: &current,
+        none_aligned: false,
+        now: Duration::ZERO,
+        seed: 1,
+    };
+    let outcome = run_transition(&mut proposer, &context, &CoverageConfig::default(), &filter);
+    assert_eq!(outcome.set.prior.goals(), [Goal::new("close", "oven")]);
+    assert_eq!(
+        client.calls(),
+        1,
+        "one call for the wording, then the cache"
+    );
+    // A filter whose model says "none" refuses the proposal.
+    let server = serve(vec![ok(&[r#"{"action": "none"}"#], "stop")]);
+    let client = goalfilter_llm::ChatClient::new(config(&server.url)).unwrap();
+    let filter =
+        goalfilter_llm::LlmFilter::new(&base, &client, Instant::now() + Duration::from_secs(2));
+    let err =
+        goalfilter_core::Canonicaliser::canonicalise(&filter, &"juggle(oven)".parse().unwrap())
+            .unwrap_err();
+    assert!(err.to_string().contains("found no action"), "{err}");
+}

@@ -45,6 +45,10 @@ pub(crate) struct ProposeArgs {
     /// Completions per request (n); llama.cpp's server allows at most its --parallel slots.
     #[arg(long, default_value_t = 5)]
     per_request: usize,
+    /// Ask the LLM at --llm-url what verbs the tables do not know mean (the paper's "same
+    /// goal?" filtering); each new wording costs one call.
+    #[arg(long)]
+    llm_filter: bool,
     /// Proposals per batch (K).
     #[arg(long, default_value_t = 20)]
     samples: usize,
@@ -143,25 +147,30 @@ pub(crate) fn run(args: &ProposeArgs) -> Result<()> {
     };
     let mut proposer: Box<dyn GoalProposer> = match args.proposer {
         ProposerKind::Builtin => Box::new(BuiltinProposer::default()),
-        ProposerKind::Llm => Box::new(LlmProposer::new(LlmConfig {
-            base_url: args.llm_url.clone(),
-            model: args.model.clone(),
-            api_key: std::env::var(&args.api_key_env)
-                .ok()
-                .filter(|k| !k.is_empty()),
-            samples_per_request: args.per_request,
-            ..LlmConfig::default()
-        })?),
+        ProposerKind::Llm => Box::new(LlmProposer::new(llm_config(args))?),
     };
-    let outcome = run_transition(
-        proposer.as_mut(),
-        &context,
-        &cfg,
-        &SceneCanonicaliser::new(&facts),
-    );
+    let canonicaliser = SceneCanonicaliser::new(&facts);
+    let filter_client = if args.llm_filter {
+        Some(ChatClient::new(llm_config(args))?)
+    } else {
+        None
+    };
+    let filter = filter_client.as_ref().map(|client| {
+        LlmFilter::new(
+            &canonicaliser,
+            client,
+            Instant::now() + client.config.deadline,
+        )
+    });
+    let outcome = match &filter {
+        Some(filter) => run_transition(proposer.as_mut(), &context, &cfg, filter),
+        None => run_transition(proposer.as_mut(), &context, &cfg, &canonicaliser),
+    };
+    let filter_calls = filter_client.as_ref().map_or(0, ChatClient::calls);
     let report = report(
         &outcome,
         proposer.as_ref(),
+        filter_calls,
         &world.scene().name,
         args.seed,
         &description,
@@ -199,6 +208,7 @@ fn fate(outcome: &TransitionOutcome, i: usize) -> (&'static str, Option<String>)
 fn report(
     outcome: &TransitionOutcome,
     proposer: &dyn GoalProposer,
+    filter_calls: usize,
     scene: &str,
     seed: u64,
     description: &str,
@@ -237,7 +247,7 @@ fn report(
         "samples": set.counted,
         "stop": format!("{:?}", set.stop).to_lowercase(),
         "requests": outcome.batches,
-        "llm_calls": proposer.calls(),
+        "llm_calls": proposer.calls() + filter_calls,
         "error": outcome.error.as_ref().map(ToString::to_string),
         "proposals": proposals,
         "description": description,
