@@ -1,6 +1,6 @@
 //! `goalfilter propose`: one transition of the transition model on a scene, with its workings.
 
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result, bail};
 use clap::{Args, ValueEnum};
@@ -8,7 +8,9 @@ use goalfilter_core::{
     Belief, CoverageConfig, Goal, GoalProposer, History, HistoryEvent, ProposalContext,
     TransitionOutcome, run_transition,
 };
-use goalfilter_llm::{BuiltinProposer, LlmConfig, LlmProposer, SceneCanonicaliser};
+use goalfilter_llm::{
+    BuiltinProposer, ChatClient, LlmConfig, LlmFilter, LlmProposer, SceneCanonicaliser,
+};
 use goalfilter_sim::{ScriptedOperator, SimConfig, World, describe, facts};
 use serde_json::json;
 
@@ -184,6 +186,18 @@ pub(crate) fn run(args: &ProposeArgs) -> Result<()> {
         bail!("the transition stopped early: {e}");
     }
     Ok(())
+}
+
+fn llm_config(args: &ProposeArgs) -> LlmConfig {
+    LlmConfig {
+        base_url: args.llm_url.clone(),
+        model: args.model.clone(),
+        api_key: std::env::var(&args.api_key_env)
+            .ok()
+            .filter(|k| !k.is_empty()),
+        samples_per_request: args.per_request,
+        ..LlmConfig::default()
+    }
 }
 
 fn fate(outcome: &TransitionOutcome, i: usize) -> (&'static str, Option<String>) {
