@@ -132,7 +132,12 @@ impl Checker<'_> {
         let key = field.rsplit('.').next().unwrap_or(&field);
         let key = key.split(['[', ' ']).next().unwrap_or(key);
         let at = self.key_offset(span_start, key).unwrap_or(span_start);
-        self.invalid_at(at, field, problem)
+        SimError::Invalid {
+            file: self.file.to_owned(),
+            line: line_column(self.text, at).0,
+            field,
+            problem: problem.into(),
+        }
     }
 
     /// Where `key = …` is written in the table starting at `span_start` (up to the next array
@@ -155,19 +160,6 @@ impl Checker<'_> {
         }
         None
     }
-
-    pub(crate) fn invalid_at(
-        &self,
-        span_start: usize,
-        field: impl Into<String>,
-        problem: impl Into<String>,
-    ) -> SimError {
-        SimError::Invalid {
-            file: self.file.to_owned(),
-            line: line_column(self.text, span_start).0,
-            field: field.into(),
-            problem: problem.into(),
-        }
     }
 
     fn finite(&self, at: usize, field: &str, values: &[f64]) -> Result<()> {
