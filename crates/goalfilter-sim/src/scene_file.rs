@@ -160,7 +160,6 @@ impl Checker<'_> {
         }
         None
     }
-    }
 
     fn finite(&self, at: usize, field: &str, values: &[f64]) -> Result<()> {
         if values.iter().all(|v| v.is_finite()) {
