@@ -8,6 +8,7 @@ use goalfilter_core::{
     Belief, CoverageConfig, Goal, GoalProposer, History, HistoryEvent, ProposalContext,
     TransitionOutcome, run_transition,
 };
+use goalfilter_llm::prompt::looks_like_injection;
 use goalfilter_llm::{
     BuiltinProposer, ChatClient, LlmConfig, LlmFilter, LlmProposer, SceneCanonicaliser,
 };
@@ -169,7 +170,7 @@ pub(crate) fn run(args: &ProposeArgs) -> Result<()> {
         None => run_transition(proposer.as_mut(), &context, &cfg, &canonicaliser),
     };
     let filter_calls = filter_client.as_ref().map_or(0, ChatClient::calls);
-    let report = report(
+    let mut report = report(
         &outcome,
         proposer.as_ref(),
         filter_calls,
@@ -177,6 +178,14 @@ pub(crate) fn run(args: &ProposeArgs) -> Result<()> {
         args.seed,
         &description,
     );
+    // Labels that read like instructions travelled as quoted data; say which, for the record.
+    let suspicious: Vec<&str> = facts
+        .objects
+        .iter()
+        .filter(|o| looks_like_injection(&o.label))
+        .map(|o| o.id.as_str())
+        .collect();
+    report["suspicious_labels"] = json!(suspicious);
     if args.json {
         println!("{}", serde_json::to_string_pretty(&report)?);
     } else {
