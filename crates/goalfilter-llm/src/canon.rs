@@ -61,6 +61,8 @@ pub const VERB_SYNONYMS: &[(&str, &[&str])] = &[
 
 /// Verbs whose goals need a target.
 const NEEDS_TARGET: &[&str] = &["place", "pour", "stack"];
+/// Verbs whose goals take no target (`wipe` may name the wiper and the surface).
+const NO_TARGET: &[&str] = &["pick", "open", "close", "push", "press"];
 
 /// Lower case, separators to `_`, leading articles dropped.
 pub fn normalise(name: &str) -> String {
@@ -162,6 +164,9 @@ impl Canonicaliser for SceneCanonicaliser {
         if target.is_none() && NEEDS_TARGET.contains(&action.as_str()) {
             return Err(reject(format!("{} needs a target", action.as_str())));
         }
+        if target.is_some() && NO_TARGET.contains(&action.as_str()) {
+            return Err(reject(format!("{} takes no target", action.as_str())));
+        }
         if target.as_ref() == Some(&object) {
             return Err(reject("an object cannot be its own target".to_owned()));
         }
@@ -237,6 +242,7 @@ mod tests {
             ("pick(block)", "unknown object \"block\""), // two objects are labelled "block"
             ("place(mug)", "place needs a target"),
             ("place(mug, mug)", "own target"),
+            ("open(oven, mug)", "open takes no target"),
         ];
         for (text, want) in cases {
             let got = canon(text).unwrap_err();
