@@ -188,8 +188,8 @@ impl Drop for ThreadedTransitions {
 pub struct VirtualTransitions {
     proposer: Box<dyn GoalProposer>,
     cfg: CoverageConfig,
-    /// Simulated latency of one transition. Default 2 s, about what a 7-B model on a local GPU
-    /// takes for 20 short completions; set it from `goalfilter propose` timings of your server.
+    /// Simulated latency of one transition. Our assumption, 2 s, is not a measurement of any
+    /// particular model: time `goalfilter propose --proposer llm` against your server and set it.
     pub latency: Duration,
     next_id: u64,
     pending: Option<(Duration, TransitionAnswer)>,
