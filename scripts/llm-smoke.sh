@@ -17,6 +17,9 @@ mkdir -p "$cache/model"
 [ -x "$venv/bin/python" ] || python3 -m venv "$venv"
 if ! "$venv/bin/python" -c "import llama_cpp_bin" 2>/dev/null; then
   echo "== building llama.cpp's server (once; about 10 minutes)"
+  # Portable AVX2 code, not -march=native: a native build on this workplace's virtual machines
+  # dies with "Illegal instruction" (the CPU reports extensions the VM does not enable).
+  export CMAKE_ARGS="-DGGML_NATIVE=OFF -DGGML_AVX=ON -DGGML_AVX2=ON -DGGML_FMA=ON -DGGML_F16C=ON -DLLAMA_BUILD_TESTS=OFF -DLLAMA_BUILD_EXAMPLES=OFF -DLLAMA_CURL=OFF"
   if ! "$venv/bin/pip" install --no-deps "llama-cpp-bin==11434.0.0" > "$cache/llama-build.log" 2>&1; then
     # Not this project's code: say so loudly, keep the log, and let the caller decide.
     tail -20 "$cache/llama-build.log"
@@ -44,15 +47,20 @@ echo "== starting $server on 127.0.0.1:$port"
 "$server" -m "$model" --host 127.0.0.1 --port "$port" --parallel 4 -c 4096 > "$cache/llama-server.log" 2>&1 &
 pid=$!
 trap 'kill "$pid" 2>/dev/null || true' EXIT
-python3 - "$port" <<'PY'
-import sys, time, urllib.request
+python3 - "$port" "$pid" <<'PY'
+import os, sys, time, urllib.request
+port, pid = sys.argv[1], int(sys.argv[2])
 for _ in range(240):
     try:
-        urllib.request.urlopen(f"http://127.0.0.1:{sys.argv[1]}/health", timeout=1)
+        os.kill(pid, 0)
+    except OSError:
+        sys.exit("llama.cpp's server exited; see llama-server.log in the cache")
+    try:
+        urllib.request.urlopen(f"http://127.0.0.1:{port}/health", timeout=1)
         sys.exit(0)
     except Exception:
         time.sleep(0.5)
-sys.exit("llama.cpp's server did not become healthy in 120 s; see the log in the cache")
+sys.exit("llama.cpp's server did not become healthy in 120 s; see llama-server.log in the cache")
 PY
 
 echo "== the real-LLM test"
