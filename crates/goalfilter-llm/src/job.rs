@@ -8,7 +8,6 @@
 //! job in flight: a request while busy is refused, and the caller keeps its goal set.
 
 use std::sync::mpsc::{Receiver, SyncSender, TryRecvError, sync_channel};
-use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
 use goalfilter_core::facts::SceneFacts;
@@ -100,9 +99,10 @@ fn run(
 /// Transitions on a worker thread.
 #[derive(Debug)]
 pub struct ThreadedTransitions {
+    /// Dropping it ends the worker once its current transition is over (it is not waited for:
+    /// an LLM may take until its deadline).
     requests: Option<SyncSender<(u64, TransitionRequest)>>,
     answers: Receiver<TransitionAnswer>,
-    worker: Option<JoinHandle<()>>,
     next_id: u64,
     in_flight: Option<u64>,
 }
@@ -112,7 +112,7 @@ impl ThreadedTransitions {
     pub fn new(mut proposer: Box<dyn GoalProposer + Send>, cfg: CoverageConfig) -> Self {
         let (request_tx, request_rx) = sync_channel::<(u64, TransitionRequest)>(1);
         let (answer_tx, answer_rx) = sync_channel::<TransitionAnswer>(1);
-        let worker = std::thread::Builder::new()
+        let spawned = std::thread::Builder::new()
             .name("goalfilter-transitions".to_owned())
             .spawn(move || {
                 while let Ok((id, request)) = request_rx.recv() {
@@ -129,11 +129,11 @@ impl ThreadedTransitions {
                     }
                 }
             })
-            .ok();
+            .is_ok();
         Self {
-            requests: Some(request_tx),
+            // Without a worker the receiver is gone and every request is refused as stopped.
+            requests: spawned.then_some(request_tx),
             answers: answer_rx,
-            worker,
             next_id: 1,
             in_flight: None,
         }
@@ -171,16 +171,6 @@ impl TransitionJobs for ThreadedTransitions {
 
     fn busy(&self) -> bool {
         self.in_flight.is_some()
-    }
-}
-
-impl Drop for ThreadedTransitions {
-    fn drop(&mut self) {
-        // Closing the request channel ends the worker after its current transition.
-        self.requests = None;
-        if let Some(worker) = self.worker.take() {
-            let _ = worker.join();
-        }
     }
 }
 
