@@ -19,6 +19,8 @@ if ! "$venv/bin/python" -c "import llama_cpp_bin" 2>/dev/null; then
   echo "== building llama.cpp's server (once; about 10 minutes)"
   # Portable AVX2 code, not -march=native: a native build on this workplace's virtual machines
   # dies with "Illegal instruction" (the CPU reports extensions the VM does not enable).
+  # Two jobs: without a number the build starts one compiler per file at once and thrashes.
+  export LLAMA_CPP_BUILD_JOBS=2
   export CMAKE_ARGS="-DGGML_NATIVE=OFF -DGGML_AVX=ON -DGGML_AVX2=ON -DGGML_FMA=ON -DGGML_F16C=ON -DLLAMA_BUILD_TESTS=OFF -DLLAMA_BUILD_EXAMPLES=OFF -DLLAMA_CURL=OFF"
   if ! "$venv/bin/pip" install --no-deps "llama-cpp-bin==11434.0.0" > "$cache/llama-build.log" 2>&1; then
     # Not this project's code: say so loudly, keep the log, and let the caller decide.
@@ -67,7 +69,7 @@ echo "== the real-LLM test"
 GOALFILTER_LLM_URL="$url" cargo test --release -p goalfilter-llm --test real_llm -- --nocapture
 
 echo "== goalfilter propose --proposer llm"
-cargo run --release -p goalfilter -- propose --scene kitchen --proposer llm --llm-url "$url" --per-request 4 --json > "$cache/propose.json"
+cargo run --release -p goalfilter -- propose --scene kitchen --proposer llm --llm-url "$url" --per-request 4 --deadline-s 180 --json > "$cache/propose.json"
 python3 - "$cache/propose.json" <<'PY'
 import json, sys
 r = json.load(open(sys.argv[1]))

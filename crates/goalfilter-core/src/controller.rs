@@ -211,16 +211,13 @@ impl Controller {
                 fault = Some(Fault::ObjectStateNotFinite);
             }
         }
-        // A loop of its own, so the square roots and divisions of different particles overlap.
-        let mut any_aligned = false;
         if active {
+            // A loop of its own, so the square roots and divisions of different particles overlap.
+            let mut any_aligned = false;
             for (cos, a_r) in self.cos.iter_mut().zip(&self.a_r) {
                 *cos = direction.as_ref().and_then(|d| d.cosine(a_r));
                 any_aligned |= cos.is_some_and(|c| c >= 0.0);
             }
-        }
-
-        if active {
             self.alignment = if any_aligned {
                 Alignment::Aligned
             } else {

@@ -86,26 +86,37 @@ pub fn user_message(context: &ProposalContext<'_>) -> String {
     text
 }
 
-/// The JSON schema of one answer: an action from the known verbs, objects from the scene's ids.
+/// Verbs whose goals take no target, and those that need one (`wipe` may go either way).
+const ONE_PLACE: &[&str] = &["pick", "open", "close", "push", "press", "wipe"];
+const TWO_PLACE: &[&str] = &["place", "pour", "stack", "wipe"];
+
+/// The JSON schema of one answer: either a one-place verb with a null target, or a two-place verb
+/// with a target; objects and targets are the scene's ids. Constrained decoding (llama.cpp turns
+/// the schema into a grammar) can then only produce goals that canonicalise.
 pub fn answer_schema(context: &ProposalContext<'_>) -> Value {
-    let actions: Vec<&str> = VERB_SYNONYMS.iter().map(|(verb, _)| *verb).collect();
     let ids: Vec<&str> = context
         .facts
         .objects
         .iter()
         .map(|o| o.id.as_str())
         .collect();
-    let mut targets: Vec<Value> = ids.iter().map(|id| Value::from(*id)).collect();
-    targets.push(Value::Null);
+    let shape = |actions: &[&str], target: Value| {
+        json!({
+            "type": "object",
+            "properties": {
+                "action": { "type": "string", "enum": actions },
+                "object": { "type": "string", "enum": ids },
+                "target": target,
+            },
+            "required": ["action", "object", "target"],
+            "additionalProperties": false,
+        })
+    };
     json!({
-        "type": "object",
-        "properties": {
-            "action": { "type": "string", "enum": actions },
-            "object": { "type": "string", "enum": ids },
-            "target": { "enum": targets },
-        },
-        "required": ["action", "object", "target"],
-        "additionalProperties": false,
+        "anyOf": [
+            shape(ONE_PLACE, json!({ "type": "null" })),
+            shape(TWO_PLACE, json!({ "type": "string", "enum": ids })),
+        ]
     })
 }
 
@@ -154,7 +165,29 @@ mod tests {
         assert!(text.contains("completed pick(mug)") && text.contains("think more broadly"));
         assert!(looks_like_injection(evil) && !looks_like_injection("coffee pot"));
         let schema = answer_schema(&context);
-        assert_eq!(schema["properties"]["object"]["enum"], json!(["mug"]));
-        assert_eq!(schema["properties"]["target"]["enum"], json!(["mug", null]));
+        let one_place = &schema["anyOf"][0]["properties"];
+        let two_place = &schema["anyOf"][1]["properties"];
+        assert_eq!(one_place["object"]["enum"], json!(["mug"]));
+        assert_eq!(one_place["target"], json!({ "type": "null" }));
+        assert!(
+            one_place["action"]["enum"]
+                .as_array()
+                .unwrap()
+                .contains(&json!("pick"))
+        );
+        assert!(
+            !two_place["action"]["enum"]
+                .as_array()
+                .unwrap()
+                .contains(&json!("pick"))
+        );
+        assert_eq!(two_place["target"]["enum"], json!(["mug"]));
+        // Every verb the canonicaliser knows has a shape.
+        for (verb, _) in VERB_SYNONYMS {
+            assert!(
+                ONE_PLACE.contains(verb) || TWO_PLACE.contains(verb),
+                "{verb}"
+            );
+        }
     }
 }

@@ -192,7 +192,7 @@ fn a_good_answer_becomes_a_goal_set_and_the_prompt_quotes_labels_as_data() {
     let sent = server.requests.lock().unwrap()[0].clone();
     assert_eq!(sent["n"], 20);
     assert_eq!(
-        sent["response_format"]["json_schema"]["schema"]["properties"]["object"]["enum"],
+        sent["response_format"]["json_schema"]["schema"]["anyOf"][0]["properties"]["object"]["enum"],
         json!(["oven", "bread", "mug"])
     );
     let user = sent["messages"][1]["content"].as_str().unwrap();

@@ -45,6 +45,9 @@ pub(crate) struct ProposeArgs {
     /// Environment variable holding the server's API key, if it needs one.
     #[arg(long, default_value = "OPENAI_API_KEY")]
     api_key_env: String,
+    /// Time budget of the whole transition, seconds (LLM only).
+    #[arg(long, default_value_t = 30.0)]
+    deadline_s: f64,
     /// Completions per request (n); llama.cpp's server allows at most its --parallel slots.
     #[arg(long, default_value_t = 5)]
     per_request: usize,
@@ -205,6 +208,8 @@ fn llm_config(args: &ProposeArgs) -> LlmConfig {
             .ok()
             .filter(|k| !k.is_empty()),
         samples_per_request: args.per_request,
+        deadline: Duration::try_from_secs_f64(args.deadline_s.max(0.0))
+            .unwrap_or(Duration::from_secs(30)),
         ..LlmConfig::default()
     }
 }
