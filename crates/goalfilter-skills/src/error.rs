@@ -1,0 +1,53 @@
+//! The crate's one error type.
+
+use std::time::Duration;
+
+use thiserror::Error;
+
+/// Everything that can go wrong with a skill.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum SkillError {
+    /// The script does not compile.
+    #[error("skill {name}: does not compile: {message}")]
+    Compile {
+        /// The script's name (its label or file).
+        name: String,
+        /// What the compiler said.
+        message: String,
+    },
+    /// The script raised an error, or touched something the sandbox does not offer.
+    #[error("skill {name}: failed: {message}")]
+    Runtime {
+        /// The script's name.
+        name: String,
+        /// What went wrong.
+        message: String,
+    },
+    /// The script ran past its operation budget.
+    #[error("skill {name}: stopped after {budget} operations (its budget)")]
+    OperationBudget {
+        /// The script's name.
+        name: String,
+        /// The budget, in interrupt checks.
+        budget: u64,
+    },
+    /// The script ran past its time budget.
+    #[error("skill {name}: stopped after {budget:?} (its time budget)")]
+    TimeBudget {
+        /// The script's name.
+        name: String,
+        /// The budget.
+        budget: Duration,
+    },
+    /// The script asked for more memory than its budget.
+    #[error("skill {name}: stopped at its memory budget of {budget_bytes} bytes")]
+    MemoryBudget {
+        /// The script's name.
+        name: String,
+        /// The budget.
+        budget_bytes: usize,
+    },
+    /// The sandbox itself could not be set up.
+    #[error("the skill sandbox could not be set up: {0}")]
+    Setup(String),
+}
