@@ -30,10 +30,10 @@ pub struct LlmConfig {
     pub api_key: Option<String>,
     /// Sampling temperature: proposals must be stochastic. Default 1.0.
     pub temperature: f64,
-    /// Completions per request (`n`). Default 5. llama.cpp's server refuses `n` above its
-    /// `--parallel` slots.
+    /// Completions per request (`n`). Default 4 (llama.cpp's server refuses `n` above its
+    /// `--parallel` slots, 4 by default).
     pub samples_per_request: usize,
-    /// Requests in flight at once. Default 4.
+    /// Requests in flight at once. Default 5 (with `n` = 4, one batch of 20 in one wave).
     pub max_concurrent_requests: usize,
     /// The whole transition's time budget. Default 30 s.
     pub deadline: Duration,
@@ -58,8 +58,8 @@ impl Default for LlmConfig {
             model: "default".to_owned(),
             api_key: None,
             temperature: 1.0,
-            samples_per_request: 5,
-            max_concurrent_requests: 4,
+            samples_per_request: 4,
+            max_concurrent_requests: 5,
             deadline: Duration::from_secs(30),
             request_timeout: Duration::from_secs(15),
             max_retries: 3,

@@ -49,7 +49,7 @@ pub(crate) struct ProposeArgs {
     #[arg(long, default_value_t = 30.0)]
     deadline_s: f64,
     /// Completions per request (n); llama.cpp's server allows at most its --parallel slots.
-    #[arg(long, default_value_t = 5)]
+    #[arg(long, default_value_t = 4)]
     per_request: usize,
     /// Ask the LLM at --llm-url what verbs the tables do not know mean (the paper's "same
     /// goal?" filtering); each new wording costs one call.
