@@ -20,15 +20,17 @@
 //! # Ok::<(), SkillError>(())
 //! ```
 //!
-//! This crate grows with issue 5: today it holds the sandbox ([`sandbox`]); the primitive API,
-//! script → plan, the library and the skill writers follow.
+//! This crate grows with issue 5: today it holds the sandbox ([`sandbox`]) and the primitive API
+//! with script → plan ([`api`]); the starter skills, the library and the skill writers follow.
 #![cfg_attr(
     not(test),
     deny(clippy::unwrap_used, clippy::expect_used, clippy::panic)
 )]
 
+pub mod api;
 pub mod error;
 pub mod sandbox;
 
+pub use api::{SkillJoint, SkillObject, SkillRunner, SkillScene};
 pub use error::SkillError;
 pub use sandbox::{Budget, Sandbox};

@@ -85,6 +85,17 @@ impl Sandbox {
     /// # Errors
     /// [`SkillError::Setup`] if Luau refuses the set-up (it should not).
     pub fn new(budget: Budget) -> Result<Self, SkillError> {
+        Self::with_api(budget, |_| Ok(()))
+    }
+
+    /// A fresh sandbox with extra globals registered by `register` before the library is sealed.
+    ///
+    /// # Errors
+    /// [`SkillError::Setup`] if Luau refuses the set-up or `register` fails.
+    pub fn with_api(
+        budget: Budget,
+        register: impl FnOnce(&Lua) -> mlua::Result<()>,
+    ) -> Result<Self, SkillError> {
         let libs = StdLib::MATH | StdLib::TABLE | StdLib::STRING | StdLib::UTF8 | StdLib::BIT;
         let lua = Lua::new_with(libs, LuaOptions::default()).map_err(|e| setup(&e))?;
         let globals = lua.globals();
@@ -93,6 +104,7 @@ impl Sandbox {
                 .raw_set(*name, mlua::Value::Nil)
                 .map_err(|e| setup(&e))?;
         }
+        register(&lua).map_err(|e| setup(&e))?;
         lua.sandbox(true).map_err(|e| setup(&e))?;
         let meter = Arc::new(Meter {
             operations: AtomicU64::new(0),

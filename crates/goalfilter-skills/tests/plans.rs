@@ -1,0 +1,158 @@
+//! Scripts become plans through the primitive API: the geometry comes out as worked by hand, the
+//! plan follows its object, the core's tracker can follow it, and misuse is an error value.
+
+use goalfilter_core::facts::{Affordances, JointKind};
+use goalfilter_core::{
+    Frame, Goal, Gripper, ObjectId, ObjectState, PerceivedState, PlanTracker, Pose, TrackerConfig,
+};
+use goalfilter_skills::{Budget, SkillError, SkillJoint, SkillObject, SkillRunner, SkillScene};
+use nalgebra::Vector3;
+
+const OPEN_HINGED: &str = include_str!("../../../skills/open_hinged.luau");
+
+/// An oven like the kitchen's: hinge along the bottom front edge, door turning down toward the robot.
+fn oven_scene(at: Pose) -> SkillScene {
+    SkillScene {
+        objects: vec![SkillObject {
+            id: ObjectId::new("oven"),
+            world_from_object: at,
+            size_m: Vector3::new(0.3, 0.36, 0.3),
+            affordances: Affordances {
+                container: true,
+                ..Affordances::default()
+            },
+            joint: Some(SkillJoint {
+                kind: JointKind::Revolute,
+                axis: Vector3::new(0.0, -1.0, 0.0),
+                origin_m: Vector3::new(-0.15, 0.0, -0.15),
+                lower: 0.0,
+                upper: 80f64.to_radians(),
+                value: 0.0,
+                handle_m: Vector3::new(-0.17, 0.0, 0.11),
+            }),
+        }],
+        world_from_ee: Pose::from_position_m(0.4, 0.0, 0.3),
+        gripper: Gripper::Open,
+    }
+}
+
+#[test]
+fn open_hinged_swings_the_handle_on_its_arc_as_worked_by_hand() {
+    let runner = SkillRunner::new(Budget::default()).unwrap();
+    let scene = oven_scene(Pose::from_position_m(0.7, 0.0, 0.15));
+    let plan = runner
+        .plan(
+            "open_hinged",
+            OPEN_HINGED,
+            &Goal::new("open", "oven"),
+            &scene,
+        )
+        .unwrap();
+    let w = plan.waypoints();
+    assert_eq!(w.len(), 2 + 8);
+    assert!(
+        w.iter()
+            .all(|p| p.frame == Frame::Object(ObjectId::new("oven")))
+    );
+    assert!(
+        (w[0].position_m - Vector3::new(-0.23, 0.0, 0.11)).norm() < 1e-12,
+        "approach 6 cm in front"
+    );
+    assert_eq!(w[1].gripper, Some(Gripper::Closed));
+    // 72° (0.9 × 80°) about −y through the hinge: the arm (−0.02, 0, 0.26) becomes
+    // (−0.02c − 0.26s, 0, −0.02s + 0.26c) with c = cos 72° = 0.309017, s = 0.951057.
+    let end = w.last().unwrap();
+    assert!(
+        (end.position_m - Vector3::new(-0.403_455, 0.0, -0.088_677)).norm() < 1e-5,
+        "{:?}",
+        end.position_m
+    );
+    assert_eq!(end.gripper, Some(Gripper::Open));
+}
+
+#[test]
+fn the_plan_follows_its_object_and_the_tracker_can_follow_the_plan() {
+    let runner = SkillRunner::new(Budget::default()).unwrap();
+    let moved = Pose::from_position_yaw(Vector3::new(0.6, 0.3, 0.15), 30f64.to_radians());
+    let scene = oven_scene(moved);
+    let plan = runner
+        .plan(
+            "open_hinged",
+            OPEN_HINGED,
+            &Goal::new("open", "oven"),
+            &scene,
+        )
+        .unwrap();
+    let mut state = PerceivedState {
+        objects: vec![ObjectState {
+            id: ObjectId::new("oven"),
+            world_from_object: moved,
+        }],
+        ..PerceivedState::default()
+    };
+    state.robot.world_from_ee = scene.world_from_ee;
+    let mut tracker = PlanTracker::new();
+    tracker.set_plan(Some(plan.clone()));
+    let cfg = TrackerConfig::default();
+    for _ in 0..5_000 {
+        if tracker.is_finished() {
+            break;
+        }
+        if tracker.current_waypoint() == 1 {
+            state.robot.gripper = Gripper::Closed;
+        }
+        if tracker.current_waypoint() + 1 == plan.waypoints().len() {
+            state.robot.gripper = Gripper::Open;
+        }
+        let a_r = tracker.assistive_action(&state, &ObjectId::new("oven"), &cfg);
+        state.robot.world_from_ee.position_m += a_r.linear_m_per_s * 0.01;
+    }
+    assert!(
+        tracker.is_finished(),
+        "stuck at waypoint {}",
+        tracker.current_waypoint()
+    );
+    // It ended where the arc ends, in the world, for the moved and turned oven.
+    let end_world = moved.transform_point_m(&plan.waypoints().last().unwrap().position_m);
+    assert!((state.robot.world_from_ee.position_m - end_world).norm() <= 0.011);
+}
+
+#[test]
+fn misuse_of_the_api_is_an_error_value() {
+    let runner = SkillRunner::new(Budget::default()).unwrap();
+    let scene = oven_scene(Pose::from_position_m(0.7, 0.0, 0.15));
+    let goal = Goal::new("open", "oven");
+    for (source, want) in [
+        ("move_to('fridge', 0, 0, 0)", "no object \"fridge\""),
+        ("move_to('oven', 0/0, 0, 0)", "finite"),
+        ("grasp()", "no waypoint yet"),
+        (
+            "slide_along('oven', {x=1,y=0,z=0}, 0.1, 4)",
+            "no waypoint yet",
+        ),
+        (
+            "move_to('world', 0, 0, 0) rotate_about('oven', {x=0,y=0,z=1}, {x=0,y=0,z=0}, 1, 4)",
+            "another frame",
+        ),
+        (
+            "move_to('oven', 0, 0, 0) rotate_about('oven', {x=0,y=0,z=0}, {x=0,y=0,z=0}, 1, 4)",
+            "axis is zero",
+        ),
+        ("local x = 1", "no usable plan"),
+        ("error('my own failure')", "my own failure"),
+    ] {
+        let e = runner.plan("misuse", source, &goal, &scene).unwrap_err();
+        assert!(matches!(e, SkillError::Runtime { .. }), "{source}: {e}");
+        assert!(e.to_string().contains(want), "{source}: {e}");
+    }
+    // Budgets still hold with the API present, and the runner works afterwards.
+    assert!(matches!(
+        runner.plan("spin", "while true do end", &goal, &scene),
+        Err(SkillError::OperationBudget { .. })
+    ));
+    assert!(
+        runner
+            .plan("open_hinged", OPEN_HINGED, &goal, &scene)
+            .is_ok()
+    );
+}
