@@ -115,10 +115,15 @@ fn frame_of(name: &str, state: &RunState) -> mlua::Result<Frame> {
     }
 }
 
+/// Skill waypoints count as reached within 5 mm (tight enough that a door pushed to its closed
+/// waypoint is closed).
+const TOLERANCE_M: f64 = 0.005;
+
 fn waypoint(frame: Frame, position_m: Vector3<f64>) -> Waypoint {
     Waypoint {
         frame,
         position_m,
+        tolerance_m: TOLERANCE_M,
         ..Waypoint::world(0.0, 0.0, 0.0)
     }
 }
