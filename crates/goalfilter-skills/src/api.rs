@@ -7,6 +7,8 @@
 //! `{position, gripper}`. Vectors are tables `{x=…, y=…, z=…}`.
 //!
 //! Plan building: `move_to(frame, x, y, z)` adds a waypoint in `frame` (an object id, or "world");
+//! `orient(roll, pitch, yaw)` asks the end effector to be turned so (radians, in the last
+//! waypoint's frame) at the last waypoint;
 //! `grasp()` / `release()` mark the last waypoint as expecting the gripper closed / open (the
 //! human still presses the button); `rotate_about(frame, axis, point, angle, steps)` and
 //! `slide_along(frame, axis, distance, steps)` continue from the last waypoint (which must be in
@@ -215,7 +217,7 @@ fn register_queries(lua: &Lua, state: &Rc<RefCell<RunState>>) -> mlua::Result<()
     Ok(())
 }
 
-/// `move_to`, `grasp`, `release`, `rotate_about`, `slide_along`.
+/// `move_to`, `orient`, `grasp`, `release`, `rotate_about`, `slide_along`.
 fn register_builders(lua: &Lua, state: &Rc<RefCell<RunState>>) -> mlua::Result<()> {
     let g = lua.globals();
     let s = Rc::clone(state);
@@ -229,6 +231,22 @@ fn register_builders(lua: &Lua, state: &Rc<RefCell<RunState>>) -> mlua::Result<(
             }
             let frame = frame_of(&frame, &st)?;
             st.waypoints.push(waypoint(frame, p));
+            Ok(())
+        })?,
+    )?;
+    let s = Rc::clone(state);
+    g.set(
+        "orient",
+        lua.create_function(move |_, (roll, pitch, yaw): (f64, f64, f64)| {
+            if ![roll, pitch, yaw].iter().all(|a| a.is_finite()) {
+                return Err(mlua::Error::runtime("orient: expected finite angles"));
+            }
+            let mut st = s.borrow_mut();
+            let last = st
+                .waypoints
+                .last_mut()
+                .ok_or_else(|| mlua::Error::runtime("orient: no waypoint yet to turn"))?;
+            last.orientation = Some(UnitQuaternion::from_euler_angles(roll, pitch, yaw));
             Ok(())
         })?,
     )?;

@@ -126,6 +126,11 @@ fn misuse_of_the_api_is_an_error_value() {
         ("move_to('fridge', 0, 0, 0)", "no object \"fridge\""),
         ("move_to('oven', 0/0, 0, 0)", "finite"),
         ("grasp()", "no waypoint yet"),
+        ("orient(1, 0, 0)", "no waypoint yet"),
+        (
+            "move_to('oven', 0, 0, 0) orient(1/0, 0, 0)",
+            "finite angles",
+        ),
         (
             "slide_along('oven', {x=1,y=0,z=0}, 0.1, 4)",
             "no waypoint yet",

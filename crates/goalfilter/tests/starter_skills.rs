@@ -108,6 +108,11 @@ fn the_starter_skills_achieve_their_goals_in_the_simulator() {
         ("pick", "pick(mug)"),
         ("place", "place(mug, plate)"),
         ("close_hinged", "close(microwave)"),
+        ("pick", "pick(sponge)"),
+        ("wipe", "wipe(sponge, plate)"),
+        ("place", "place(sponge, microwave)"),
+        ("pick", "pick(coffee_pot)"),
+        ("pour", "pour(coffee_pot, mug)"),
     ] {
         assert_eq!(
             run(&mut kitchen, &runner, skill, goal),
