@@ -1,13 +1,14 @@
 //! `goalfilter`: the command-line tool of goal-oriented shared autonomy.
 //!
 //! Subcommands: `bench` (the control tick, the simulator), `scene` (list, check, describe) and
-//! `propose` (one transition of the transition model).
+//! `propose` (one transition of the transition model) and `skills try`.
 //! Later issues add the demo, the evaluation and the dashboard. The binary is the only place that
 //! reads clocks, prints and uses `anyhow`; the libraries return typed errors.
 
 mod bench;
 mod propose_cmd;
 mod scene_cmd;
+mod skills_cmd;
 
 use std::process::ExitCode;
 
@@ -39,6 +40,9 @@ enum Command {
     /// Run the transition model once on a scene and show the goal set it proposes, with the
     /// coverage reached and the fate of every raw proposal.
     Propose(propose_cmd::ProposeArgs),
+    /// Work with skill scripts: run one in the sandbox against a scene.
+    #[command(subcommand)]
+    Skills(skills_cmd::SkillsCommand),
     /// List, check and describe the scenes the simulator runs.
     #[command(subcommand)]
     Scene(scene_cmd::SceneCommand),
@@ -60,5 +64,6 @@ fn run(cli: &Cli) -> Result<()> {
         Command::Bench(b) => bench::run(b),
         Command::Scene(s) => scene_cmd::run(s),
         Command::Propose(p) => propose_cmd::run(p),
+        Command::Skills(s) => skills_cmd::run(s),
     }
 }
