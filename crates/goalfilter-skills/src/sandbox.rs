@@ -1,5 +1,9 @@
 //! The sandbox every skill script runs in, with its budgets.
 
+use std::cell::RefCell;
+use std::collections::HashMap;
+use std::hash::{Hash, Hasher};
+use std::rc::Rc;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicU8, AtomicU64, Ordering};
 use std::time::{Duration, Instant};
@@ -59,12 +63,16 @@ struct Meter {
     exceeded: AtomicU8,
 }
 
+/// A script's source and its bytecode.
+type Compiled = (Box<str>, Rc<[u8]>);
+
 /// A Luau state with the outside world removed and budgets on every run.
 pub struct Sandbox {
     lua: Lua,
     budget: Budget,
     meter: Arc<Meter>,
     epoch: Instant,
+    compiled: RefCell<HashMap<u64, Compiled>>,
 }
 
 impl std::fmt::Debug for Sandbox {
@@ -133,6 +141,7 @@ impl Sandbox {
             budget,
             meter,
             epoch,
+            compiled: RefCell::new(HashMap::new()),
         })
     }
 
@@ -155,10 +164,12 @@ impl Sandbox {
         // A fresh environment per run, reading through to the (read-only) library: globals a script
         // sets die with its run.
         let env = self.fresh_environment().map_err(|e| setup(&e))?;
+        let bytecode = self.bytecode(name, source)?;
         let function = self
             .lua
-            .load(source)
+            .load(&bytecode[..])
             .set_name(format!("={name}"))
+            .set_mode(mlua::chunk::ChunkMode::Binary)
             .set_environment(env)
             .into_function()
             .map_err(|e| SkillError::Compile {
@@ -177,6 +188,36 @@ impl Sandbox {
             .and_then(|v| take(&self.lua, v));
         self.meter.deadline_ns.store(u64::MAX, Ordering::Relaxed);
         result.map_err(|e| self.classify(name, &e))
+    }
+
+    /// Scripts compiled so far (each distinct source once).
+    pub fn compiled_scripts(&self) -> usize {
+        self.compiled.borrow().len()
+    }
+
+    /// The bytecode of `source`, compiled once and cached by content hash (the source is kept
+    /// beside it, so a hash collision recompiles instead of running the wrong script). Only
+    /// bytecode compiled here is ever loaded.
+    fn bytecode(&self, name: &str, source: &str) -> Result<Rc<[u8]>, SkillError> {
+        let mut hasher = std::collections::hash_map::DefaultHasher::new();
+        source.hash(&mut hasher);
+        let key = hasher.finish();
+        if let Some((cached, code)) = self.compiled.borrow().get(&key)
+            && **cached == *source
+        {
+            return Ok(Rc::clone(code));
+        }
+        let code: Rc<[u8]> = mlua::chunk::Compiler::new()
+            .compile(source)
+            .map_err(|e| SkillError::Compile {
+                name: name.to_owned(),
+                message: first_line(&e),
+            })?
+            .into();
+        self.compiled
+            .borrow_mut()
+            .insert(key, (source.into(), Rc::clone(&code)));
+        Ok(code)
     }
 
     fn fresh_environment(&self) -> mlua::Result<mlua::Table> {

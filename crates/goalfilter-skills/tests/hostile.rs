@@ -159,3 +159,24 @@ fn a_script_that_does_not_compile_says_where() {
     assert!(matches!(e, SkillError::Compile { .. }), "{e}");
     assert!(e.to_string().contains("hostile"), "{e}");
 }
+
+#[test]
+fn scripts_are_compiled_once_by_content_and_each_run_is_fresh() {
+    let sandbox = Sandbox::new(Budget::default()).unwrap();
+    let counter = "count = (count or 0) + 1 return count";
+    assert_eq!(run(&sandbox, counter).unwrap(), "1");
+    assert_eq!(
+        run(&sandbox, counter).unwrap(),
+        "1",
+        "the cached script starts from a fresh environment"
+    );
+    assert_eq!(sandbox.compiled_scripts(), 1);
+    assert_eq!(run(&sandbox, "return 2").unwrap(), "2");
+    assert_eq!(sandbox.compiled_scripts(), 2);
+    assert!(run(&sandbox, "return (").is_err());
+    assert_eq!(
+        sandbox.compiled_scripts(),
+        2,
+        "what does not compile is not cached"
+    );
+}
