@@ -63,6 +63,13 @@ pub(crate) fn skill_scene(world: &World) -> SkillScene {
     }
 }
 
+fn frame_name(frame: &Frame) -> String {
+    match frame {
+        Frame::World => "world".to_owned(),
+        Frame::Object(id) => id.to_string(),
+    }
+}
+
 fn plan_json(plan: &Plan) -> serde_json::Value {
     let waypoints: Vec<serde_json::Value> = plan
         .waypoints()
@@ -70,7 +77,7 @@ fn plan_json(plan: &Plan) -> serde_json::Value {
         .map(|w| {
             let p = w.position_m;
             json!({
-                "frame": match &w.frame { Frame::World => "world".to_owned(), Frame::Object(id) => id.to_string() },
+                "frame": frame_name(&w.frame),
                 "position_m": [p.x, p.y, p.z],
                 "orientation_rpy": w.orientation.map(|q| { let (r, p, y) = q.euler_angles(); [r, p, y] }),
                 "gripper": w.gripper.map(|g| match g { Gripper::Open => "open", Gripper::Closed => "closed" }),
@@ -106,10 +113,7 @@ pub(crate) fn run(cmd: &SkillsCommand) -> Result<()> {
                     plan.waypoints().len()
                 );
                 for (i, w) in plan.waypoints().iter().enumerate() {
-                    let frame = match &w.frame {
-                        Frame::World => "world".to_owned(),
-                        Frame::Object(id) => id.to_string(),
-                    };
+                    let frame = frame_name(&w.frame);
                     let p = w.position_m;
                     let gripper = match w.gripper {
                         Some(Gripper::Closed) => "expects the gripper closed",
