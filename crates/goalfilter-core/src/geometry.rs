@@ -53,6 +53,16 @@ impl Pose {
         }
     }
 
+    /// The inverse: with `self = a_from_b`, returns `b_from_a`.
+    #[must_use]
+    pub fn inverse(&self) -> Pose {
+        let b_from_a = self.orientation.inverse();
+        Pose {
+            position_m: -(b_from_a * self.position_m),
+            orientation: b_from_a,
+        }
+    }
+
     /// Maps a point given in this pose's child frame into its parent frame.
     pub fn transform_point_m(&self, point_m: &Vector3<f64>) -> Vector3<f64> {
         self.position_m + self.orientation * point_m
@@ -132,6 +142,18 @@ mod tests {
         let obj_from_handle = Pose::from_position_m(0.5, 0.0, 0.0);
         let world_from_handle = world_from_obj.compose(&obj_from_handle);
         assert!((world_from_handle.position_m - Vector3::new(1.0, 0.5, 0.0)).norm() < 1e-12);
+    }
+
+    #[test]
+    fn inverse_undoes_the_pose() {
+        let a_from_b = Pose::from_position_yaw(Vector3::new(1.0, -2.0, 0.5), 0.7);
+        let p = Vector3::new(0.3, 0.1, -0.2);
+        let back = a_from_b
+            .inverse()
+            .transform_point_m(&a_from_b.transform_point_m(&p));
+        assert!((back - p).norm() < 1e-12);
+        let identity = a_from_b.compose(&a_from_b.inverse());
+        assert!(identity.position_m.norm() < 1e-12 && identity.orientation.angle() < 1e-12);
     }
 
     #[test]

@@ -6,8 +6,11 @@ use nalgebra::Vector3;
 
 use crate::geometry::Twist;
 
-/// A binary gripper command or state.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+/// A binary gripper command or state (`"open"` / `"closed"` in files).
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Hash, Default, serde::Serialize, serde::Deserialize,
+)]
+#[serde(rename_all = "snake_case")]
 pub enum Gripper {
     /// Fingers apart.
     #[default]

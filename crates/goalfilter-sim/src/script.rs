@@ -6,7 +6,9 @@
 //! Motions are straight lines under a speed-limited P controller (4 /s, at most 0.2 m/s); travel
 //! between places goes up to a safe height, across, and down.
 
-use goalfilter_core::{Goal, Gripper, ObjectId, RobotCommand, Twist};
+use std::time::Duration;
+
+use goalfilter_core::{Goal, Gripper, ObjectId, Pose, RobotCommand, Twist};
 use nalgebra::Vector3;
 
 use crate::error::{Result, SimError};
@@ -18,6 +20,21 @@ const MAX_STEPS: usize = 3_000;
 /// Height the operator travels at between places, metres.
 const SAFE_HEIGHT_M: f64 = 0.40;
 
+/// One step of the operator, as a recorder of demonstrations sees it (state after the step).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TraceStep {
+    /// World time after the step.
+    pub t: Duration,
+    /// The end effector.
+    pub world_from_ee: Pose,
+    /// The gripper command.
+    pub gripper: Gripper,
+    /// The twist commanded.
+    pub twist: Twist,
+    /// The traced object's pose.
+    pub world_from_object: Pose,
+}
+
 /// Drives a world by script.
 #[derive(Debug, Clone)]
 pub struct ScriptedOperator {
@@ -25,6 +42,7 @@ pub struct ScriptedOperator {
     pub world: World,
     gripper: Gripper,
     steps: u64,
+    trace: Option<(usize, Vec<TraceStep>)>,
 }
 
 fn fail(goal: &Goal, reason: impl Into<String>) -> SimError {
@@ -41,6 +59,33 @@ impl ScriptedOperator {
             world,
             gripper: Gripper::Open,
             steps: 0,
+            trace: None,
+        }
+    }
+
+    /// Starts recording every step, with the pose of the object at `index`; the first entry is
+    /// the state now.
+    pub fn start_trace(&mut self, index: usize) {
+        let first = self.trace_step(index, Twist::ZERO);
+        self.trace = Some((index, vec![first]));
+    }
+
+    /// Stops recording and returns what was recorded (empty if nothing was).
+    pub fn take_trace(&mut self) -> Vec<TraceStep> {
+        self.trace.take().map(|(_, t)| t).unwrap_or_default()
+    }
+
+    fn trace_step(&self, index: usize, twist: Twist) -> TraceStep {
+        TraceStep {
+            t: self.world.time(),
+            world_from_ee: self.world.world_from_ee(),
+            gripper: self.gripper,
+            twist,
+            world_from_object: self
+                .world
+                .objects()
+                .get(index)
+                .map_or(Pose::IDENTITY, |o| o.world_from_object),
         }
     }
 
@@ -55,6 +100,12 @@ impl ScriptedOperator {
             gripper: self.gripper,
         });
         self.steps += 1;
+        if let Some((index, _)) = self.trace {
+            let step = self.trace_step(index, twist);
+            if let Some((_, trace)) = &mut self.trace {
+                trace.push(step);
+            }
+        }
     }
 
     fn ee(&self) -> Vector3<f64> {

@@ -47,6 +47,40 @@ pub enum SkillError {
         /// The budget.
         budget_bytes: usize,
     },
+    /// The skill library file could not be opened, read or written.
+    #[error("skill library {path}: {message}")]
+    Library {
+        /// The library file (or `:memory:`).
+        path: String,
+        /// What went wrong, and what was expected.
+        message: String,
+    },
+    /// An import was refused; nothing was changed.
+    #[error("import from {origin}: {message}; nothing was imported")]
+    Import {
+        /// Where the import came from (a file name).
+        origin: String,
+        /// The field or value that was wrong, and what was expected.
+        message: String,
+    },
+    /// A skill writer could not produce a usable skill; the previous version stays.
+    #[error("skill writer {writer} for {goal}: {message}")]
+    Writer {
+        /// The writer's name.
+        writer: &'static str,
+        /// The goal it wrote for.
+        goal: String,
+        /// What went wrong.
+        message: String,
+    },
+    /// A demonstration could not be turned into waypoints.
+    #[error("demonstration of {goal}: {message}")]
+    Demonstration {
+        /// The goal demonstrated.
+        goal: String,
+        /// What was wrong with it.
+        message: String,
+    },
     /// The sandbox itself could not be set up.
     #[error("the skill sandbox could not be set up: {0}")]
     Setup(String),

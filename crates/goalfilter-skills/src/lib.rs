@@ -20,17 +20,37 @@
 //! # Ok::<(), SkillError>(())
 //! ```
 //!
-//! This crate grows with issue 5: today it holds the sandbox ([`sandbox`]) and the primitive API
-//! with script → plan ([`api`]); the starter skills, the library and the skill writers follow.
+//! Around the sandbox: the primitive API and script → plan ([`api`]); the versioned library in
+//! one SQLite file ([`library`], [`exchange`] for JSON export/import, [`starter`] for the shipped
+//! scripts); recording a goal episode into a demonstration ([`demonstration`]); and the
+//! [`SkillWriter`] seam with the offline demonstration writer ([`synth`]) and [`learn`], which
+//! dry-runs a written script before it may become a new version.
 #![cfg_attr(
     not(test),
     deny(clippy::unwrap_used, clippy::expect_used, clippy::panic)
 )]
 
 pub mod api;
+pub mod demonstration;
 pub mod error;
+pub mod exchange;
+mod from_sim;
+pub mod library;
+pub mod record;
 pub mod sandbox;
+pub mod starter;
+pub mod synth;
+pub mod writer;
 
 pub use api::{SkillJoint, SkillObject, SkillRunner, SkillScene};
+pub use demonstration::{DemoWaypoint, Demonstration, EpisodeSample, Recorder, anchor_of};
 pub use error::SkillError;
+pub use exchange::{EXPORT_FORMAT, ExportedSkill, ImportReport, LibraryExport};
+pub use library::{
+    Match, NewVersion, Retrieved, SkillEvent, SkillLibrary, SkillSummary, object_kinds,
+};
+pub use record::{Provenance, RunStats, SkillKey, SkillVersion};
 pub use sandbox::{Budget, Sandbox};
+pub use starter::{STARTER_SKILLS, StarterSkill, load_starter_skills};
+pub use synth::{DemonstrationWriter, DemonstrationWriterConfig};
+pub use writer::{FixedWriter, SkillWriter, WriteRequest, WrittenSkill, learn};

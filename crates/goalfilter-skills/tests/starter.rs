@@ -1,0 +1,85 @@
+//! The starter library against the simulator: for each goal of the in-distribution scenes, the
+//! skill retrieved from a fresh library (by exact label, else by action and object kind) is run
+//! in the sandbox on the current state, and its plan, followed by the core's tracker, makes the
+//! goal's predicate hold.
+
+mod support;
+
+use goalfilter_core::Goal;
+use goalfilter_sim::{SimConfig, Truth, World, builtin_scene};
+use goalfilter_skills::{
+    Budget, Match, SkillLibrary, SkillRunner, SkillScene, load_starter_skills, object_kinds,
+};
+
+fn run(library: &SkillLibrary, runner: &SkillRunner, world: &mut World, goal: &str) -> Truth {
+    let goal: Goal = goal.parse().unwrap();
+    let scene = SkillScene::from_world(world);
+    let kinds = object_kinds(scene.object(&goal.object).unwrap());
+    let found = library
+        .retrieve(&goal, &kinds)
+        .unwrap()
+        .unwrap_or_else(|| panic!("no skill for {goal} ({kinds:?})"));
+    assert_eq!(found.matched, Match::Kind, "{goal}");
+    let plan = runner
+        .plan(&found.key.label, &found.version.source, &goal, &scene)
+        .unwrap_or_else(|e| panic!("{e}"));
+    support::follow(world, &plan, &goal)
+}
+
+#[test]
+fn the_starter_library_achieves_every_in_distribution_goal() {
+    let mut library = SkillLibrary::in_memory().unwrap();
+    load_starter_skills(&mut library, 0).unwrap();
+    let runner = SkillRunner::new(Budget::default()).unwrap();
+    let mut kitchen = World::new(builtin_scene("kitchen").unwrap(), SimConfig::default());
+    for goal in [
+        "open(oven)",
+        "pick(bread)",
+        "place(bread, oven)",
+        "close(oven)",
+        "open(microwave)",
+        "pick(mug)",
+        "place(mug, plate)",
+        "close(microwave)",
+        "pick(sponge)",
+        "wipe(sponge, plate)",
+        "place(sponge, microwave)",
+        "pick(coffee_pot)",
+        "pour(coffee_pot, mug)",
+    ] {
+        assert_eq!(
+            run(&library, &runner, &mut kitchen, goal),
+            Truth::Holds,
+            "kitchen: {goal}"
+        );
+    }
+    let mut storage = World::new(builtin_scene("storage").unwrap(), SimConfig::default());
+    for goal in [
+        "press(light_switch)",
+        "pick(block_red)",
+        "stack(block_red, block_blue)",
+        "open(drawer)",
+        "pick(bowl)",
+        "place(bowl, drawer)",
+        "close(drawer)",
+        "open(cabinet)",
+        "close(cabinet)",
+    ] {
+        assert_eq!(
+            run(&library, &runner, &mut storage, goal),
+            Truth::Holds,
+            "storage: {goal}"
+        );
+    }
+}
+
+#[test]
+fn the_out_of_distribution_verbs_have_no_starter_skill() {
+    let mut library = SkillLibrary::in_memory().unwrap();
+    load_starter_skills(&mut library, 0).unwrap();
+    let world = World::new(builtin_scene("workshop").unwrap(), SimConfig::default());
+    let scene = SkillScene::from_world(&world);
+    let goal: Goal = "push(toy_car)".parse().unwrap();
+    let kinds = object_kinds(scene.object(&goal.object).unwrap());
+    assert!(library.retrieve(&goal, &kinds).unwrap().is_none());
+}
