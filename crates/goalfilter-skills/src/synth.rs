@@ -156,8 +156,11 @@ fn plan_in_anchor_frame(
 }
 
 /// Cuts waypoints into segments, each ending at a waypoint that changes the gripper (the last
-/// segment ends at the end). Returns the segments and the sequence of changes.
-fn segments(waypoints: &[DemoWaypoint], start: Gripper) -> (Vec<&[DemoWaypoint]>, Vec<Gripper>) {
+/// segment ends at the end). Returns the segments as index ranges and the sequence of changes.
+fn segments(
+    waypoints: &[DemoWaypoint],
+    start: Gripper,
+) -> (Vec<std::ops::Range<usize>>, Vec<Gripper>) {
     let mut state = start;
     let mut cuts = Vec::new();
     let mut changes = Vec::new();
@@ -168,14 +171,19 @@ fn segments(waypoints: &[DemoWaypoint], start: Gripper) -> (Vec<&[DemoWaypoint]>
         {
             state = g;
             changes.push(g);
-            cuts.push(&waypoints[from..=i]);
+            cuts.push(from..i + 1);
             from = i + 1;
         }
     }
     if from < waypoints.len() {
-        cuts.push(&waypoints[from..]);
+        cuts.push(from..waypoints.len());
     }
     (cuts, changes)
+}
+
+/// A segment with the waypoint it starts from (the previous segment's last), for comparing paths.
+fn with_start<'a>(waypoints: &'a [DemoWaypoint], r: &std::ops::Range<usize>) -> &'a [DemoWaypoint] {
+    &waypoints[r.start.saturating_sub(1)..r.end]
 }
 
 /// Keeps the old plan's segments where the human followed them and takes the human's where they
@@ -192,24 +200,34 @@ fn merge(
         .and_then(|w| w.gripper)
         .unwrap_or(gripper_at_start);
     let (demo_segments, demo_changes) = segments(demo, demo_start);
-    if old_changes != demo_changes || old_segments.len() != demo_segments.len() {
+    if old_changes != demo_changes {
         return Ok((
             demo.to_vec(),
             format!(
-                "the human used the gripper differently ({} changes, the skill {}); replaced by the demonstration",
-                demo_changes.len(),
-                old_changes.len()
+                "the human used the gripper differently ({demo_changes:?}, the skill \
+                 {old_changes:?}); replaced by the demonstration"
             ),
         ));
     }
+    // Equal changes: the same number of segments, except that one side may go on after the last
+    // change (the human's extra motion is taken; the skill's is kept).
     let mut merged = Vec::with_capacity(old.len() + demo.len());
     let mut replaced = Vec::new();
-    for (k, (o, d)) in old_segments.iter().zip(&demo_segments).enumerate() {
-        if hausdorff_m(o, d) > cfg.refine_tolerance_m {
-            replaced.push(k);
-            merged.extend_from_slice(d);
-        } else {
-            merged.extend_from_slice(o);
+    for k in 0..old_segments.len().max(demo_segments.len()) {
+        match (old_segments.get(k), demo_segments.get(k)) {
+            (Some(o), Some(d))
+                if hausdorff_m(with_start(old, o), with_start(demo, d))
+                    > cfg.refine_tolerance_m =>
+            {
+                replaced.push(k);
+                merged.extend_from_slice(&demo[d.clone()]);
+            }
+            (Some(o), _) => merged.extend_from_slice(&old[o.clone()]),
+            (None, Some(d)) => {
+                replaced.push(k);
+                merged.extend_from_slice(&demo[d.clone()]);
+            }
+            (None, None) => {}
         }
     }
     if replaced.is_empty() {
@@ -279,6 +297,9 @@ fn circle(
     Some((centre, w / w2.sqrt()))
 }
 
+/// The largest turn between neighbouring waypoints of a recognised arc (40°).
+const MAX_ARC_STEP_RAD: f64 = 0.7;
+
 /// An arc fitted to `points`: (centre, axis, signed angle about the axis), when every point
 /// lies within `tol` of one circle and the motion turns one way.
 fn fit_arc(points: &[Vector3<f64>], tol: f64) -> Option<(Vector3<f64>, Vector3<f64>, f64)> {
@@ -299,7 +320,10 @@ fn fit_arc(points: &[Vector3<f64>], tol: f64) -> Option<(Vector3<f64>, Vector3<f
         }
         if let Some(q) = previous {
             let step = q.cross(&in_plane).dot(&axis).atan2(q.dot(&in_plane));
-            if step * angle < 0.0 {
+            // One way round, in small steps: compressed samples of a real arc are close together
+            // (a 1 cm chord error allows ~25° at 40 cm), while the corners of a rectangle, which
+            // also lie on a circle, are a quarter turn apart.
+            if step * angle < 0.0 || step.abs() > MAX_ARC_STEP_RAD {
                 return None;
             }
             angle += step;
@@ -458,4 +482,48 @@ fn fit_segment(
         lua_vector(&axis),
         lua_vector(&centre)
     ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_arc_is_recognised_with_its_centre_axis_and_angle() {
+        // A quarter circle of radius 0.4 m about (1, 2, 0.5) in the x–y plane, every 15°.
+        let c = Vector3::new(1.0, 2.0, 0.5);
+        let points: Vec<_> = (0..=6)
+            .map(|k| {
+                let a = f64::from(k) * 15f64.to_radians();
+                c + Vector3::new(a.cos(), a.sin(), 0.0) * 0.4
+            })
+            .collect();
+        let (centre, axis, angle) = fit_arc(&points, 0.01).unwrap();
+        assert!((centre - c).norm() < 1e-9);
+        assert!((axis - Vector3::z()).norm() < 1e-9);
+        assert!((angle - std::f64::consts::FRAC_PI_2).abs() < 1e-9);
+    }
+
+    #[test]
+    fn the_corners_of_a_rectangle_are_not_an_arc() {
+        // Up, across, down: four concyclic points a quarter turn apart.
+        let points = [
+            Vector3::new(0.0, 0.0, 0.1),
+            Vector3::new(0.0, 0.0, 0.4),
+            Vector3::new(0.3, 0.0, 0.4),
+            Vector3::new(0.3, 0.0, 0.1),
+        ];
+        assert!(fit_arc(&points, 0.01).is_none());
+        // Nor is a line, nor a path that turns back.
+        let line = [Vector3::zeros(), Vector3::x() * 0.1, Vector3::x() * 0.2];
+        assert!(fit_arc(&line, 0.01).is_none());
+    }
+
+    #[test]
+    fn polyline_distance_is_to_the_nearest_segment() {
+        let line = [Vector3::zeros(), Vector3::x(), Vector3::new(1.0, 1.0, 0.0)];
+        assert!((points_distance_m(&Vector3::new(0.5, -0.2, 0.0), &line) - 0.2).abs() < 1e-12);
+        assert!((points_distance_m(&Vector3::new(1.3, 0.5, 0.0), &line) - 0.3).abs() < 1e-12);
+        assert!(points_distance_m(&Vector3::zeros(), &[]).is_infinite());
+    }
 }
