@@ -6,6 +6,9 @@
 //! [`SceneCanonicaliser`], which maps wordings onto canonical goals over the scene's ids before
 //! anything is counted.
 //!
+//! The same client writes skills: [`LlmSkillWriter`] asks for a Luau script and dry-runs every
+//! answer in the sandbox before it is accepted.
+//!
 //! **Main design decision:** canonicalise first, ask an LLM last. Verb synonyms and object names
 //! are resolved by table, which is exact, free and testable; only what the table cannot settle
 //! would go to an LLM "same goal?" filter.
@@ -58,6 +61,7 @@ pub mod filter;
 pub mod job;
 pub mod parse;
 pub mod prompt;
+pub mod skill_writer;
 
 pub use builtin::{BuiltinConfig, BuiltinProposer};
 pub use canon::SceneCanonicaliser;
@@ -68,3 +72,4 @@ pub use job::{
     Refused, ThreadedTransitions, TransitionAnswer, TransitionJobs, TransitionRequest,
     VirtualTransitions,
 };
+pub use skill_writer::LlmSkillWriter;

@@ -1,18 +1,7 @@
 //! The primitive API a skill script sees, and running a script into a core [`Plan`].
 //!
-//! Queries: `goal()` → `{action, object, target}`; `object(id)` → `{id, position, yaw, size,
-//! graspable, container, surface, wiper, pourable, button, joint}` (positions in metres in the
-//! world; a joint's `axis`, `origin` and `handle` in the object's frame, `handle` at the joint's
-//! current `value`, with `lower`/`upper` limits, radians or metres), or nil; `ee()` →
-//! `{position, gripper}`. Vectors are tables `{x=…, y=…, z=…}`.
-//!
-//! Plan building: `move_to(frame, x, y, z)` adds a waypoint in `frame` (an object id, or "world");
-//! `orient(roll, pitch, yaw)` asks the end effector to be turned so (radians, in the last
-//! waypoint's frame) at the last waypoint;
-//! `grasp()` / `release()` mark the last waypoint as expecting the gripper closed / open (the
-//! human still presses the button); `rotate_about(frame, axis, point, angle, steps)` and
-//! `slide_along(frame, axis, distance, steps)` continue from the last waypoint (which must be in
-//! `frame`) along an arc or a line. Waypoints in an object's frame follow the object when it moves.
+//! The API is documented once, in [`API_REFERENCE`]: the same text goes into the LLM skill
+//! writer's prompt. Waypoints in an object's frame follow the object when it moves.
 
 use std::cell::RefCell;
 use std::rc::Rc;
@@ -24,6 +13,55 @@ use nalgebra::{Unit, UnitQuaternion, Vector3};
 
 use crate::error::SkillError;
 use crate::sandbox::{Budget, Sandbox};
+
+/// The primitive API, as skill authors and LLM prompts read it.
+pub const API_REFERENCE: &str = r#"Skill scripts are Luau. A script runs once, when the robot needs a plan for a goal; it builds
+the plan by calling the functions below and does not move the robot itself. Positions are
+metres, angles radians. Vectors are tables {x = ..., y = ..., z = ...}. A frame is an object id
+(the waypoint then follows that object when it moves) or "world".
+
+Queries
+  goal() -> {action, object, target}      target is nil for one-object goals
+  object(id) -> nil, or {id, position, yaw, size, graspable, container, surface, wiper,
+                pourable, button, joint}
+      position: the centre in the world; yaw: the heading about the vertical; size: extents
+      joint (doors and drawers only): {type = "revolute" | "prismatic", axis, origin, handle,
+      lower, upper, value}, all in the object's frame; handle is where the handle is now,
+      value how far the joint is open now (radians or metres, lower = closed)
+  ee() -> {position, gripper = "open" | "closed"}
+
+Plan building
+  move_to(frame, x, y, z)           a waypoint at (x, y, z) in frame
+  move_by(dx, dy, dz)               a waypoint offset from the last one, in its frame
+  approach(id, offset)              a waypoint at offset (a vector) from object id's centre,
+                                    in its frame
+  orient(roll, pitch, yaw)          the end effector should be turned so at the last waypoint
+                                    (in that waypoint's frame)
+  grasp() / release()               the gripper is expected closed / open at the last waypoint
+                                    (the human presses the button; the plan waits for it)
+  rotate_about(frame, axis, point, angle, steps)
+                                    continue from the last waypoint (which must be in frame)
+                                    along an arc of angle about the line through point
+  slide_along(frame, axis, distance, steps)
+                                    continue from the last waypoint (in frame) along a line
+
+Helpers: vec(x, y, z), add(a, b), sub(a, b), scale(a, s), dot(a, b), cross(a, b), norm(a);
+the math, string and table libraries. Give up with error("why") or assert(cond, "why").
+There is no file, network, clock, os, io, require or load."#;
+
+/// The vector helpers, in Luau (defined before the sandbox is sealed, so scripts cannot change
+/// them).
+const PRELUDE: &str = r"
+function vec(x, y, z) return {x = x, y = y, z = z} end
+function add(a, b) return {x = a.x + b.x, y = a.y + b.y, z = a.z + b.z} end
+function sub(a, b) return {x = a.x - b.x, y = a.y - b.y, z = a.z - b.z} end
+function scale(a, s) return {x = a.x * s, y = a.y * s, z = a.z * s} end
+function dot(a, b) return a.x * b.x + a.y * b.y + a.z * b.z end
+function cross(a, b)
+  return {x = a.y * b.z - a.z * b.y, y = a.z * b.x - a.x * b.z, z = a.x * b.y - a.y * b.x}
+end
+function norm(a) return math.sqrt(dot(a, a)) end
+";
 
 /// A joint as a skill sees it, in its object's frame.
 #[derive(Debug, Clone, PartialEq)]
@@ -217,7 +255,7 @@ fn register_queries(lua: &Lua, state: &Rc<RefCell<RunState>>) -> mlua::Result<()
     Ok(())
 }
 
-/// `move_to`, `orient`, `grasp`, `release`, `rotate_about`, `slide_along`.
+/// `move_to`, `move_by`, `approach`, `orient`, `grasp`, `release`, and the motions.
 fn register_builders(lua: &Lua, state: &Rc<RefCell<RunState>>) -> mlua::Result<()> {
     let g = lua.globals();
     let s = Rc::clone(state);
@@ -231,6 +269,38 @@ fn register_builders(lua: &Lua, state: &Rc<RefCell<RunState>>) -> mlua::Result<(
             }
             let frame = frame_of(&frame, &st)?;
             st.waypoints.push(waypoint(frame, p));
+            Ok(())
+        })?,
+    )?;
+    let s = Rc::clone(state);
+    g.set(
+        "move_by",
+        lua.create_function(move |_, (dx, dy, dz): (f64, f64, f64)| {
+            let mut st = s.borrow_mut();
+            let d = Vector3::new(dx, dy, dz);
+            if !d.iter().all(|c| c.is_finite()) {
+                return Err(mlua::Error::runtime("move_by: expected finite dx, dy, dz"));
+            }
+            let last = st
+                .waypoints
+                .last()
+                .ok_or_else(|| mlua::Error::runtime("move_by: no waypoint yet to move from"))?;
+            let next = waypoint(last.frame.clone(), last.position_m + d);
+            st.waypoints.push(next);
+            Ok(())
+        })?,
+    )?;
+    let s = Rc::clone(state);
+    g.set(
+        "approach",
+        lua.create_function(move |_, (id, offset): (String, Table)| {
+            let mut st = s.borrow_mut();
+            if id == "world" {
+                return Err(mlua::Error::runtime("approach: expected an object id"));
+            }
+            let frame = frame_of(&id, &st)?;
+            let offset = read_vector(&offset, "approach: offset")?;
+            st.waypoints.push(waypoint(frame, offset));
             Ok(())
         })?,
     )?;
@@ -264,6 +334,12 @@ fn register_builders(lua: &Lua, state: &Rc<RefCell<RunState>>) -> mlua::Result<(
             })?,
         )?;
     }
+    register_motions(lua, state)
+}
+
+/// `rotate_about`, `slide_along`: arcs and lines continuing from the last waypoint.
+fn register_motions(lua: &Lua, state: &Rc<RefCell<RunState>>) -> mlua::Result<()> {
+    let g = lua.globals();
     let s = Rc::clone(state);
     g.set(
         "rotate_about",
@@ -341,7 +417,8 @@ impl SkillRunner {
         let state = Rc::new(RefCell::new(RunState::default()));
         let sandbox = Sandbox::with_api(budget, |lua| {
             register_queries(lua, &state)?;
-            register_builders(lua, &state)
+            register_builders(lua, &state)?;
+            lua.load(PRELUDE).set_name("prelude").exec()
         })?;
         Ok(Self { sandbox, state })
     }

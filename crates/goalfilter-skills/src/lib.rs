@@ -42,7 +42,7 @@ pub mod starter;
 pub mod synth;
 pub mod writer;
 
-pub use api::{SkillJoint, SkillObject, SkillRunner, SkillScene};
+pub use api::{API_REFERENCE, SkillJoint, SkillObject, SkillRunner, SkillScene};
 pub use demonstration::{DemoWaypoint, Demonstration, EpisodeSample, Recorder, anchor_of};
 pub use error::SkillError;
 pub use exchange::{EXPORT_FORMAT, ExportedSkill, ImportReport, LibraryExport};

@@ -118,6 +118,28 @@ fn the_plan_follows_its_object_and_the_tracker_can_follow_the_plan() {
 }
 
 #[test]
+fn move_by_approach_and_the_vector_helpers_place_waypoints_as_written() {
+    let runner = SkillRunner::new(Budget::default()).unwrap();
+    let scene = oven_scene(Pose::from_position_yaw(Vector3::new(0.7, 0.0, 0.15), 0.5));
+    let goal = Goal::new("open", "oven");
+    let source = "
+        local h = object('oven').joint.handle
+        approach('oven', add(h, scale(vec(-1, 0, 0), 0.06)))
+        move_by(0.06, 0, 0)
+        grasp()
+        assert(math.abs(norm(cross(vec(1, 0, 0), vec(0, 1, 0))) - 1) < 1e-12)
+        assert(dot(sub(vec(1, 2, 3), vec(1, 2, 2)), vec(0, 0, 1)) == 1)
+    ";
+    let plan = runner.plan("helpers", source, &goal, &scene).unwrap();
+    let w = plan.waypoints();
+    assert_eq!(w.len(), 2);
+    assert_eq!(w[0].frame, Frame::Object(ObjectId::new("oven")));
+    assert!((w[0].position_m - Vector3::new(-0.23, 0.0, 0.11)).norm() < 1e-12);
+    assert!((w[1].position_m - Vector3::new(-0.17, 0.0, 0.11)).norm() < 1e-12);
+    assert_eq!((w[0].gripper, w[1].gripper), (None, Some(Gripper::Closed)));
+}
+
+#[test]
 fn misuse_of_the_api_is_an_error_value() {
     let runner = SkillRunner::new(Budget::default()).unwrap();
     let scene = oven_scene(Pose::from_position_m(0.7, 0.0, 0.15));
@@ -144,12 +166,28 @@ fn misuse_of_the_api_is_an_error_value() {
             "axis is zero",
         ),
         ("local x = 1", "no usable plan"),
+        ("move_by(0, 0, 0.1)", "no waypoint yet"),
+        ("approach('world', vec(0, 0, 0))", "expected an object id"),
+        ("approach('oven', vec(0, 0/0, 0))", "finite"),
         ("error('my own failure')", "my own failure"),
     ] {
         let e = runner.plan("misuse", source, &goal, &scene).unwrap_err();
         assert!(matches!(e, SkillError::Runtime { .. }), "{source}: {e}");
         assert!(e.to_string().contains(want), "{source}: {e}");
     }
+    // A script that overwrites a helper changes only its own run.
+    let spoil = "vec = nil add = function() error('spoilt') end move_to('world', 0, 0, 0)";
+    assert!(runner.plan("spoil", spoil, &goal, &scene).is_ok());
+    assert!(
+        runner
+            .plan(
+                "after",
+                "approach('oven', add(vec(0, 0, 0), vec(0, 0, 0.1)))",
+                &goal,
+                &scene
+            )
+            .is_ok()
+    );
     // Budgets still hold with the API present, and the runner works afterwards.
     assert!(matches!(
         runner.plan("spin", "while true do end", &goal, &scene),
