@@ -1,6 +1,7 @@
 //! `goalfilter bench …`: measurements that print figures (JSON with `--json`).
 
 mod sim;
+mod skills;
 mod tick;
 mod transition;
 
@@ -25,6 +26,12 @@ pub(crate) enum BenchCommand {
     /// Time the transition model's machinery: binning and the coverage stop over 1,000
     /// proposals, and one whole transition of the built-in proposer on a built-in scene.
     Transition(transition::TransitionArgs),
+    /// Time the skills: script → plan per starter skill (first and warm runs), retrieval,
+    /// demonstration → script, and the per-tick cost of tracking N skill plans.
+    ///
+    /// The tracking measurement holds the arm still, so every tracker works on its first
+    /// waypoint (re-anchored to its object each tick), as trackers do between waypoints.
+    Skills(skills::SkillsArgs),
 }
 
 pub(crate) fn run(cmd: &BenchCommand) -> Result<()> {
@@ -32,5 +39,6 @@ pub(crate) fn run(cmd: &BenchCommand) -> Result<()> {
         BenchCommand::Tick(args) => tick::run(args),
         BenchCommand::Sim(args) => sim::run(args),
         BenchCommand::Transition(args) => transition::run(args),
+        BenchCommand::Skills(args) => skills::run(args),
     }
 }
