@@ -120,8 +120,8 @@ pub struct SkillSummary {
 }
 
 /// The kinds an object counts as for retrieval, most specific first: `hinged`, `sliding`,
-/// `button`, `wiper`, `pourable`, `graspable`, `container`, `surface`, and `fixture` when none
-/// applies. A skill written for an object is stored under its first kind; `pick(sponge)` finds
+/// `button`, `wiper`, `pourable`, `graspable`, `container`, `surface`, and `object` when none
+/// applies (a toy car that is pushed, a fixture). A skill written for an object is stored under its first kind; `pick(sponge)` finds
 /// `pick(graspable)` through the sponge's second kind.
 pub fn object_kinds(o: &SkillObject) -> Vec<&'static str> {
     use goalfilter_core::facts::JointKind;
@@ -145,7 +145,7 @@ pub fn object_kinds(o: &SkillObject) -> Vec<&'static str> {
         }
     }
     if kinds.is_empty() {
-        kinds.push("fixture");
+        kinds.push("object");
     }
     kinds
 }

@@ -90,7 +90,7 @@ impl SkillWriter for DemonstrationWriter {
             .ok_or_else(|| fail(format!("no object {:?} in the scene", demo.anchor)))?;
         let Some(previous) = request.previous else {
             return Ok(WrittenSkill {
-                source: synthesise(request.goal, &demo.waypoints, anchor, &self.cfg),
+                source: synthesise(request.goal, task_part(&demo.waypoints), anchor, &self.cfg),
                 provenance: Provenance::Demonstration,
                 note: format!("from a demonstration of {} waypoints", demo.waypoints.len()),
             });
@@ -106,7 +106,7 @@ impl SkillWriter for DemonstrationWriter {
                     merge(&old, &demo.waypoints, request.scene.gripper, &self.cfg).map_err(fail)?
                 }
                 Err(e) => (
-                    demo.waypoints.clone(),
+                    task_part(&demo.waypoints).to_vec(),
                     format!("the previous version failed ({e}); replaced by the demonstration"),
                 ),
             };
@@ -181,9 +181,32 @@ fn segments(
     (cuts, changes)
 }
 
+/// The demonstration without its first waypoint: where the human's hand happened to be when the
+/// episode began is not part of the task (the robot starts wherever it is).
+fn task_part(waypoints: &[DemoWaypoint]) -> &[DemoWaypoint] {
+    waypoints
+        .get(1..)
+        .filter(|w| !w.is_empty())
+        .unwrap_or(waypoints)
+}
+
+/// A demonstration segment's range without the episode's first waypoint.
+fn skip_start(r: &std::ops::Range<usize>) -> std::ops::Range<usize> {
+    r.start.max(1).min(r.end)..r.end
+}
+
 /// A segment with the waypoint it starts from (the previous segment's last), for comparing paths.
 fn with_start<'a>(waypoints: &'a [DemoWaypoint], r: &std::ops::Range<usize>) -> &'a [DemoWaypoint] {
     &waypoints[r.start.saturating_sub(1)..r.end]
+}
+
+/// A demonstration segment's path for comparing: the first segment without the episode's start.
+fn demo_path<'a>(demo: &'a [DemoWaypoint], r: &std::ops::Range<usize>) -> &'a [DemoWaypoint] {
+    if r.start == 0 {
+        &demo[skip_start(r)]
+    } else {
+        with_start(demo, r)
+    }
 }
 
 /// Keeps the old plan's segments where the human followed them and takes the human's where they
@@ -202,7 +225,7 @@ fn merge(
     let (demo_segments, demo_changes) = segments(demo, demo_start);
     if old_changes != demo_changes {
         return Ok((
-            demo.to_vec(),
+            task_part(demo).to_vec(),
             format!(
                 "the human used the gripper differently ({demo_changes:?}, the skill \
                  {old_changes:?}); replaced by the demonstration"
@@ -216,16 +239,15 @@ fn merge(
     for k in 0..old_segments.len().max(demo_segments.len()) {
         match (old_segments.get(k), demo_segments.get(k)) {
             (Some(o), Some(d))
-                if hausdorff_m(with_start(old, o), with_start(demo, d))
-                    > cfg.refine_tolerance_m =>
+                if hausdorff_m(with_start(old, o), demo_path(demo, d)) > cfg.refine_tolerance_m =>
             {
                 replaced.push(k);
-                merged.extend_from_slice(&demo[d.clone()]);
+                merged.extend_from_slice(&demo[skip_start(d)]);
             }
             (Some(o), _) => merged.extend_from_slice(&old[o.clone()]),
             (None, Some(d)) => {
                 replaced.push(k);
-                merged.extend_from_slice(&demo[d.clone()]);
+                merged.extend_from_slice(&demo[skip_start(d)]);
             }
             (None, None) => {}
         }

@@ -55,8 +55,8 @@ fn world_path(plan: &Plan, scene: &SkillScene) -> Vec<Vector3<f64>> {
         .collect()
 }
 
-/// Every still demonstration waypoint, placed on the moved anchor, lies within `tol_m` of the
-/// plan's path.
+/// Every still demonstration waypoint after the first (where the hand happened to start), placed
+/// on the moved anchor, lies within `tol_m` of the plan's path.
 fn assert_reproduces(demo: &Demonstration, plan: &Plan, scene: &SkillScene, tol_m: f64) {
     let anchor: Pose = scene
         .object(&ObjectId::new(demo.anchor.as_str()))

@@ -17,10 +17,10 @@ use serde_json::json;
 pub(crate) struct LibraryArgs {
     /// The library file (default: $GOALFILTER_LIBRARY, else the user's data directory).
     #[arg(long)]
-    library: Option<PathBuf>,
+    pub(crate) library: Option<PathBuf>,
     /// Print JSON instead of text.
     #[arg(long)]
-    json: bool,
+    pub(crate) json: bool,
 }
 
 // Doc comments here are --help text, shown verbatim: no Markdown backticks.
@@ -103,7 +103,7 @@ pub(crate) fn open_existing(path: &Path) -> Result<SkillLibrary> {
     Ok(SkillLibrary::open(path)?)
 }
 
-fn path_of(args: &LibraryArgs) -> PathBuf {
+pub(crate) fn path_of(args: &LibraryArgs) -> PathBuf {
     args.library.clone().unwrap_or_else(default_library_path)
 }
 
@@ -183,7 +183,7 @@ pub(crate) fn run(cmd: &LibraryCommand) -> Result<()> {
     }
 }
 
-fn open_or_create(path: &Path) -> Result<SkillLibrary> {
+pub(crate) fn open_or_create(path: &Path) -> Result<SkillLibrary> {
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir)
             .with_context(|| format!("cannot create the directory {}", dir.display()))?;

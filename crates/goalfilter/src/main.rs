@@ -6,6 +6,7 @@
 //! reads clocks, prints and uses `anyhow`; the libraries return typed errors.
 
 mod bench;
+mod learn_cmd;
 mod library_cmd;
 mod propose_cmd;
 mod scene_cmd;

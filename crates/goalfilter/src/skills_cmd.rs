@@ -1,6 +1,6 @@
 //! `goalfilter skills …`: `try` runs a script in the sandbox against a scene and prints the plan
 //! it yields, or the error; the library commands (`init`, `list`, `show`, `history`, `export`,
-//! `import`, `rm`) are in `library_cmd`.
+//! `import`, `rm`) are in `library_cmd`, and `learn` in `learn_cmd`.
 
 use std::path::PathBuf;
 
@@ -34,6 +34,10 @@ pub(crate) enum SkillsCommand {
         #[arg(long)]
         json: bool,
     },
+    /// Demonstrate a goal in a scene (the simulator's scripted operator) and turn the recorded
+    /// episode into a new skill version: written from the waypoints (or by an LLM), refining the
+    /// skill the library would have used, dry-run before it is saved.
+    Learn(crate::learn_cmd::LearnArgs),
     #[command(flatten)]
     Library(LibraryCommand),
 }
@@ -103,6 +107,7 @@ pub(crate) fn run(cmd: &SkillsCommand) -> Result<()> {
             }
             Ok(())
         }
+        SkillsCommand::Learn(args) => crate::learn_cmd::run(args),
         SkillsCommand::Library(cmd) => crate::library_cmd::run(cmd),
     }
 }

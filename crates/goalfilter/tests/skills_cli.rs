@@ -1,0 +1,139 @@
+//! `goalfilter skills …` as a user runs it: a new library from the starter scripts, listed with
+//! versions; a demonstration in the out-of-distribution workshop adds a skill; export, import,
+//! and a bad import that is refused with exit status 2 and changes nothing.
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn goalfilter(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_goalfilter"))
+        .args(args)
+        .env_remove("GOALFILTER_LIBRARY")
+        .output()
+        .unwrap()
+}
+
+fn ok_json(args: &[&str]) -> serde_json::Value {
+    let out = goalfilter(args);
+    assert!(
+        out.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
+fn list(library: &Path) -> Vec<(String, u64, String)> {
+    let rows = ok_json(&[
+        "skills",
+        "list",
+        "--json",
+        "--library",
+        library.to_str().unwrap(),
+    ]);
+    rows.as_array()
+        .unwrap()
+        .iter()
+        .map(|r| {
+            (
+                r["label"].as_str().unwrap().to_owned(),
+                r["version"].as_u64().unwrap(),
+                r["provenance"].as_str().unwrap().to_owned(),
+            )
+        })
+        .collect()
+}
+
+#[test]
+fn init_list_learn_export_import() {
+    let dir = std::env::temp_dir().join(format!("goalfilter-skills-cli-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let lib = dir.join("skills.sqlite");
+    let lib_s = lib.to_str().unwrap();
+    ok_json(&["skills", "init", "--json", "--library", lib_s]);
+    let skills = list(&lib);
+    assert_eq!(skills.len(), 10);
+    assert!(skills.iter().all(|(_, v, p)| *v == 1 && p == "starter"));
+    assert!(skills.iter().any(|(l, _, _)| l == "open(hinged)"));
+    // A second init is refused and changes nothing.
+    let again = goalfilter(&["skills", "init", "--library", lib_s]);
+    assert_eq!(again.status.code(), Some(2));
+    assert_eq!(list(&lib).len(), 10);
+
+    let learnt = ok_json(&[
+        "skills",
+        "learn",
+        "--scene",
+        "workshop",
+        "--goal",
+        "push(toy_car)",
+        "--json",
+        "--library",
+        lib_s,
+    ]);
+    assert_eq!(learnt["provenance"], "demonstration");
+    assert!(
+        learnt["source"]
+            .as_str()
+            .unwrap()
+            .contains("move_to(anchor,")
+    );
+    let skills = list(&lib);
+    assert!(skills.contains(&("push(toy_car)".to_owned(), 1, "demonstration".to_owned())));
+
+    let export = dir.join("export.json");
+    let out = goalfilter(&[
+        "skills",
+        "export",
+        "--library",
+        lib_s,
+        "--out",
+        export.to_str().unwrap(),
+    ]);
+    assert!(out.status.success());
+    let copy = dir.join("copy.sqlite");
+    let report = ok_json(&[
+        "skills",
+        "import",
+        export.to_str().unwrap(),
+        "--json",
+        "--library",
+        copy.to_str().unwrap(),
+    ]);
+    assert_eq!(report["versions_added"], 11);
+    assert_eq!(list(&copy), list(&lib));
+
+    let bad = dir.join("bad.json");
+    std::fs::write(&bad, r#"{"format": "goalfilter-skill-library", "schema_version": 1, "skills": [{"label": "open(oven)"}]}"#).unwrap();
+    let out = goalfilter(&[
+        "skills",
+        "import",
+        bad.to_str().unwrap(),
+        "--library",
+        lib_s,
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.contains("bad.json") && stderr.contains("missing field"),
+        "{stderr}"
+    );
+    assert_eq!(list(&lib).len(), 11);
+    // Importing a bad file into a library that does not exist yet creates nothing.
+    let never = dir.join("never.sqlite");
+    let out = goalfilter(&[
+        "skills",
+        "import",
+        bad.to_str().unwrap(),
+        "--library",
+        never.to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(!never.exists());
+
+    let rm = goalfilter(&["skills", "rm", "push(toy_car)", "--library", lib_s]);
+    assert!(rm.status.success());
+    assert_eq!(list(&lib).len(), 10);
+    let _ = std::fs::remove_dir_all(&dir);
+}
