@@ -24,7 +24,8 @@
 //! one SQLite file ([`library`], [`exchange`] for JSON export/import, [`starter`] for the shipped
 //! scripts); recording a goal episode into a demonstration ([`demonstration`]); and the
 //! [`SkillWriter`] seam with the offline demonstration writer ([`synth`]) and [`learn`], which
-//! dry-runs a written script before it may become a new version.
+//! dry-runs a written script before it may become a new version; [`SkillPlanner`] turns a goal
+//! into a plan outside the tick (retrieve, run, record the run against the version).
 #![cfg_attr(
     not(test),
     deny(clippy::unwrap_used, clippy::expect_used, clippy::panic)
@@ -36,6 +37,7 @@ pub mod error;
 pub mod exchange;
 mod from_sim;
 pub mod library;
+pub mod planner;
 pub mod record;
 pub mod sandbox;
 pub mod starter;
@@ -49,6 +51,7 @@ pub use exchange::{EXPORT_FORMAT, ExportedSkill, ImportReport, LibraryExport};
 pub use library::{
     Match, NewVersion, Retrieved, SkillEvent, SkillLibrary, SkillSummary, object_kinds,
 };
+pub use planner::{PlanOutcome, SkillPlanner};
 pub use record::{Provenance, RunStats, SkillKey, SkillVersion};
 pub use sandbox::{Budget, Sandbox};
 pub use starter::{STARTER_SKILLS, StarterSkill, load_starter_skills};

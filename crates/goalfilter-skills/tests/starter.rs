@@ -8,7 +8,8 @@ mod support;
 use goalfilter_core::Goal;
 use goalfilter_sim::{SimConfig, Truth, World, builtin_scene};
 use goalfilter_skills::{
-    Budget, Match, SkillLibrary, SkillRunner, SkillScene, load_starter_skills, object_kinds,
+    Budget, Match, NewVersion, PlanOutcome, Provenance, SkillLibrary, SkillPlanner, SkillRunner,
+    SkillScene, load_starter_skills, object_kinds,
 };
 
 fn run(library: &SkillLibrary, runner: &SkillRunner, world: &mut World, goal: &str) -> Truth {
@@ -82,4 +83,57 @@ fn the_out_of_distribution_verbs_have_no_starter_skill() {
     let goal: Goal = "push(toy_car)".parse().unwrap();
     let kinds = object_kinds(scene.object(&goal.object).unwrap());
     assert!(library.retrieve(&goal, &kinds).unwrap().is_none());
+}
+
+#[test]
+fn the_planner_records_every_run_and_a_failing_skill_gives_no_plan() {
+    let mut library = SkillLibrary::in_memory().unwrap();
+    load_starter_skills(&mut library, 0).unwrap();
+    let mut planner = SkillPlanner::new(library, SkillRunner::new(Budget::default()).unwrap());
+    let kitchen = SkillScene::from_world(&World::new(
+        builtin_scene("kitchen").unwrap(),
+        SimConfig::default(),
+    ));
+    let open: Goal = "open(oven)".parse().unwrap();
+    let outcome = planner.plan(&open, &kitchen, 10).unwrap();
+    assert!(
+        matches!(&outcome, PlanOutcome::Planned { label, matched: Match::Kind, .. } if label == "open(hinged)"),
+        "{outcome:?}"
+    );
+    assert!(outcome.plan().is_some());
+    // A broken exact skill takes precedence, fails, and is charged for it.
+    planner
+        .library
+        .save(&NewVersion {
+            label: "open(oven)",
+            object_kind: "hinged",
+            provenance: Provenance::Llm,
+            source: "while true do end",
+            demonstration: None,
+            note: "",
+            created_unix_ms: 20,
+        })
+        .unwrap();
+    let outcome = planner.plan(&open, &kitchen, 30).unwrap();
+    assert!(
+        matches!(outcome, PlanOutcome::Failed { version: 1, .. }),
+        "{outcome:?}"
+    );
+    assert!(outcome.plan().is_none());
+    let stats = planner.library.head("open(oven)").unwrap().unwrap().stats;
+    assert_eq!((stats.runs, stats.failures), (1, 1));
+    assert!(stats.last_error.unwrap().contains("operations"));
+    let starter = planner.library.head("open(hinged)").unwrap().unwrap().stats;
+    assert_eq!((starter.runs, starter.failures), (1, 0));
+    // No skill, or no such object: no plan, nothing recorded.
+    let fly: Goal = "fly(oven)".parse().unwrap();
+    assert_eq!(
+        planner.plan(&fly, &kitchen, 40).unwrap(),
+        PlanOutcome::NoSkill
+    );
+    let ghost: Goal = "open(ghost)".parse().unwrap();
+    assert_eq!(
+        planner.plan(&ghost, &kitchen, 40).unwrap(),
+        PlanOutcome::NoSkill
+    );
 }
