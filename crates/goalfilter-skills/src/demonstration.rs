@@ -101,6 +101,11 @@ impl Recorder {
         self.samples.push(sample);
     }
 
+    /// Adds samples.
+    pub fn extend(&mut self, samples: impl IntoIterator<Item = EpisodeSample>) {
+        self.samples.extend(samples);
+    }
+
     /// The samples so far.
     pub fn samples(&self) -> &[EpisodeSample] {
         &self.samples

@@ -1,9 +1,11 @@
 //! The simulator's world as a skill sees it. A real robot's backend builds the same
 //! [`SkillScene`] from its own object models and perception.
 
+use goalfilter_sim::TraceStep;
 use goalfilter_sim::World;
 
 use crate::api::{SkillJoint, SkillObject, SkillScene};
+use crate::demonstration::EpisodeSample;
 
 impl SkillScene {
     /// The world's current state: every object's pose, size, affordances and joint (handle at
@@ -40,5 +42,18 @@ impl SkillScene {
     /// The object with this id.
     pub fn object(&self, id: &goalfilter_core::ObjectId) -> Option<&SkillObject> {
         self.objects.iter().find(|o| &o.id == id)
+    }
+}
+
+impl From<&TraceStep> for EpisodeSample {
+    /// One step of the simulator's scripted operator, traced on the goal's anchor object.
+    fn from(s: &TraceStep) -> Self {
+        Self {
+            t: s.t,
+            world_from_ee: s.world_from_ee,
+            gripper: s.gripper,
+            human: s.twist,
+            world_from_anchor: s.world_from_object,
+        }
     }
 }

@@ -81,15 +81,7 @@ pub(crate) fn run(a: &LearnArgs) -> Result<()> {
         "the demonstration did not achieve {goal}"
     );
     let mut recorder = Recorder::new(goal.clone(), 4096);
-    for s in op.take_trace() {
-        recorder.push(EpisodeSample {
-            t: s.t,
-            world_from_ee: s.world_from_ee,
-            gripper: s.gripper,
-            human: s.twist,
-            world_from_anchor: s.world_from_object,
-        });
-    }
+    recorder.extend(op.take_trace().iter().map(EpisodeSample::from));
     let demonstration = recorder.finish(&CompressionConfig::default())?;
     let path = path_of(&a.args);
     let mut library = open_or_create(&path)?;

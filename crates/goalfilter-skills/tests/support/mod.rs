@@ -71,15 +71,7 @@ pub fn demonstrate(world: World, goal: &Goal) -> (World, Demonstration) {
         "the demonstration of {goal}"
     );
     let mut recorder = Recorder::new(goal.clone(), 4096);
-    for s in op.take_trace() {
-        recorder.push(EpisodeSample {
-            t: s.t,
-            world_from_ee: s.world_from_ee,
-            gripper: s.gripper,
-            human: s.twist,
-            world_from_anchor: s.world_from_object,
-        });
-    }
+    recorder.extend(op.take_trace().iter().map(EpisodeSample::from));
     let demo = recorder.finish(&CompressionConfig::default()).unwrap();
     (op.world, demo)
 }

@@ -145,15 +145,7 @@ fn demonstration_to_skill(repeats: usize) -> Result<f64> {
     let mut failed = None;
     let t = time_us(repeats, || {
         let mut recorder = Recorder::new(goal.clone(), trace.len());
-        for s in &trace {
-            recorder.push(EpisodeSample {
-                t: s.t,
-                world_from_ee: s.world_from_ee,
-                gripper: s.gripper,
-                human: s.twist,
-                world_from_anchor: s.world_from_object,
-            });
-        }
+        recorder.extend(trace.iter().map(EpisodeSample::from));
         let written = recorder
             .finish(&CompressionConfig::default())
             .and_then(|demo| {
