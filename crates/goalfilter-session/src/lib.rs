@@ -1,0 +1,13 @@
+//! goalfilter-session: the whole shared-autonomy loop around the core's tick — transitions on a
+//! schedule, skills turned into plans, completion and rejection, corrections recorded and
+//! written into the skill library, and the safety layer between the controller and the robot.
+//!
+//! **Main design decision:** time is an argument. [`Session::step`] takes the time of the step
+//! and never reads a clock, so the same session runs paced by a real clock (the binary's
+//! runtime) and in virtual time as fast as it computes (`demo --fast`, the evaluation).
+#![cfg_attr(
+    not(test),
+    deny(clippy::unwrap_used, clippy::expect_used, clippy::panic)
+)]
+
+pub mod safety;
