@@ -10,4 +10,17 @@
     deny(clippy::unwrap_used, clippy::expect_used, clippy::panic)
 )]
 
+pub mod device;
+pub mod error;
+pub mod operator;
+pub mod run;
 pub mod safety;
+pub mod session;
+
+pub use device::{DeviceView, InputDevice, ScriptedInputs};
+pub use error::SessionError;
+pub use operator::{OperatorConfig, SimulatedOperator};
+pub use run::{Summary, run_virtual};
+pub use session::{Session, SessionConfig, SessionStats, StepReport};
+pub mod setup;
+pub use setup::{Condition, virtual_session};

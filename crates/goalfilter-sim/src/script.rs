@@ -53,11 +53,11 @@ fn fail(goal: &Goal, reason: impl Into<String>) -> SimError {
 }
 
 impl ScriptedOperator {
-    /// An operator for `world`, gripper open.
+    /// An operator for `world`, keeping its gripper as it is (what the hand holds stays held).
     pub fn new(world: World) -> Self {
         Self {
+            gripper: world.gripper(),
             world,
-            gripper: Gripper::Open,
             steps: 0,
             trace: None,
         }

@@ -65,6 +65,31 @@ impl SkillPlanner {
         &self.runner
     }
 
+    /// Asks `writer` for a skill from `request` and saves it after a dry run ([`crate::learn`]),
+    /// under the kind of the goal's object; returns the new version.
+    ///
+    /// # Errors
+    /// As [`crate::learn`]; the previous version stays.
+    pub fn learn(
+        &mut self,
+        writer: &mut dyn crate::writer::SkillWriter,
+        request: &crate::writer::WriteRequest<'_>,
+        at_unix_ms: i64,
+    ) -> Result<u32, SkillError> {
+        let kind = request
+            .scene
+            .object(&request.goal.object)
+            .map_or("object", |o| object_kinds(o)[0]);
+        crate::writer::learn(
+            &mut self.library,
+            writer,
+            &self.runner,
+            request,
+            kind,
+            at_unix_ms,
+        )
+    }
+
     /// A plan for `goal` in `scene`, recording the run (at `at_unix_ms`) against the skill.
     ///
     /// # Errors

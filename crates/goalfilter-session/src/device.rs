@@ -1,0 +1,81 @@
+//! The `InputDevice` seam: where the human's timestamped input comes from. Backends: the
+//! simulated operator (here), keyboard and gamepad (in the binary), replay of a log. The fake,
+//! [`ScriptedInputs`], hands out a fixed list of samples by time.
+
+use std::collections::VecDeque;
+use std::time::Duration;
+
+use goalfilter_core::{Goal, HumanInput, Twist};
+use goalfilter_sim::World;
+
+/// What a device may look at: what the person sees.
+#[derive(Debug, Clone, Copy)]
+pub struct DeviceView<'a> {
+    /// The session's time.
+    pub now: Duration,
+    /// The world (a person looks at the real scene; a simulated one at the simulator).
+    pub world: &'a World,
+    /// What the arm did last step (the command after blending and safety).
+    pub arm_twist: Twist,
+}
+
+/// A source of human input.
+pub trait InputDevice {
+    /// A short name for logs.
+    fn name(&self) -> &'static str;
+
+    /// The input sampled now, or `None` when no new sample arrived (the safety layer decides
+    /// what stale input means). Never blocks.
+    fn poll(&mut self, view: &DeviceView<'_>) -> Option<HumanInput>;
+
+    /// True when the person is done: a simulated operator has worked through its tasks, a
+    /// keyboard user pressed quit.
+    fn finished(&self) -> bool {
+        false
+    }
+
+    /// Whether the person got everything done, when the device can tell (a simulated operator
+    /// knows its tasks); `None` otherwise.
+    fn succeeded(&self) -> Option<bool> {
+        None
+    }
+
+    /// The goal the person is working on, when the device knows it (simulated operators only;
+    /// the session never sees it — only the metrics do).
+    fn true_goal(&self) -> Option<&Goal> {
+        None
+    }
+}
+
+/// The fake: samples released when the session's time reaches them.
+#[derive(Debug, Clone, Default)]
+pub struct ScriptedInputs {
+    samples: VecDeque<HumanInput>,
+}
+
+impl ScriptedInputs {
+    /// Samples in time order.
+    pub fn new(samples: impl IntoIterator<Item = HumanInput>) -> Self {
+        Self {
+            samples: samples.into_iter().collect(),
+        }
+    }
+}
+
+impl InputDevice for ScriptedInputs {
+    fn name(&self) -> &'static str {
+        "scripted"
+    }
+
+    fn poll(&mut self, view: &DeviceView<'_>) -> Option<HumanInput> {
+        let mut latest = None;
+        while self.samples.front().is_some_and(|s| s.t <= view.now) {
+            latest = self.samples.pop_front();
+        }
+        latest
+    }
+
+    fn finished(&self) -> bool {
+        self.samples.is_empty()
+    }
+}

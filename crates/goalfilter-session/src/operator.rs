@@ -1,0 +1,327 @@
+//! A simple goal-directed simulated operator with a task list (the evaluation brings the full
+//! population of simulated participants).
+//!
+//! For each goal it first works out *how* it would do it on its own: the simulator's scripted
+//! operator carries the goal out in a copy of the world, and the trace is compressed into
+//! waypoints (positions, orientations, gripper changes). Then it steers the arm toward one
+//! waypoint after another with a speed-limited P law plus seeded direction noise, closing or
+//! opening the gripper where its plan changes it. It trusts the robot: when the arm moves the way
+//! it wants to go without it, it lets go of the stick for a moment and watches. A goal it cannot
+//! finish within a time limit is given up (the trial then fails).
+
+use std::collections::VecDeque;
+use std::time::Duration;
+
+use goalfilter_core::compress::{CompressionConfig, TrajectorySample, compress, compress_indices};
+use goalfilter_core::{Goal, Gripper, HumanInput, Twist, Waypoint};
+use goalfilter_sim::{ScriptedOperator, Truth, World, evaluate};
+use nalgebra::Vector3;
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use crate::device::{DeviceView, InputDevice};
+
+/// How the simulated operator behaves.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct OperatorConfig {
+    /// Top speed it drives at. Default 0.15 m/s.
+    pub speed_m_per_s: f64,
+    /// Proportional gain toward the next waypoint. Default 4 /s.
+    pub gain_per_s: f64,
+    /// Size of the direction noise, relative to the commanded speed. Default 0.3.
+    pub noise: f64,
+    /// Lets go of the stick while the arm moves its way. Default on.
+    pub trusts: bool,
+    /// How well the arm's motion must agree with its intent to be trusted (cosine). Default 0.8.
+    pub trust_cos: f64,
+    /// How long it watches before checking again. Default 0.5 s.
+    pub trust_hold: Duration,
+    /// How often it tries letting go while it drives, per second. Default 0.5.
+    pub trust_rate_per_s: f64,
+    /// How long it takes to see that the arm does not carry on without it. Default 0.2 s.
+    pub reaction: Duration,
+    /// Gives a goal up after this long. Default 40 s.
+    pub give_up_after: Duration,
+    /// Seed of its noise.
+    pub seed: u64,
+}
+
+impl Default for OperatorConfig {
+    fn default() -> Self {
+        Self {
+            speed_m_per_s: 0.15,
+            gain_per_s: 4.0,
+            noise: 0.3,
+            trusts: true,
+            trust_cos: 0.8,
+            trust_hold: Duration::from_millis(500),
+            trust_rate_per_s: 0.5,
+            reaction: Duration::from_millis(200),
+            give_up_after: Duration::from_secs(40),
+            seed: 1,
+        }
+    }
+}
+
+#[derive(Debug, Clone)]
+struct Attempt {
+    goal: Goal,
+    waypoints: Vec<(Waypoint, Duration)>,
+    next: usize,
+    started: Duration,
+    /// Closest it has come to the next waypoint, and when it last came closer.
+    best: (f64, Duration),
+    /// When it arrived at the next waypoint (it may have to stay a while).
+    arrived: Option<Duration>,
+    /// It has already started over once.
+    retried: bool,
+}
+
+/// The simulated operator.
+#[derive(Debug, Clone)]
+pub struct SimulatedOperator {
+    /// How it behaves.
+    pub cfg: OperatorConfig,
+    todo: VecDeque<Goal>,
+    attempt: Option<Attempt>,
+    gripper: Gripper,
+    watching: Option<(Duration, Duration)>,
+    last_poll: Option<Duration>,
+    rng: ChaCha8Rng,
+    /// Goals it completed, with when.
+    pub done: Vec<(Goal, Duration)>,
+    /// Goals it gave up.
+    pub given_up: Vec<Goal>,
+}
+
+/// How the operator would do `goal` from `world`'s state: the scripted operator's path,
+/// compressed, with how long it stayed at each waypoint (pouring is holding a tilt).
+fn own_way(world: &World, goal: &Goal) -> Option<Vec<(Waypoint, Duration)>> {
+    let mut op = ScriptedOperator::new(world.clone());
+    op.start_trace(0);
+    op.achieve(goal).ok()?;
+    let trace: Vec<TrajectorySample> = op
+        .take_trace()
+        .iter()
+        .map(|s| TrajectorySample {
+            t: s.t,
+            world_from_ee: s.world_from_ee,
+            gripper: s.gripper,
+        })
+        .collect();
+    let cfg = CompressionConfig::default();
+    let kept = compress_indices(&trace, &cfg).ok()?;
+    let waypoints = compress(&trace, &cfg).ok()?;
+    let still = |a: usize, b: usize| {
+        let (p, q) = (&trace[a].world_from_ee, &trace[b].world_from_ee);
+        (p.position_m - q.position_m).norm() < 1e-3 && p.orientation.angle_to(&q.orientation) < 0.01
+    };
+    Some(
+        waypoints
+            .into_iter()
+            .zip(kept)
+            .map(|(w, i)| {
+                let mut first = i;
+                while first > 0 && still(first - 1, i) {
+                    first -= 1;
+                }
+                let mut last = i;
+                while last + 1 < trace.len() && still(last + 1, i) {
+                    last += 1;
+                }
+                (w, trace[last].t.saturating_sub(trace[first].t))
+            })
+            .collect(),
+    )
+}
+
+impl SimulatedOperator {
+    /// An operator that will work through `goals` in order.
+    pub fn new(goals: impl IntoIterator<Item = Goal>, cfg: OperatorConfig) -> Self {
+        Self {
+            rng: ChaCha8Rng::seed_from_u64(cfg.seed),
+            cfg,
+            todo: goals.into_iter().collect(),
+            attempt: None,
+            gripper: Gripper::Open,
+            watching: None,
+            last_poll: None,
+            done: Vec::new(),
+            given_up: Vec::new(),
+        }
+    }
+
+    /// True when every goal was completed.
+    pub fn succeeded(&self) -> bool {
+        self.todo.is_empty() && self.attempt.is_none() && self.given_up.is_empty()
+    }
+
+    fn noise(&mut self) -> Vector3<f64> {
+        // Box–Muller, three normal numbers.
+        let mut normal = || {
+            let u: f64 = self.rng.random::<f64>().max(1e-12);
+            let v: f64 = self.rng.random();
+            (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos()
+        };
+        Vector3::new(normal(), normal(), normal())
+    }
+
+    /// The current attempt, starting the next goal when needed.
+    fn attempt(&mut self, world: &World, now: Duration) -> Option<&mut Attempt> {
+        loop {
+            if let Some(a) = &self.attempt {
+                let finished = a.next >= a.waypoints.len();
+                if finished && evaluate(world, &a.goal) == Truth::Holds {
+                    self.done.push((a.goal.clone(), now));
+                    self.attempt = None;
+                } else if now.saturating_sub(a.started) > self.cfg.give_up_after {
+                    self.given_up.push(a.goal.clone());
+                    self.attempt = None;
+                } else if finished && !a.retried {
+                    // Its way did not do it (the arm went elsewhere): once more from here.
+                    if let Some(waypoints) = own_way(world, &a.goal) {
+                        let a = self.attempt.as_mut()?;
+                        a.waypoints = waypoints;
+                        a.next = 0;
+                        a.retried = true;
+                    }
+                    break;
+                } else {
+                    break;
+                }
+            }
+            let goal = self.todo.pop_front()?;
+            match own_way(world, &goal) {
+                Some(waypoints) => {
+                    self.attempt = Some(Attempt {
+                        goal,
+                        waypoints,
+                        next: 0,
+                        started: now,
+                        best: (f64::INFINITY, now),
+                        arrived: None,
+                        retried: false,
+                    });
+                }
+                None => self.given_up.push(goal),
+            }
+        }
+        self.attempt.as_mut()
+    }
+}
+
+impl InputDevice for SimulatedOperator {
+    fn name(&self) -> &'static str {
+        "simulated"
+    }
+
+    fn poll(&mut self, view: &DeviceView<'_>) -> Option<HumanInput> {
+        let ee = view.world.world_from_ee();
+        let now = view.now;
+        let (speed, gain, noise_size) =
+            (self.cfg.speed_m_per_s, self.cfg.gain_per_s, self.cfg.noise);
+        let mut gripper = self.gripper;
+        let Some(a) = self.attempt(view.world, now) else {
+            return Some(HumanInput {
+                t: now,
+                twist: Twist::ZERO,
+                gripper,
+            });
+        };
+        // Past the waypoints it has reached (and stayed at as long as it would): within 1 cm, or
+        // as close as it gets when something holds the hand (a door's handle keeps it on the
+        // door's arc): no progress for a second.
+        while let Some((w, dwell)) = a.waypoints.get(a.next) {
+            let distance = (w.position_m - ee.position_m).norm();
+            if distance < a.best.0 - 1e-3 {
+                a.best = (distance, now);
+            }
+            let turned = w
+                .orientation
+                .is_none_or(|q| q.angle_to(&ee.orientation) < 0.1);
+            let stuck = now.saturating_sub(a.best.1) > Duration::from_secs(1);
+            if !((distance < 0.01 && turned) || stuck) {
+                break;
+            }
+            if let Some(g) = w.gripper {
+                gripper = g;
+            }
+            let arrived = *a.arrived.get_or_insert(now);
+            if now.saturating_sub(arrived) < *dwell {
+                break;
+            }
+            a.next += 1;
+            a.best = (f64::INFINITY, now);
+            a.arrived = None;
+        }
+        let (w, _) = a.waypoints.get(a.next).or(a.waypoints.last())?;
+        let w = w.clone();
+        let error = w.position_m - ee.position_m;
+        let mut v = error * gain;
+        if v.norm() > speed {
+            v *= speed / v.norm();
+        }
+        let angular = w.orientation.map_or(Vector3::zeros(), |q| {
+            (q * ee.orientation.inverse()).scaled_axis() * 2.0
+        });
+        let angular = if angular.norm() > 0.8 {
+            angular * (0.8 / angular.norm())
+        } else {
+            angular
+        };
+        self.gripper = gripper;
+        let size = v.norm();
+        let v = v + self.noise() * (noise_size * size / 3f64.sqrt());
+        // Trust: now and then it lets go of the stick; while the arm carries on its way without
+        // it, it keeps watching; once it sees the arm does not, it takes over again.
+        let dt_s = self
+            .last_poll
+            .map_or(0.0, |t| now.saturating_sub(t).as_secs_f64());
+        self.last_poll = Some(now);
+        if self.cfg.trusts && size > 1e-3 {
+            let arm = view.arm_twist.linear_m_per_s;
+            let agrees = arm.norm() > 0.005
+                && arm.dot(&error) / (arm.norm() * error.norm()) > self.cfg.trust_cos;
+            if let Some((started, until)) = self.watching {
+                let seen = now.saturating_sub(started) >= self.cfg.reaction;
+                if seen && !agrees {
+                    self.watching = None;
+                } else {
+                    if now >= until {
+                        self.watching = Some((started, now + self.cfg.trust_hold));
+                    }
+                    return Some(HumanInput {
+                        t: now,
+                        twist: Twist::ZERO,
+                        gripper,
+                    });
+                }
+            } else {
+                let try_now: f64 = self.rng.random();
+                if try_now < self.cfg.trust_rate_per_s * dt_s {
+                    self.watching = Some((now, now + self.cfg.trust_hold));
+                }
+            }
+        }
+        Some(HumanInput {
+            t: now,
+            twist: Twist {
+                linear_m_per_s: v,
+                angular_rad_per_s: angular,
+            },
+            gripper,
+        })
+    }
+
+    fn finished(&self) -> bool {
+        self.todo.is_empty() && self.attempt.is_none()
+    }
+
+    fn succeeded(&self) -> Option<bool> {
+        Some(SimulatedOperator::succeeded(self))
+    }
+
+    fn true_goal(&self) -> Option<&Goal> {
+        self.attempt.as_ref().map(|a| &a.goal)
+    }
+}

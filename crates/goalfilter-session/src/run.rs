@@ -1,0 +1,117 @@
+//! Running a session against an input device to the end, and the summary the paper's study
+//! reports: success, total and human control time, goal-prediction accuracy,
+//! assistance/inference ratio, and step-cost statistics.
+
+use std::time::Duration;
+
+use goalfilter_core::Twist;
+use serde::Serialize;
+
+use crate::device::{DeviceView, InputDevice};
+use crate::error::SessionError;
+use crate::session::{Session, StepReport};
+
+/// The end of a run.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Summary {
+    /// Every task done within the time limit (as the device judges: a simulated operator).
+    pub success: bool,
+    /// Until the device was finished (or the limit), seconds.
+    pub total_time_s: f64,
+    /// Steps with non-idle human input, in seconds.
+    pub control_time_s: f64,
+    /// Fraction of assisted-or-inferring time in which the MAP goal was the device's true goal
+    /// (`null` when the device does not know its goal, or there was no such time).
+    pub goal_accuracy: Option<f64>,
+    /// Assisted time over inferring time (`null` without inference).
+    pub assist_inference_ratio: Option<f64>,
+    /// Goals the session saw completed.
+    pub goals_completed: usize,
+    /// Goals rejected (the human overrode a confident goal's assistance).
+    pub goals_rejected: u64,
+    /// Transitions answered.
+    pub transitions: u64,
+    /// Skill versions learnt from the human's episodes, and writer refusals.
+    pub skills_learnt: u64,
+    /// Step cost, microseconds (measured by the caller's stopwatch).
+    pub tick_p50_us: f64,
+    /// 99th percentile of the step cost.
+    pub tick_p99_us: f64,
+    /// Largest step cost.
+    pub tick_max_us: f64,
+    /// Steps that started after their deadline (real time only).
+    pub deadline_misses: u64,
+    /// Steps taken.
+    pub steps: u64,
+}
+
+fn percentile_us(sorted_ns: &[u64], q: f64) -> f64 {
+    if sorted_ns.is_empty() {
+        return 0.0;
+    }
+    // Nearest rank: the smallest sample with at least a fraction q of the samples at or below it.
+    let n = sorted_ns.len();
+    let rank = (1..=n).find(|&r| r as f64 >= q * n as f64).unwrap_or(n);
+    sorted_ns[rank - 1] as f64 / 1000.0
+}
+
+/// Steps `session` every `period` of virtual time until `device` is finished or `limit` passes.
+/// `stopwatch` returns a monotonic time (the binary passes a real clock; tests a fake) and only
+/// measures what steps cost; `on_step` sees every step (for a status line, a log).
+///
+/// # Errors
+/// As [`Session::step`].
+pub fn run_virtual(
+    session: &mut Session,
+    device: &mut dyn InputDevice,
+    period: Duration,
+    limit: Duration,
+    stopwatch: &mut dyn FnMut() -> Duration,
+    on_step: &mut dyn FnMut(Duration, &StepReport),
+) -> Result<Summary, SessionError> {
+    let mut now = Duration::ZERO;
+    let mut arm = Twist::ZERO;
+    let mut costs_ns: Vec<u64> = Vec::with_capacity(
+        usize::try_from(limit.as_nanos() / period.as_nanos().max(1)).unwrap_or(0),
+    );
+    let (mut judged, mut right) = (0u64, 0u64);
+    while now < limit && !device.finished() {
+        let input = device.poll(&DeviceView {
+            now,
+            world: session.world(),
+            arm_twist: arm,
+        });
+        let started = stopwatch();
+        let report = session.step(now, input)?;
+        costs_ns.push(u64::try_from(stopwatch().saturating_sub(started).as_nanos()).unwrap_or(0));
+        arm = report.sent.twist;
+        if (report.alpha > 0.0 || report.inferring)
+            && let (Some(truth), Some((map, _))) = (device.true_goal(), &report.map)
+        {
+            judged += 1;
+            right += u64::from(truth == map);
+        }
+        on_step(now, &report);
+        now += period;
+    }
+    costs_ns.sort_unstable();
+    let s = &session.stats;
+    let period_s = period.as_secs_f64();
+    Ok(Summary {
+        success: device.succeeded().unwrap_or(device.finished()) && now <= limit,
+        total_time_s: now.as_secs_f64(),
+        control_time_s: s.control_steps as f64 * period_s,
+        goal_accuracy: (judged > 0).then(|| right as f64 / judged as f64),
+        assist_inference_ratio: (s.inferring_steps > 0)
+            .then(|| s.assisted_steps as f64 / s.inferring_steps as f64),
+        goals_completed: s.completed.len(),
+        goals_rejected: s.rejected,
+        transitions: s.transitions.1,
+        skills_learnt: s.learnt.0,
+        tick_p50_us: percentile_us(&costs_ns, 0.5),
+        tick_p99_us: percentile_us(&costs_ns, 0.99),
+        tick_max_us: costs_ns.last().map_or(0.0, |&n| n as f64 / 1000.0),
+        deadline_misses: 0,
+        steps: s.steps,
+    })
+}

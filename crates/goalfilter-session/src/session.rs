@@ -1,0 +1,474 @@
+//! One shared-autonomy session on the simulator: the controller (core), transition jobs, the
+//! skill planner and writer, the history, the episode recorder and the safety layer, stepped
+//! with the time as an argument.
+
+use std::time::Duration;
+
+use goalfilter_core::{
+    Alignment, Config, Controller, Goal, History, HistoryEvent, HumanInput, PerceivedState, Robot,
+    RobotCommand, SceneSource, Twist,
+};
+use goalfilter_llm::{TransitionJobs, TransitionRequest};
+use goalfilter_sim::{Truth, World, describe, evaluate, facts};
+use goalfilter_skills::{
+    EpisodeSample, PlanOutcome, Recorder, SkillPlanner, SkillScene, SkillWriter, WriteRequest,
+};
+
+use crate::error::SessionError;
+use crate::safety::{Freshness, SafeRobot, SafetyLimits};
+
+/// Everything a session needs besides its parts.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SessionConfig {
+    /// The algorithm (the paper's by default).
+    pub core: Config,
+    /// Ask for a new goal set at least this often. Default 5 s.
+    pub transition_period: Duration,
+    /// "None aligned" for this long is reported and triggers a transition. Default 1 s.
+    pub none_aligned_after: Duration,
+    /// The human working against a confident MAP goal's assistance for this long rejects it.
+    /// Default 0.5 s.
+    pub reject_after: Duration,
+    /// Weight above which the MAP goal counts as confident. Default 0.8 (the paper's threshold).
+    pub confident_weight: f64,
+    /// Learn from finished episodes (off for the `ours-no-correction` ablation). Default on.
+    pub learn: bool,
+    /// Ask the transition model at all (off for teleop). Default on.
+    pub transitions: bool,
+    /// The safety limits; the workspace is the scene's.
+    pub safety: SafetyLimits,
+    /// Wall-clock time of the session's start, for stamping skill versions (the session reads
+    /// no clock).
+    pub epoch_unix_ms: i64,
+    /// Seed of the transitions.
+    pub seed: u64,
+}
+
+impl Default for SessionConfig {
+    fn default() -> Self {
+        Self {
+            core: Config::default(),
+            transition_period: Duration::from_secs(5),
+            none_aligned_after: Duration::from_secs(1),
+            reject_after: Duration::from_millis(500),
+            confident_weight: 0.8,
+            learn: true,
+            transitions: true,
+            safety: SafetyLimits::default(),
+            epoch_unix_ms: 0,
+            seed: 0,
+        }
+    }
+}
+
+/// What one step did.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StepReport {
+    /// The command sent to the robot (after blending and safety).
+    pub sent: RobotCommand,
+    /// The blending coefficient.
+    pub alpha: f64,
+    /// The MAP goal and its weight.
+    pub map: Option<(Goal, f64)>,
+    /// Goals in the set.
+    pub goal_set_size: usize,
+    /// A transition is in flight.
+    pub inferring: bool,
+    /// The human's input this step was not idle.
+    pub human_active: bool,
+    /// Goals completed this step.
+    pub completed: Vec<Goal>,
+}
+
+/// Counts over a session.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct SessionStats {
+    /// Steps taken.
+    pub steps: u64,
+    /// Steps with non-idle human input.
+    pub control_steps: u64,
+    /// Steps with assistance blended in.
+    pub assisted_steps: u64,
+    /// Steps with a transition in flight.
+    pub inferring_steps: u64,
+    /// Transitions requested and answered.
+    pub transitions: (u64, u64),
+    /// Goals completed, with when.
+    pub completed: Vec<(Goal, Duration)>,
+    /// Goals rejected.
+    pub rejected: u64,
+    /// Skill versions learnt, and writer refusals.
+    pub learnt: (u64, u64),
+}
+
+/// A session.
+pub struct Session {
+    /// Its settings.
+    pub cfg: SessionConfig,
+    robot: SafeRobot<World>,
+    controller: Controller,
+    transitions: Box<dyn TransitionJobs>,
+    planner: SkillPlanner,
+    writer: Box<dyn SkillWriter>,
+    history: History,
+    perceived: PerceivedState,
+    recorder: Option<(Recorder, Vec<goalfilter_core::Pose>, SkillScene)>,
+    held_at_set: Vec<bool>,
+    rejected_in_episode: Vec<Goal>,
+    last_step: Option<Duration>,
+    last_input: Option<HumanInput>,
+    last_request: Option<Duration>,
+    trigger: bool,
+    none_aligned_since: Option<Duration>,
+    none_aligned_reported: bool,
+    against_since: Option<Duration>,
+    /// Counts so far.
+    pub stats: SessionStats,
+}
+
+impl std::fmt::Debug for Session {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Session")
+            .field("goals", &self.controller.belief().goals())
+            .field("stats", &self.stats)
+            .finish_non_exhaustive()
+    }
+}
+
+impl Session {
+    /// A session on `world` (its workspace becomes the safety layer's).
+    ///
+    /// # Errors
+    /// [`SessionError::Config`] for a core configuration out of range.
+    pub fn new(
+        world: World,
+        mut cfg: SessionConfig,
+        transitions: Box<dyn TransitionJobs>,
+        planner: SkillPlanner,
+        writer: Box<dyn SkillWriter>,
+    ) -> Result<Self, SessionError> {
+        let controller =
+            Controller::new(cfg.core.clone()).map_err(|e| SessionError::Config(e.to_string()))?;
+        cfg.safety.workspace_min_m = world.scene().workspace.min_m;
+        cfg.safety.workspace_max_m = world.scene().workspace.max_m;
+        let robot = SafeRobot::new(world, cfg.safety);
+        Ok(Self {
+            cfg,
+            robot,
+            controller,
+            transitions,
+            planner,
+            writer,
+            history: History::default(),
+            perceived: PerceivedState::default(),
+            recorder: None,
+            held_at_set: Vec::new(),
+            rejected_in_episode: Vec::new(),
+            last_step: None,
+            last_input: None,
+            last_request: None,
+            trigger: true,
+            none_aligned_since: None,
+            none_aligned_reported: false,
+            against_since: None,
+            stats: SessionStats::default(),
+        })
+    }
+
+    /// The world.
+    pub fn world(&self) -> &World {
+        &self.robot.inner
+    }
+
+    /// The controller (belief, trackers).
+    pub fn controller(&self) -> &Controller {
+        &self.controller
+    }
+
+    /// The history the transition model sees.
+    pub fn history(&self) -> &History {
+        &self.history
+    }
+
+    /// The skill planner and its library.
+    pub fn planner(&self) -> &SkillPlanner {
+        &self.planner
+    }
+
+    fn at_unix_ms(&self, now: Duration) -> i64 {
+        self.cfg.epoch_unix_ms + i64::try_from(now.as_millis()).unwrap_or(i64::MAX)
+    }
+
+    /// Plans every goal of the set against the world as it is.
+    fn replan(&mut self, now: Duration) -> Result<(), SessionError> {
+        let scene = SkillScene::from_world(self.world());
+        let goals: Vec<Goal> = self.controller.belief().goals().to_vec();
+        let at = self.at_unix_ms(now);
+        for goal in goals {
+            let plan = match self.planner.plan(&goal, &scene, at)? {
+                PlanOutcome::Planned { plan, .. } => Some(plan),
+                PlanOutcome::NoSkill | PlanOutcome::Failed { .. } => None,
+            };
+            // The goal is in the set: set_plan cannot refuse it.
+            let _ = self.controller.set_plan(&goal, plan);
+        }
+        Ok(())
+    }
+
+    fn transitions_step(&mut self, now: Duration) -> Result<(), SessionError> {
+        if !self.cfg.transitions {
+            return Ok(());
+        }
+        if let Some(answer) = self.transitions.poll(now) {
+            self.stats.transitions.1 += 1;
+            let merged = self
+                .cfg
+                .core
+                .merge
+                .merge(self.controller.belief(), &answer.outcome.set.prior);
+            self.controller.set_goal_set(&merged);
+            self.held_at_set = merged
+                .goals()
+                .iter()
+                .map(|g| evaluate(self.world(), g) == Truth::Holds)
+                .collect();
+            self.replan(now)?;
+        }
+        let due = self
+            .last_request
+            .is_none_or(|t| now.saturating_sub(t) >= self.cfg.transition_period);
+        if (self.trigger || due) && !self.transitions.busy() {
+            let world = self.world();
+            let request = TransitionRequest {
+                description: describe(world),
+                facts: facts(world),
+                history: self.history.clone(),
+                current: self.controller.belief().clone(),
+                none_aligned: self.none_aligned_reported,
+                now,
+                seed: self.cfg.seed ^ self.stats.transitions.0,
+            };
+            if self.transitions.request(request).is_ok() {
+                self.stats.transitions.0 += 1;
+                self.last_request = Some(now);
+                self.trigger = false;
+                self.none_aligned_reported = false;
+            }
+        }
+        Ok(())
+    }
+
+    /// One step at time `now` with the human's newest sample, if one arrived.
+    ///
+    /// # Errors
+    /// [`SessionError::Skills`] when the skill library itself fails (a failing skill is not an
+    /// error: its goal gets the straight-line fallback).
+    pub fn step(
+        &mut self,
+        now: Duration,
+        input: Option<HumanInput>,
+    ) -> Result<StepReport, SessionError> {
+        let dt = self
+            .last_step
+            .map_or(Duration::ZERO, |t| now.saturating_sub(t));
+        self.last_step = Some(now);
+        self.transitions_step(now)?;
+        if let Some(i) = input {
+            self.last_input = Some(i);
+        }
+        let human = self.last_input.unwrap_or(HumanInput {
+            t: now,
+            twist: Twist::ZERO,
+            gripper: self.world().gripper(),
+        });
+        self.robot.inner.perceive(&mut self.perceived);
+        let command = self.controller.tick(&human, &self.perceived);
+        self.robot.freshness = Freshness {
+            input_age: now.saturating_sub(human.t),
+            state_age: Duration::ZERO,
+        };
+        self.robot.command(
+            &RobotCommand {
+                twist: command.twist,
+                gripper: command.gripper,
+            },
+            dt,
+        );
+        let active = !self.cfg.core.observation.is_idle(&human.twist);
+        self.record(now, &human);
+        self.watch_alignment(now, command.alignment, active);
+        let map = self.controller.belief().map().and_then(|(i, w)| {
+            self.controller
+                .belief()
+                .goals()
+                .get(i.0)
+                .map(|g| (g.clone(), w))
+        });
+        self.watch_override(now, map.as_ref(), active);
+        let completed = self.completions(now)?;
+        let s = &mut self.stats;
+        s.steps += 1;
+        s.control_steps += u64::from(active);
+        s.assisted_steps += u64::from(command.alpha > 0.0);
+        s.inferring_steps += u64::from(self.transitions.busy());
+        Ok(StepReport {
+            sent: self.robot.sent,
+            alpha: command.alpha,
+            map,
+            goal_set_size: self.controller.belief().len(),
+            inferring: self.transitions.busy(),
+            human_active: active,
+            completed,
+        })
+    }
+
+    fn record(&mut self, now: Duration, human: &HumanInput) {
+        if !self.cfg.learn {
+            return;
+        }
+        let world = &self.robot.inner;
+        let (recorder, poses, _) = self.recorder.get_or_insert_with(|| {
+            (
+                Recorder::new(Goal::new("episode", "start"), 4096),
+                Vec::with_capacity(4096 * world.objects().len()),
+                SkillScene::from_world(world),
+            )
+        });
+        recorder.push(EpisodeSample {
+            t: now,
+            world_from_ee: world.world_from_ee(),
+            gripper: world.gripper(),
+            human: human.twist,
+            world_from_anchor: goalfilter_core::Pose::IDENTITY,
+        });
+        poses.extend(world.objects().iter().map(|o| o.world_from_object));
+    }
+
+    fn watch_alignment(&mut self, now: Duration, alignment: Alignment, active: bool) {
+        if alignment == Alignment::NoneAligned && active {
+            let since = *self.none_aligned_since.get_or_insert(now);
+            if now.saturating_sub(since) >= self.cfg.none_aligned_after
+                && !self.none_aligned_reported
+            {
+                self.history.push(HistoryEvent::NoneAligned {
+                    t: since,
+                    duration: now.saturating_sub(since),
+                });
+                self.none_aligned_reported = true;
+                self.trigger = true;
+            }
+        } else if alignment != Alignment::NoneAligned {
+            self.none_aligned_since = None;
+        }
+    }
+
+    fn watch_override(&mut self, now: Duration, map: Option<&(Goal, f64)>, active: bool) {
+        let against = map.is_some_and(|(goal, w)| {
+            *w > self.cfg.confident_weight
+                && active
+                && self
+                    .controller
+                    .belief()
+                    .position(goal)
+                    .and_then(|i| self.controller.cosines().get(i.0).copied().flatten())
+                    .is_some_and(|c| c < 0.0)
+        });
+        if !against {
+            self.against_since = None;
+            return;
+        }
+        let since = *self.against_since.get_or_insert(now);
+        if now.saturating_sub(since) >= self.cfg.reject_after
+            && let Some((goal, _)) = map
+        {
+            self.history.push(HistoryEvent::Rejected {
+                goal: goal.clone(),
+                t: now,
+            });
+            self.rejected_in_episode.push(goal.clone());
+            self.stats.rejected += 1;
+            self.trigger = true;
+            self.against_since = None;
+        }
+    }
+
+    /// Goals of the set whose predicate turned true since the set was installed.
+    fn completions(&mut self, now: Duration) -> Result<Vec<Goal>, SessionError> {
+        let mut completed = Vec::new();
+        let goals = self.controller.belief().goals();
+        for (i, goal) in goals.iter().enumerate() {
+            let held = self.held_at_set.get(i).copied().unwrap_or(true);
+            if !held && evaluate(self.world(), goal) == Truth::Holds {
+                completed.push(goal.clone());
+            }
+        }
+        for goal in &completed {
+            if let Some(i) = self.controller.belief().position(goal)
+                && let Some(h) = self.held_at_set.get_mut(i.0)
+            {
+                *h = true;
+            }
+            self.history.push(HistoryEvent::Completed {
+                goal: goal.clone(),
+                t: now,
+            });
+            self.stats.completed.push((goal.clone(), now));
+            self.learn_from_episode(goal, now);
+            self.trigger = true;
+        }
+        if !completed.is_empty() {
+            self.rejected_in_episode.clear();
+            self.recorder = None;
+            self.replan(now)?;
+        }
+        Ok(completed)
+    }
+
+    /// Writes a skill from the episode that ended with `goal`, when the library had none for it
+    /// or the human rejected its assistance.
+    fn learn_from_episode(&mut self, goal: &Goal, now: Duration) {
+        let Some((mut recorder, poses, start_scene)) = self.recorder.take() else {
+            return;
+        };
+        let anchor = goalfilter_skills::anchor_of(goal);
+        let Some(k) = self.world().scene().index_of(anchor) else {
+            return;
+        };
+        let n = self.world().objects().len().max(1);
+        let corrected = self.rejected_in_episode.contains(goal);
+        let scene_has = start_scene
+            .object(&goal.object)
+            .map(goalfilter_skills::object_kinds);
+        let by_kind = scene_has
+            .as_ref()
+            .and_then(|kinds| self.planner.library.retrieve(goal, kinds).ok().flatten());
+        if by_kind.is_some() && !corrected {
+            return;
+        }
+        let samples: Vec<EpisodeSample> = recorder
+            .samples()
+            .iter()
+            .enumerate()
+            .map(|(i, s)| EpisodeSample {
+                world_from_anchor: poses.get(i * n + k).copied().unwrap_or(s.world_from_anchor),
+                ..*s
+            })
+            .collect();
+        recorder.restart(goal.clone());
+        recorder.extend(samples);
+        let Ok(demonstration) = recorder.finish(&self.cfg.core.compression) else {
+            return;
+        };
+        let request = WriteRequest {
+            goal,
+            demonstration: &demonstration,
+            previous: by_kind.as_ref().map(|r| r.version.source.as_str()),
+            scene: &start_scene,
+        };
+        let at = self.at_unix_ms(now);
+        match self.planner.learn(self.writer.as_mut(), &request, at) {
+            Ok(_) => self.stats.learnt.0 += 1,
+            Err(_) => self.stats.learnt.1 += 1,
+        }
+    }
+}

@@ -1,0 +1,72 @@
+//! Putting a session together for a condition: the parts every demo, test and (later) the
+//! evaluation use, so they all run the same session code.
+
+use std::time::Duration;
+
+use goalfilter_core::Arbitration;
+use goalfilter_llm::{BuiltinProposer, VirtualTransitions};
+use goalfilter_sim::{Scene, SimConfig, World};
+use goalfilter_skills::{
+    Budget, DemonstrationWriter, DemonstrationWriterConfig, SkillLibrary, SkillPlanner, SkillRunner,
+};
+
+use crate::error::SessionError;
+use crate::session::{Session, SessionConfig};
+
+/// A way of assisting, as the paper's study compares them.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Condition {
+    /// The paper's method with its defaults.
+    Ours,
+    /// No assistance, no inference.
+    Teleop,
+}
+
+impl Condition {
+    /// The condition's name on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Ours => "ours",
+            Self::Teleop => "teleop",
+        }
+    }
+
+    /// The session settings of this condition.
+    pub fn configure(self, mut cfg: SessionConfig) -> SessionConfig {
+        if self == Self::Teleop {
+            cfg.core.arbitration = Arbitration::Teleop;
+            cfg.transitions = false;
+            cfg.learn = false;
+        }
+        cfg
+    }
+}
+
+/// A virtual-time session of `condition` on `scene` with the built-in proposer (answers after
+/// `latency`), the demonstration writer, and `library`.
+///
+/// # Errors
+/// [`SessionError`] when the sandbox or the configuration fails.
+pub fn virtual_session(
+    scene: Scene,
+    condition: Condition,
+    cfg: SessionConfig,
+    library: SkillLibrary,
+    latency: Duration,
+) -> Result<Session, SessionError> {
+    let cfg = condition.configure(cfg);
+    let transitions = VirtualTransitions::new(
+        Box::new(BuiltinProposer::default()),
+        cfg.core.coverage.clone(),
+        latency,
+    );
+    let planner = SkillPlanner::new(library, SkillRunner::new(Budget::default())?);
+    let writer = DemonstrationWriter::new(DemonstrationWriterConfig::default())?;
+    Session::new(
+        World::new(scene, SimConfig::default()),
+        cfg,
+        Box::new(transitions),
+        planner,
+        Box::new(writer),
+    )
+}
