@@ -51,7 +51,8 @@ fn percentile_us(sorted_ns: &[u64], q: f64) -> f64 {
     }
     // Nearest rank: the smallest sample with at least a fraction q of the samples at or below it.
     let n = sorted_ns.len();
-    let rank = (1..=n).find(|&r| r as f64 >= q * n as f64).unwrap_or(n);
+    #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)] // q in [0, 1], n small
+    let rank = ((q * n as f64).ceil() as usize).clamp(1, n);
     sorted_ns[rank - 1] as f64 / 1000.0
 }
 
@@ -71,8 +72,11 @@ pub fn run_virtual(
 ) -> Result<Summary, SessionError> {
     let mut now = Duration::ZERO;
     let mut arm = Twist::ZERO;
+    // Room for the whole run up front (at most a million steps; more grow the buffer).
     let mut costs_ns: Vec<u64> = Vec::with_capacity(
-        usize::try_from(limit.as_nanos() / period.as_nanos().max(1)).unwrap_or(0),
+        usize::try_from(limit.as_nanos() / period.as_nanos().max(1))
+            .unwrap_or(0)
+            .min(1 << 20),
     );
     let (mut judged, mut right) = (0u64, 0u64);
     while now < limit && !device.finished() {

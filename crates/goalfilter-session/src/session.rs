@@ -101,6 +101,16 @@ pub struct SessionStats {
     pub learnt: (u64, u64),
 }
 
+/// The episode since the last completion: what a recorder needs once it is known which goal
+/// it was (every object's pose per sample, `poses[i * objects + k]`, since the anchor is not
+/// known yet), and the scene it began in.
+#[derive(Debug)]
+struct Episode {
+    samples: Vec<EpisodeSample>,
+    poses: Vec<goalfilter_core::Pose>,
+    start: SkillScene,
+}
+
 /// A session.
 pub struct Session {
     /// Its settings.
@@ -112,7 +122,7 @@ pub struct Session {
     writer: Box<dyn SkillWriter>,
     history: History,
     perceived: PerceivedState,
-    recorder: Option<(Recorder, Vec<goalfilter_core::Pose>, SkillScene)>,
+    episode: Option<Episode>,
     held_at_set: Vec<bool>,
     rejected_in_episode: Vec<Goal>,
     last_step: Option<Duration>,
@@ -161,7 +171,7 @@ impl Session {
             writer,
             history: History::default(),
             perceived: PerceivedState::default(),
-            recorder: None,
+            episode: None,
             held_at_set: Vec::new(),
             rejected_in_episode: Vec::new(),
             last_step: None,
@@ -327,21 +337,21 @@ impl Session {
             return;
         }
         let world = &self.robot.inner;
-        let (recorder, poses, _) = self.recorder.get_or_insert_with(|| {
-            (
-                Recorder::new(Goal::new("episode", "start"), 4096),
-                Vec::with_capacity(4096 * world.objects().len()),
-                SkillScene::from_world(world),
-            )
+        let episode = self.episode.get_or_insert_with(|| Episode {
+            samples: Vec::with_capacity(4096),
+            poses: Vec::with_capacity(4096 * world.objects().len()),
+            start: SkillScene::from_world(world),
         });
-        recorder.push(EpisodeSample {
+        episode.samples.push(EpisodeSample {
             t: now,
             world_from_ee: world.world_from_ee(),
             gripper: world.gripper(),
             human: human.twist,
             world_from_anchor: goalfilter_core::Pose::IDENTITY,
         });
-        poses.extend(world.objects().iter().map(|o| o.world_from_object));
+        episode
+            .poses
+            .extend(world.objects().iter().map(|o| o.world_from_object));
     }
 
     fn watch_alignment(&mut self, now: Duration, alignment: Alignment, active: bool) {
@@ -418,7 +428,7 @@ impl Session {
         }
         if !completed.is_empty() {
             self.rejected_in_episode.clear();
-            self.recorder = None;
+            self.episode = None;
             self.replan(now)?;
         }
         Ok(completed)
@@ -427,7 +437,12 @@ impl Session {
     /// Writes a skill from the episode that ended with `goal`, when the library had none for it
     /// or the human rejected its assistance.
     fn learn_from_episode(&mut self, goal: &Goal, now: Duration) {
-        let Some((mut recorder, poses, start_scene)) = self.recorder.take() else {
+        let Some(Episode {
+            samples,
+            poses,
+            start: start_scene,
+        }) = self.episode.take()
+        else {
             return;
         };
         let anchor = goalfilter_skills::anchor_of(goal);
@@ -436,27 +451,21 @@ impl Session {
         };
         let n = self.world().objects().len().max(1);
         let corrected = self.rejected_in_episode.contains(goal);
-        let scene_has = start_scene
+        let by_kind = start_scene
             .object(&goal.object)
-            .map(goalfilter_skills::object_kinds);
-        let by_kind = scene_has
-            .as_ref()
-            .and_then(|kinds| self.planner.library.retrieve(goal, kinds).ok().flatten());
+            .map(goalfilter_skills::object_kinds)
+            .and_then(|kinds| self.planner.library.retrieve(goal, &kinds).ok().flatten());
         if by_kind.is_some() && !corrected {
             return;
         }
-        let samples: Vec<EpisodeSample> = recorder
-            .samples()
-            .iter()
-            .enumerate()
-            .map(|(i, s)| EpisodeSample {
-                world_from_anchor: poses.get(i * n + k).copied().unwrap_or(s.world_from_anchor),
-                ..*s
-            })
-            .collect();
-        recorder.restart(goal.clone());
-        recorder.extend(samples);
+        let mut recorder = Recorder::new(goal.clone(), samples.len());
+        recorder.extend(samples.iter().enumerate().map(|(i, s)| EpisodeSample {
+            world_from_anchor: poses.get(i * n + k).copied().unwrap_or(s.world_from_anchor),
+            ..*s
+        }));
         let Ok(demonstration) = recorder.finish(&self.cfg.core.compression) else {
+            // Too short or not finite: nothing to learn from, counted as a refusal.
+            self.stats.learnt.1 += 1;
             return;
         };
         let request = WriteRequest {

@@ -190,10 +190,7 @@ impl SkillLibrary {
     }
 
     pub(crate) fn err(&self, e: impl std::fmt::Display) -> SkillError {
-        SkillError::Library {
-            path: self.path.clone(),
-            message: e.to_string(),
-        }
+        lib_err(&self.path, e)
     }
 
     fn init(conn: Connection, path: String) -> Result<Self, SkillError> {

@@ -88,9 +88,13 @@ impl SkillWriter for DemonstrationWriter {
             .scene
             .object(anchor_of(request.goal))
             .ok_or_else(|| fail(format!("no object {:?} in the scene", demo.anchor)))?;
+        // Where the hand happened to be when the episode began is not part of the task (the
+        // robot starts wherever it is); the gripper state there is where the task starts from.
+        let (start, task) = (&demo.waypoints[0], &demo.waypoints[1..]);
+        let start_gripper = start.gripper.unwrap_or(request.scene.gripper);
         let Some(previous) = request.previous else {
             return Ok(WrittenSkill {
-                source: synthesise(request.goal, task_part(&demo.waypoints), anchor, &self.cfg),
+                source: synthesise(request.goal, task, anchor, &self.cfg),
                 provenance: Provenance::Demonstration,
                 note: format!("from a demonstration of {} waypoints", demo.waypoints.len()),
             });
@@ -103,10 +107,11 @@ impl SkillWriter for DemonstrationWriter {
             {
                 Ok(plan) => {
                     let old = plan_in_anchor_frame(&plan, request.scene, anchor);
-                    merge(&old, &demo.waypoints, request.scene.gripper, &self.cfg).map_err(fail)?
+                    merge(&old, request.scene.gripper, task, start_gripper, &self.cfg)
+                        .map_err(fail)?
                 }
                 Err(e) => (
-                    task_part(&demo.waypoints).to_vec(),
+                    task.to_vec(),
                     format!("the previous version failed ({e}); replaced by the demonstration"),
                 ),
             };
@@ -181,51 +186,25 @@ fn segments(
     (cuts, changes)
 }
 
-/// The demonstration without its first waypoint: where the human's hand happened to be when the
-/// episode began is not part of the task (the robot starts wherever it is).
-fn task_part(waypoints: &[DemoWaypoint]) -> &[DemoWaypoint] {
-    waypoints
-        .get(1..)
-        .filter(|w| !w.is_empty())
-        .unwrap_or(waypoints)
-}
-
-/// A demonstration segment's range without the episode's first waypoint.
-fn skip_start(r: &std::ops::Range<usize>) -> std::ops::Range<usize> {
-    r.start.max(1).min(r.end)..r.end
-}
-
 /// A segment with the waypoint it starts from (the previous segment's last), for comparing paths.
 fn with_start<'a>(waypoints: &'a [DemoWaypoint], r: &std::ops::Range<usize>) -> &'a [DemoWaypoint] {
     &waypoints[r.start.saturating_sub(1)..r.end]
 }
 
-/// A demonstration segment's path for comparing: the first segment without the episode's start.
-fn demo_path<'a>(demo: &'a [DemoWaypoint], r: &std::ops::Range<usize>) -> &'a [DemoWaypoint] {
-    if r.start == 0 {
-        &demo[skip_start(r)]
-    } else {
-        with_start(demo, r)
-    }
-}
-
 /// Keeps the old plan's segments where the human followed them and takes the human's where they
-/// did not; `Err` when there is nothing to refine.
+/// did not; `Err` when there is nothing to refine. Each side starts from its own gripper state.
 fn merge(
     old: &[DemoWaypoint],
+    old_gripper: Gripper,
     demo: &[DemoWaypoint],
-    gripper_at_start: Gripper,
+    demo_gripper: Gripper,
     cfg: &DemonstrationWriterConfig,
 ) -> Result<(Vec<DemoWaypoint>, String), String> {
-    let (old_segments, old_changes) = segments(old, gripper_at_start);
-    let demo_start = demo
-        .first()
-        .and_then(|w| w.gripper)
-        .unwrap_or(gripper_at_start);
-    let (demo_segments, demo_changes) = segments(demo, demo_start);
+    let (old_segments, old_changes) = segments(old, old_gripper);
+    let (demo_segments, demo_changes) = segments(demo, demo_gripper);
     if old_changes != demo_changes {
         return Ok((
-            task_part(demo).to_vec(),
+            demo.to_vec(),
             format!(
                 "the human used the gripper differently ({demo_changes:?}, the skill \
                  {old_changes:?}); replaced by the demonstration"
@@ -239,15 +218,16 @@ fn merge(
     for k in 0..old_segments.len().max(demo_segments.len()) {
         match (old_segments.get(k), demo_segments.get(k)) {
             (Some(o), Some(d))
-                if hausdorff_m(with_start(old, o), demo_path(demo, d)) > cfg.refine_tolerance_m =>
+                if hausdorff_m(with_start(old, o), with_start(demo, d))
+                    > cfg.refine_tolerance_m =>
             {
                 replaced.push(k);
-                merged.extend_from_slice(&demo[skip_start(d)]);
+                merged.extend_from_slice(&demo[d.clone()]);
             }
             (Some(o), _) => merged.extend_from_slice(&old[o.clone()]),
             (None, Some(d)) => {
                 replaced.push(k);
-                merged.extend_from_slice(&demo[skip_start(d)]);
+                merged.extend_from_slice(&demo[d.clone()]);
             }
             (None, None) => {}
         }

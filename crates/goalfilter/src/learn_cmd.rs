@@ -69,10 +69,16 @@ pub(crate) fn run(a: &LearnArgs) -> Result<()> {
         .world
         .scene()
         .index_of(anchor_of(&goal))
-        .with_context(|| format!("no object {} in the scene", anchor_of(&goal)))?;
+        .with_context(|| {
+            format!(
+                "--goal: no object {} in the scene {}",
+                anchor_of(&goal),
+                a.scene
+            )
+        })?;
     let object = start
         .object(&goal.object)
-        .with_context(|| format!("no object {} in the scene", goal.object))?;
+        .with_context(|| format!("--goal: no object {} in the scene {}", goal.object, a.scene))?;
     let kinds = object_kinds(object);
     op.start_trace(index);
     op.achieve(&goal)?;

@@ -42,7 +42,7 @@ enum Command {
     /// Run the transition model once on a scene and show the goal set it proposes, with the
     /// coverage reached and the fate of every raw proposal.
     Propose(propose_cmd::ProposeArgs),
-    /// Work with skill scripts: run one in the sandbox against a scene.
+    /// Skills: try a script, learn one from a demonstration, and look after the skill library.
     #[command(subcommand)]
     Skills(skills_cmd::SkillsCommand),
     /// List, check and describe the scenes the simulator runs.
