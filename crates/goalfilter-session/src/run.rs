@@ -25,6 +25,8 @@ pub struct Summary {
     pub goal_accuracy: Option<f64>,
     /// Assisted time over inferring time (`null` without inference).
     pub assist_inference_ratio: Option<f64>,
+    /// Time with assistance blended in, seconds.
+    pub assisted_time_s: f64,
     /// Goals the session saw completed.
     pub goals_completed: usize,
     /// Goals rejected (the human overrode a confident goal's assistance).
@@ -33,7 +35,7 @@ pub struct Summary {
     pub transitions: u64,
     /// Skill versions learnt from the human's episodes, and writer refusals.
     pub skills_learnt: u64,
-    /// Step cost, microseconds (measured by the caller's stopwatch).
+    /// Step cost (the session's step: transitions, tick, safety, bookkeeping), microseconds.
     pub tick_p50_us: f64,
     /// 99th percentile of the step cost.
     pub tick_p99_us: f64,
@@ -56,18 +58,46 @@ fn percentile_us(sorted_ns: &[u64], q: f64) -> f64 {
     sorted_ns[rank - 1] as f64 / 1000.0
 }
 
-/// Steps `session` every `period` of virtual time until `device` is finished or `limit` passes.
-/// `stopwatch` returns a monotonic time (the binary passes a real clock; tests a fake) and only
-/// measures what steps cost; `on_step` sees every step (for a status line, a log).
+/// Time for a run: a monotonic clock that measures what steps cost, and a wait until a step is
+/// due. The session crate reads no clock; the binary implements this on `Instant` (waiting in
+/// real time, or not at all for `--fast`), tests use [`CountingClock`].
+pub trait Pacer {
+    /// A monotonic clock reading.
+    fn elapsed(&mut self) -> Duration;
+
+    /// Waits until the step at `session_time` (counted from the run's start) is due; false when
+    /// it was already late (a deadline miss). Virtual time never waits and is never late.
+    fn wait_until(&mut self, session_time: Duration) -> bool;
+}
+
+/// The fake: virtual time whose clock advances 1 µs per reading.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct CountingClock {
+    now: Duration,
+}
+
+impl Pacer for CountingClock {
+    fn elapsed(&mut self) -> Duration {
+        self.now += Duration::from_micros(1);
+        self.now
+    }
+
+    fn wait_until(&mut self, _session_time: Duration) -> bool {
+        true
+    }
+}
+
+/// Steps `session` every `period` until `device` is finished or `limit` passes. `pacer` says
+/// when a step is due and measures what it cost; `on_step` sees every step (status line, log).
 ///
 /// # Errors
 /// As [`Session::step`].
-pub fn run_virtual(
+pub fn run(
     session: &mut Session,
     device: &mut dyn InputDevice,
     period: Duration,
     limit: Duration,
-    stopwatch: &mut dyn FnMut() -> Duration,
+    pacer: &mut dyn Pacer,
     on_step: &mut dyn FnMut(Duration, &StepReport),
 ) -> Result<Summary, SessionError> {
     let mut now = Duration::ZERO;
@@ -78,16 +108,18 @@ pub fn run_virtual(
             .unwrap_or(0)
             .min(1 << 20),
     );
-    let (mut judged, mut right) = (0u64, 0u64);
+    let (mut judged, mut right, mut misses) = (0u64, 0u64, 0u64);
     while now < limit && !device.finished() {
+        misses += u64::from(!pacer.wait_until(now));
         let input = device.poll(&DeviceView {
             now,
             world: session.world(),
             arm_twist: arm,
         });
-        let started = stopwatch();
+        let started = pacer.elapsed();
         let report = session.step(now, input)?;
-        costs_ns.push(u64::try_from(stopwatch().saturating_sub(started).as_nanos()).unwrap_or(0));
+        let cost = pacer.elapsed().saturating_sub(started);
+        costs_ns.push(u64::try_from(cost.as_nanos()).unwrap_or(u64::MAX));
         arm = report.sent.twist;
         if (report.alpha > 0.0 || report.inferring)
             && let (Some(truth), Some((map, _))) = (device.true_goal(), &report.map)
@@ -108,6 +140,7 @@ pub fn run_virtual(
         goal_accuracy: (judged > 0).then(|| right as f64 / judged as f64),
         assist_inference_ratio: (s.inferring_steps > 0)
             .then(|| s.assisted_steps as f64 / s.inferring_steps as f64),
+        assisted_time_s: s.assisted_steps as f64 * period_s,
         goals_completed: s.completed.len(),
         goals_rejected: s.rejected,
         transitions: s.transitions.1,
@@ -115,7 +148,22 @@ pub fn run_virtual(
         tick_p50_us: percentile_us(&costs_ns, 0.5),
         tick_p99_us: percentile_us(&costs_ns, 0.99),
         tick_max_us: costs_ns.last().map_or(0.0, |&n| n as f64 / 1000.0),
-        deadline_misses: 0,
+        deadline_misses: misses,
         steps: s.steps,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn nearest_rank_percentiles() {
+        let ns: Vec<u64> = (1..=100).map(|k| k * 1000).collect();
+        assert_eq!(percentile_us(&ns, 0.5), 50.0);
+        assert_eq!(percentile_us(&ns, 0.99), 99.0);
+        assert_eq!(percentile_us(&ns, 1.0), 100.0);
+        assert_eq!(percentile_us(&ns[..1], 0.99), 1.0);
+        assert_eq!(percentile_us(&[], 0.5), 0.0);
+    }
 }

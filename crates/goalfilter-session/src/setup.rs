@@ -4,7 +4,7 @@
 use std::time::Duration;
 
 use goalfilter_core::Arbitration;
-use goalfilter_llm::{BuiltinProposer, VirtualTransitions};
+use goalfilter_llm::{BuiltinProposer, TransitionJobs, VirtualTransitions};
 use goalfilter_sim::{Scene, SimConfig, World};
 use goalfilter_skills::{
     Budget, DemonstrationWriter, DemonstrationWriterConfig, SkillLibrary, SkillPlanner, SkillRunner,
@@ -23,6 +23,14 @@ pub enum Condition {
 }
 
 impl Condition {
+    /// Every condition, by name.
+    pub const ALL: [Self; 2] = [Self::Ours, Self::Teleop];
+
+    /// The condition called `name`.
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|c| c.name() == name)
+    }
+
     /// The condition's name on the command line.
     pub fn name(self) -> &'static str {
         match self {
@@ -42,11 +50,35 @@ impl Condition {
     }
 }
 
-/// A virtual-time session of `condition` on `scene` with the built-in proposer (answers after
-/// `latency`), the demonstration writer, and `library`.
+/// A session of `condition` on `scene` with `transitions`, the demonstration writer, and
+/// `library`.
 ///
 /// # Errors
 /// [`SessionError`] when the sandbox or the configuration fails.
+pub fn session(
+    scene: Scene,
+    condition: Condition,
+    cfg: SessionConfig,
+    library: SkillLibrary,
+    transitions: Box<dyn TransitionJobs>,
+) -> Result<Session, SessionError> {
+    let cfg = condition.configure(cfg);
+    let planner = SkillPlanner::new(library, SkillRunner::new(Budget::default())?);
+    let writer = DemonstrationWriter::new(DemonstrationWriterConfig::default())?;
+    Session::new(
+        World::new(scene, SimConfig::default()),
+        cfg,
+        transitions,
+        planner,
+        Box::new(writer),
+    )
+}
+
+/// A virtual-time [`session`] with the built-in proposer, whose answers arrive `latency` after
+/// they were asked for.
+///
+/// # Errors
+/// As [`session`].
 pub fn virtual_session(
     scene: Scene,
     condition: Condition,
@@ -54,19 +86,10 @@ pub fn virtual_session(
     library: SkillLibrary,
     latency: Duration,
 ) -> Result<Session, SessionError> {
-    let cfg = condition.configure(cfg);
     let transitions = VirtualTransitions::new(
         Box::new(BuiltinProposer::default()),
         cfg.core.coverage.clone(),
         latency,
     );
-    let planner = SkillPlanner::new(library, SkillRunner::new(Budget::default())?);
-    let writer = DemonstrationWriter::new(DemonstrationWriterConfig::default())?;
-    Session::new(
-        World::new(scene, SimConfig::default()),
-        cfg,
-        Box::new(transitions),
-        planner,
-        Box::new(writer),
-    )
+    session(scene, condition, cfg, library, Box::new(transitions))
 }

@@ -5,13 +5,13 @@
 use std::time::Duration;
 
 use goalfilter_session::{
-    Condition, OperatorConfig, SessionConfig, SimulatedOperator, Summary, run_virtual,
+    Condition, CountingClock, OperatorConfig, SessionConfig, SimulatedOperator, Summary,
     virtual_session,
 };
 use goalfilter_sim::{builtin_scenario, builtin_scene};
 use goalfilter_skills::{SkillLibrary, load_starter_skills};
 
-fn run(condition: Condition, seed: u64) -> Summary {
+fn trial(condition: Condition, seed: u64) -> Summary {
     let scene = builtin_scene("kitchen").unwrap();
     let goals: Vec<_> = builtin_scenario("kitchen")
         .unwrap()
@@ -39,17 +39,12 @@ fn run(condition: Condition, seed: u64) -> Summary {
             ..OperatorConfig::default()
         },
     );
-    let mut fake_clock = Duration::ZERO;
-    let mut stopwatch = move || {
-        fake_clock += Duration::from_micros(1);
-        fake_clock
-    };
-    let summary = run_virtual(
+    let summary = goalfilter_session::run(
         &mut session,
         &mut operator,
         Duration::from_millis(10),
         Duration::from_mins(10),
-        &mut stopwatch,
+        &mut CountingClock::default(),
         &mut |_, _| {},
     )
     .unwrap();
@@ -65,8 +60,8 @@ fn run(condition: Condition, seed: u64) -> Summary {
 
 #[test]
 fn the_operator_completes_the_kitchen_scenario_with_and_without_assistance() {
-    let ours = run(Condition::Ours, 1);
-    let teleop = run(Condition::Teleop, 1);
+    let ours = trial(Condition::Ours, 1);
+    let teleop = trial(Condition::Teleop, 1);
     assert!(teleop.success && ours.success, "{teleop:?}\n{ours:?}");
     // The session saw every goal of the scenario completed, inferring all along.
     assert_eq!(ours.goals_completed, 14, "{ours:?}");
@@ -79,8 +74,8 @@ fn the_operator_completes_the_kitchen_scenario_with_and_without_assistance() {
 #[ignore = "open (issue 6): with the built-in proposer the MAP goal is right only ~35 % of the \
             assisted-or-inferring time, and assistance costs control time (177 s vs 162 s)"]
 fn assistance_lowers_control_time_in_the_kitchen_with_equal_success() {
-    let ours = run(Condition::Ours, 1);
-    let teleop = run(Condition::Teleop, 1);
+    let ours = trial(Condition::Ours, 1);
+    let teleop = trial(Condition::Teleop, 1);
     assert_eq!(ours.success, teleop.success, "{ours:?}");
     assert!(
         ours.control_time_s < teleop.control_time_s,

@@ -1,11 +1,12 @@
 //! `goalfilter`: the command-line tool of goal-oriented shared autonomy.
 //!
-//! Subcommands: `bench` (the control tick, the simulator), `scene` (list, check, describe) and
-//! `propose` (one transition of the transition model) and `skills try`.
-//! Later issues add the demo, the evaluation and the dashboard. The binary is the only place that
+//! Subcommands: `demo` (a session on the simulator), `bench` (the tick, the simulator,
+//! transitions, skills), `scene` (list, check, describe), `propose` (one transition) and `skills`
+//! (try, learn, and the library). Later issues add the evaluation and the dashboard. The binary is the only place that
 //! reads clocks, prints and uses `anyhow`; the libraries return typed errors.
 
 mod bench;
+mod demo_cmd;
 mod learn_cmd;
 mod library_cmd;
 mod propose_cmd;
@@ -36,6 +37,10 @@ struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
+    /// Run a shared-autonomy session on the simulator with the simulated operator, live (or
+    /// --fast in virtual time), and print what happened: goals completed, time, the human's
+    /// control time, goal prediction, assistance.
+    Demo(demo_cmd::DemoArgs),
     /// Measure parts of goalfilter on this machine and print the figures.
     #[command(subcommand)]
     Bench(bench::BenchCommand),
@@ -63,6 +68,7 @@ fn main() -> ExitCode {
 
 fn run(cli: &Cli) -> Result<()> {
     match &cli.command {
+        Command::Demo(d) => demo_cmd::run(d),
         Command::Bench(b) => bench::run(b),
         Command::Scene(s) => scene_cmd::run(s),
         Command::Propose(p) => propose_cmd::run(p),
