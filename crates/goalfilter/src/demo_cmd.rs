@@ -51,8 +51,9 @@ pub(crate) struct DemoArgs {
     /// Model name the server knows (--proposer llm).
     #[arg(long, default_value = "default")]
     model: String,
-    /// The skill library (default: a fresh one with the starter skills, or empty for an
-    /// out-of-distribution scene, in a temporary file that is named at the start).
+    /// An existing skill library (goalfilter skills init makes one). Default: a fresh one with
+    /// the starter skills, or empty for an out-of-distribution scene, in a temporary file named
+    /// at the start and removed at the end unless skills were learnt.
     #[arg(long)]
     library: Option<PathBuf>,
     /// How many of the scenario's tasks the operator does (0: all).
@@ -122,7 +123,7 @@ fn scenario_for(scene_arg: &str, scene: &goalfilter_sim::Scene) -> Result<Scenar
 
 fn library_for(args: &DemoArgs, out_of_distribution: bool) -> Result<(SkillLibrary, String)> {
     if let Some(path) = &args.library {
-        let lib = crate::library_cmd::open_or_create(path)?;
+        let lib = crate::library_cmd::open_existing(path)?;
         return Ok((lib, path.display().to_string()));
     }
     let path = std::env::temp_dir().join(format!("goalfilter-demo-{}.sqlite", std::process::id()));
