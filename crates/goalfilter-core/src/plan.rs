@@ -114,6 +114,13 @@ pub struct TrackerConfig {
     pub angular_gain_per_s: f64,
     /// Largest angular speed of `a_R`, rad/s. Default 0.5 rad/s.
     pub max_angular_speed_rad_per_s: f64,
+    /// A waypoint also counts as passed when the end effector is nearer the following waypoint
+    /// than the waypoint itself is, is not behind it as seen from the waypoint before (so the
+    /// strokes of a back-and-forth motion are not cut), and the gripper is as expected: the
+    /// human, who drives at 1 − α = 0.9, took a shortcut, and the assistance should carry on
+    /// from where the hand is instead of pulling it back. Default on; off follows every
+    /// waypoint to its tolerance.
+    pub skip_passed: bool,
 }
 
 impl Default for TrackerConfig {
@@ -123,6 +130,7 @@ impl Default for TrackerConfig {
             max_speed_m_per_s: 0.15,
             angular_gain_per_s: 2.0,
             max_angular_speed_rad_per_s: 0.5,
+            skip_passed: true,
         }
     }
 }
@@ -187,7 +195,29 @@ pub struct PlanTracker {
     plan: Option<Plan>,
     current: usize,
     frame_cache: Option<usize>,
+    next_frame_cache: Option<usize>,
     goal_object_cache: Option<usize>,
+    /// Where the last waypoint passed was, in the world, when it was passed.
+    previous_m: Option<Vector3<f64>>,
+}
+
+/// Where `wp` is in the world now, or `None` when its frame's object is not perceived.
+#[inline]
+fn resolve(
+    wp: &Waypoint,
+    state: &PerceivedState,
+    cache: &mut Option<usize>,
+) -> Option<(Vector3<f64>, Option<UnitQuaternion<f64>>)> {
+    match &wp.frame {
+        Frame::World => Some((wp.position_m, wp.orientation)),
+        Frame::Object(id) => state.find_object(id, cache).map(|object| {
+            let world_from_object = &object.world_from_object;
+            (
+                world_from_object.transform_point_m(&wp.position_m),
+                wp.orientation.map(|q| world_from_object.orientation * q),
+            )
+        }),
+    }
 }
 
 impl PlanTracker {
@@ -201,6 +231,8 @@ impl PlanTracker {
         self.plan = plan;
         self.current = 0;
         self.frame_cache = None;
+        self.next_frame_cache = None;
+        self.previous_m = None;
     }
 
     /// The plan being followed.
@@ -223,7 +255,8 @@ impl PlanTracker {
     /// This tick's assistive action for a goal whose object is `goal_object`.
     ///
     /// Advances past every waypoint already reached (position within tolerance, orientation within
-    /// tolerance when given, gripper as expected), then steers toward the next one. A finished
+    /// tolerance when given, gripper as expected) or passed (see
+    /// [`TrackerConfig::skip_passed`]), then steers toward the next one. A finished
     /// plan gives zero; a waypoint whose frame object is not perceived, or no plan at all, gives
     /// the straight line toward the goal's object; an object not perceived at all gives zero.
     /// Allocates nothing.
@@ -238,27 +271,30 @@ impl PlanTracker {
         let ee = &state.robot.world_from_ee;
         if let Some(plan) = &self.plan {
             while let Some(wp) = plan.waypoints.get(self.current) {
-                let (target_m, target_q) = match &wp.frame {
-                    Frame::World => (wp.position_m, wp.orientation),
-                    Frame::Object(id) => match state.find_object(id, &mut self.frame_cache) {
-                        Some(object) => {
-                            let world_from_object = &object.world_from_object;
-                            (
-                                world_from_object.transform_point_m(&wp.position_m),
-                                wp.orientation.map(|q| world_from_object.orientation * q),
-                            )
-                        }
-                        None => break,
-                    },
+                let Some((target_m, target_q)) = resolve(wp, state, &mut self.frame_cache) else {
+                    break;
                 };
+                let gripper_ok = wp.gripper.is_none_or(|g| g == state.robot.gripper);
                 let position_ok =
                     (target_m - ee.position_m).norm_squared() <= wp.tolerance_m * wp.tolerance_m;
                 let orientation_ok =
                     target_q.is_none_or(|q| q.angle_to(&ee.orientation) <= wp.tolerance_rad);
-                let gripper_ok = wp.gripper.is_none_or(|g| g == state.robot.gripper);
-                if position_ok && orientation_ok && gripper_ok {
+                let reached = position_ok && orientation_ok;
+                let passed = gripper_ok
+                    && !reached
+                    && cfg.skip_passed
+                    && self
+                        .previous_m
+                        .is_none_or(|p| (ee.position_m - target_m).dot(&(target_m - p)) >= 0.0)
+                    && plan.waypoints.get(self.current + 1).is_some_and(|next| {
+                        resolve(next, state, &mut self.next_frame_cache).is_some_and(|(n, _)| {
+                            (n - ee.position_m).norm_squared() < (n - target_m).norm_squared()
+                        })
+                    });
+                if gripper_ok && (reached || passed) {
                     self.current += 1;
-                    self.frame_cache = None;
+                    self.previous_m = Some(target_m);
+                    self.frame_cache = self.next_frame_cache.take();
                     continue;
                 }
                 return cfg.steer(ee, &target_m, target_q.as_ref());
@@ -369,6 +405,64 @@ mod tests {
         let missing =
             tracker.assistive_action(&state, &ObjectId::new("ghost"), &TrackerConfig::default());
         assert_eq!(missing, Twist::ZERO);
+    }
+
+    #[test]
+    fn a_waypoint_the_hand_went_past_is_skipped_unless_the_gripper_must_change_there() {
+        // Above the box (0.5, 0, 0.1), then down onto it, then a lift. The human came in from
+        // the side and is 3 cm from the box: nearer the grasp point than "above" is (10 cm).
+        let mut state = state_with(Vector3::new(0.5, 0.0, 0.0));
+        state.robot.world_from_ee.position_m = Vector3::new(0.47, 0.0, 0.0);
+        let plan = Plan::new(vec![
+            Waypoint::world(0.5, 0.0, 0.1),
+            Waypoint {
+                gripper: Some(Gripper::Closed),
+                ..Waypoint::world(0.5, 0.0, 0.0)
+            },
+            Waypoint::world(0.5, 0.0, 0.3),
+        ])
+        .unwrap();
+        let goal = ObjectId::new("box");
+        let cfg = TrackerConfig::default();
+        let mut tracker = PlanTracker::new();
+        tracker.set_plan(Some(plan.clone()));
+        let a = tracker.assistive_action(&state, &goal, &cfg);
+        assert_eq!(tracker.current_waypoint(), 1);
+        assert!(
+            a.linear_m_per_s.x > 0.0 && a.linear_m_per_s.z.abs() < 1e-12,
+            "{a:?}"
+        );
+        // The grasp point is not skipped on the way up while the gripper is still open, though
+        // the hand is nearer the lift point than the grasp point is.
+        state.robot.world_from_ee.position_m = Vector3::new(0.5, 0.0, 0.2);
+        let a = tracker.assistive_action(&state, &goal, &cfg);
+        assert_eq!(tracker.current_waypoint(), 1);
+        assert!(a.linear_m_per_s.z < 0.0, "{a:?}");
+        // Back and forth (a wipe): at the end of the first stroke, the second stroke's start is
+        // ahead, not passed, though the hand is nearer the stroke after it.
+        let (a, b) = (
+            Waypoint::world(0.0, 0.0, 0.0),
+            Waypoint::world(0.1, 0.0, 0.0),
+        );
+        let strokes = Plan::new(vec![a.clone(), b.clone(), a, b]).unwrap();
+        let mut wiper = PlanTracker::new();
+        wiper.set_plan(Some(strokes));
+        state.robot.world_from_ee.position_m = Vector3::zeros();
+        wiper.assistive_action(&state, &goal, &cfg);
+        state.robot.world_from_ee.position_m = Vector3::new(0.1, 0.0, 0.0);
+        let back = wiper.assistive_action(&state, &goal, &cfg);
+        assert_eq!(wiper.current_waypoint(), 2);
+        assert!(back.linear_m_per_s.x < 0.0, "{back:?}");
+        // Off: every waypoint to its tolerance, so back up to "above" first.
+        let strict = TrackerConfig {
+            skip_passed: false,
+            ..cfg
+        };
+        state.robot.world_from_ee.position_m = Vector3::new(0.47, 0.0, 0.0);
+        tracker.set_plan(Some(plan));
+        let a = tracker.assistive_action(&state, &goal, &strict);
+        assert_eq!(tracker.current_waypoint(), 0);
+        assert!(a.linear_m_per_s.z > 0.0, "{a:?}");
     }
 
     #[test]

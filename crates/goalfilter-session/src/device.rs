@@ -40,6 +40,11 @@ pub trait InputDevice {
         None
     }
 
+    /// How many of its goals the person got done so far, when the device can tell.
+    fn goals_done(&self) -> Option<usize> {
+        None
+    }
+
     /// The goal the person is working on, when the device knows it (simulated operators only;
     /// the session never sees it — only the metrics do).
     fn true_goal(&self) -> Option<&Goal> {

@@ -2,19 +2,24 @@
 //! population of simulated participants).
 //!
 //! For each goal it first works out *how* it would do it on its own: the simulator's scripted
-//! operator carries the goal out in a copy of the world, and the trace is compressed into
-//! waypoints (positions, orientations, gripper changes). Then it steers the arm toward one
-//! waypoint after another with a speed-limited P law plus seeded direction noise, closing or
-//! opening the gripper where its plan changes it. It trusts the robot: when the arm moves the way
-//! it wants to go without it, it lets go of the stick for a moment and watches. A goal it cannot
-//! finish within a time limit is given up (the trial then fails).
+//! operator carries the goal out in a copy of the world, travelling straight between places as a
+//! person at a joystick does, and the trace is compressed into waypoints (positions,
+//! orientations, gripper changes). Then it steers the arm toward one waypoint after another with
+//! a speed-limited P law on what it saw a reaction time ago, with seeded direction noise and a
+//! smallest push it gives the stick (fine corrections are nudges), closing or opening the gripper
+//! where its plan changes it. It trusts the robot: now and then, and often in the fine phase
+//! near where it is heading, it lets go of the stick and watches; while the arm carries on its
+//! way without it, it keeps watching, until its patience ends. A goal it cannot finish within a
+//! time limit is given up (the trial then fails).
+//!
+//! Every number here is our assumption, not a measurement of people; the evaluation samples them.
 
 use std::collections::VecDeque;
 use std::time::Duration;
 
 use goalfilter_core::compress::{CompressionConfig, TrajectorySample, compress, compress_indices};
-use goalfilter_core::{Goal, Gripper, HumanInput, Twist, Waypoint};
-use goalfilter_sim::{ScriptedOperator, Truth, World, evaluate};
+use goalfilter_core::{Goal, Gripper, HumanInput, Pose, Twist, Waypoint};
+use goalfilter_sim::{ScriptedOperator, Travel, Truth, World, evaluate};
 use nalgebra::Vector3;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -30,18 +35,35 @@ pub struct OperatorConfig {
     pub gain_per_s: f64,
     /// Size of the direction noise, relative to the commanded speed. Default 0.3.
     pub noise: f64,
+    /// It acts on what it saw this long ago (seeing, deciding, moving the thumb). Default 0.2 s.
+    pub perception_delay: Duration,
+    /// The gentlest push it gives the stick when it moves at all; finer corrections are nudges
+    /// of this size. Default 0.03 m/s.
+    pub min_speed_m_per_s: f64,
     /// Lets go of the stick while the arm moves its way. Default on.
     pub trusts: bool,
     /// How well the arm's motion must agree with its intent to be trusted (cosine). Default 0.8.
     pub trust_cos: f64,
     /// How long it watches before checking again. Default 0.5 s.
     pub trust_hold: Duration,
+    /// How long it watches at most before it drives again, however well the arm does: the arm
+    /// alone moves at α times the assistance's speed, and a person's patience ends. Default 2 s.
+    pub patience: Duration,
     /// How often it tries letting go while it drives, per second. Default 0.5.
     pub trust_rate_per_s: f64,
+    /// Within this distance of where it is heading it is in the fine phase of the motion, the
+    /// slow part at a joystick (Fitts's law). Default 0.06 m.
+    pub fine_radius_m: f64,
+    /// How often it tries letting go in the fine phase, per second: seeing the hand drawn onto
+    /// the spot, a person tends to let it. Default 3.
+    pub fine_trust_rate_per_s: f64,
     /// How long it takes to see that the arm does not carry on without it. Default 0.2 s.
     pub reaction: Duration,
     /// Gives a goal up after this long. Default 40 s.
     pub give_up_after: Duration,
+    /// How it travels between places. Default [`Travel::Direct`]: a person at a joystick heads
+    /// for where they want to be rather than up, across and down.
+    pub travel: Travel,
     /// Seed of its noise.
     pub seed: u64,
 }
@@ -52,12 +74,18 @@ impl Default for OperatorConfig {
             speed_m_per_s: 0.15,
             gain_per_s: 4.0,
             noise: 0.3,
+            perception_delay: Duration::from_millis(200),
+            min_speed_m_per_s: 0.03,
             trusts: true,
             trust_cos: 0.8,
             trust_hold: Duration::from_millis(500),
+            patience: Duration::from_secs(2),
             trust_rate_per_s: 0.5,
+            fine_radius_m: 0.06,
+            fine_trust_rate_per_s: 3.0,
             reaction: Duration::from_millis(200),
             give_up_after: Duration::from_secs(40),
+            travel: Travel::Direct,
             seed: 1,
         }
     }
@@ -87,6 +115,8 @@ pub struct SimulatedOperator {
     gripper: Gripper,
     watching: Option<(Duration, Duration)>,
     last_poll: Option<Duration>,
+    /// What it has seen of the hand, oldest first, back to `perception_delay` ago.
+    seen: VecDeque<(Duration, Pose)>,
     rng: ChaCha8Rng,
     /// Goals it completed, with when.
     pub done: Vec<(Goal, Duration)>,
@@ -96,8 +126,9 @@ pub struct SimulatedOperator {
 
 /// How the operator would do `goal` from `world`'s state: the scripted operator's path,
 /// compressed, with how long it stayed at each waypoint (pouring is holding a tilt).
-fn own_way(world: &World, goal: &Goal) -> Option<Vec<(Waypoint, Duration)>> {
+fn own_way(world: &World, goal: &Goal, travel: Travel) -> Option<Vec<(Waypoint, Duration)>> {
     let mut op = ScriptedOperator::new(world.clone());
+    op.travel = travel;
     op.start_trace(0);
     op.achieve(goal).ok()?;
     let trace: Vec<TrajectorySample> = op
@@ -146,9 +177,24 @@ impl SimulatedOperator {
             gripper: Gripper::Open,
             watching: None,
             last_poll: None,
+            seen: VecDeque::with_capacity(256),
             done: Vec::new(),
             given_up: Vec::new(),
         }
+    }
+
+    /// The hand as it perceives it at `now`: as it was `perception_delay` ago.
+    fn perceive(&mut self, now: Duration, world_from_ee: Pose) -> Pose {
+        self.seen.push_back((now, world_from_ee));
+        let delay = self.cfg.perception_delay;
+        while self
+            .seen
+            .get(1)
+            .is_some_and(|(t, _)| now.saturating_sub(*t) >= delay)
+        {
+            self.seen.pop_front();
+        }
+        self.seen.front().map_or(world_from_ee, |(_, p)| *p)
     }
 
     /// True when every goal was completed.
@@ -179,7 +225,7 @@ impl SimulatedOperator {
                     self.attempt = None;
                 } else if finished && !a.retried {
                     // Its way did not do it (the arm went elsewhere): once more from here.
-                    if let Some(waypoints) = own_way(world, &a.goal) {
+                    if let Some(waypoints) = own_way(world, &a.goal, self.cfg.travel) {
                         let a = self.attempt.as_mut()?;
                         a.waypoints = waypoints;
                         a.next = 0;
@@ -191,7 +237,7 @@ impl SimulatedOperator {
                 }
             }
             let goal = self.todo.pop_front()?;
-            match own_way(world, &goal) {
+            match own_way(world, &goal, self.cfg.travel) {
                 Some(waypoints) => {
                     self.attempt = Some(Attempt {
                         goal,
@@ -216,8 +262,8 @@ impl InputDevice for SimulatedOperator {
     }
 
     fn poll(&mut self, view: &DeviceView<'_>) -> Option<HumanInput> {
-        let ee = view.world.world_from_ee();
         let now = view.now;
+        let ee = self.perceive(now, view.world.world_from_ee());
         let (speed, gain, noise_size) =
             (self.cfg.speed_m_per_s, self.cfg.gain_per_s, self.cfg.noise);
         let mut gripper = self.gripper;
@@ -260,6 +306,8 @@ impl InputDevice for SimulatedOperator {
         let mut v = error * gain;
         if v.norm() > speed {
             v *= speed / v.norm();
+        } else if v.norm() < self.cfg.min_speed_m_per_s && error.norm() >= 0.01 {
+            v *= self.cfg.min_speed_m_per_s / v.norm();
         }
         let angular = w.orientation.map_or(Vector3::zeros(), |q| {
             (q * ee.orientation.inverse()).scaled_axis() * 2.0
@@ -283,8 +331,8 @@ impl InputDevice for SimulatedOperator {
             let agrees = arm.norm() > 0.005
                 && arm.dot(&error) / (arm.norm() * error.norm()) > self.cfg.trust_cos;
             if let Some((started, until)) = self.watching {
-                let seen = now.saturating_sub(started) >= self.cfg.reaction;
-                if seen && !agrees {
+                let watched = now.saturating_sub(started);
+                if (watched >= self.cfg.reaction && !agrees) || watched >= self.cfg.patience {
                     self.watching = None;
                 } else {
                     if now >= until {
@@ -297,8 +345,13 @@ impl InputDevice for SimulatedOperator {
                     });
                 }
             } else {
+                let rate = if error.norm() < self.cfg.fine_radius_m {
+                    self.cfg.fine_trust_rate_per_s
+                } else {
+                    self.cfg.trust_rate_per_s
+                };
                 let try_now: f64 = self.rng.random();
-                if try_now < self.cfg.trust_rate_per_s * dt_s {
+                if try_now < rate * dt_s {
                     self.watching = Some((now, now + self.cfg.trust_hold));
                 }
             }
@@ -319,6 +372,10 @@ impl InputDevice for SimulatedOperator {
 
     fn succeeded(&self) -> Option<bool> {
         Some(SimulatedOperator::succeeded(self))
+    }
+
+    fn goals_done(&self) -> Option<usize> {
+        Some(self.done.len())
     }
 
     fn true_goal(&self) -> Option<&Goal> {

@@ -27,8 +27,10 @@ pub struct Summary {
     pub assist_inference_ratio: Option<f64>,
     /// Time with assistance blended in, seconds.
     pub assisted_time_s: f64,
-    /// Goals the session saw completed.
+    /// Goals the person completed (as the device tells; otherwise those the session recognised).
     pub goals_completed: usize,
+    /// Completions the session recognised: a goal of its set whose predicate turned true.
+    pub goals_recognised: usize,
     /// Goals rejected (the human overrode a confident goal's assistance).
     pub goals_rejected: u64,
     /// Transitions answered.
@@ -141,7 +143,8 @@ pub fn run(
         assist_inference_ratio: (s.inferring_steps > 0)
             .then(|| s.assisted_steps as f64 / s.inferring_steps as f64),
         assisted_time_s: s.assisted_steps as f64 * period_s,
-        goals_completed: s.completed.len(),
+        goals_completed: device.goals_done().unwrap_or(s.completed.len()),
+        goals_recognised: s.completed.len(),
         goals_rejected: s.rejected,
         transitions: s.transitions.1,
         skills_learnt: s.learnt.0,

@@ -49,5 +49,5 @@ pub use predicates::{Truth, Verb, evaluate};
 pub use scenario::{Participant, Scenario, Task, parse_scenario, scene_name_of};
 pub use scene::{Affordances, Joint, JointKind, ObjectKind, Scene, SceneObject, Shape, Workspace};
 pub use scene_file::parse_scene;
-pub use script::{ScriptedOperator, TraceStep};
+pub use script::{ScriptedOperator, TraceStep, Travel};
 pub use world::{Held, ObjectRuntime, SimConfig, Support, World};

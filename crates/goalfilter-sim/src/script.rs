@@ -4,7 +4,9 @@
 //! (simulated participants, with their own noise and habits, belong to the evaluation).
 //!
 //! Motions are straight lines under a speed-limited P controller (4 /s, at most 0.2 m/s); travel
-//! between places goes up to a safe height, across, and down.
+//! between places goes up to a safe height, across, and down ([`Travel::SafeHeight`], the
+//! default), or straight there ([`Travel::Direct`], as a person at a joystick tends to: the
+//! simulator has no collisions between the hand and the scene, so both arrive).
 
 use std::time::Duration;
 
@@ -35,11 +37,23 @@ pub struct TraceStep {
     pub world_from_object: Pose,
 }
 
+/// How the operator gets from one place to the next.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Travel {
+    /// Up to a safe height (0.40 m), across, and down.
+    #[default]
+    SafeHeight,
+    /// In a straight line.
+    Direct,
+}
+
 /// Drives a world by script.
 #[derive(Debug, Clone)]
 pub struct ScriptedOperator {
     /// The world it drives.
     pub world: World,
+    /// How it travels between places.
+    pub travel: Travel,
     gripper: Gripper,
     steps: u64,
     trace: Option<(usize, Vec<TraceStep>)>,
@@ -58,6 +72,7 @@ impl ScriptedOperator {
         Self {
             gripper: world.gripper(),
             world,
+            travel: Travel::default(),
             steps: 0,
             trace: None,
         }
@@ -130,8 +145,11 @@ impl ScriptedOperator {
         false
     }
 
-    /// Up to the safe height, across, and down.
+    /// To a place, as [`Self::travel`] says.
     fn travel(&mut self, target: Vector3<f64>) -> bool {
+        if self.travel == Travel::Direct {
+            return self.go(target);
+        }
         let here = self.ee();
         self.go(Vector3::new(here.x, here.y, SAFE_HEIGHT_M))
             && self.go(Vector3::new(target.x, target.y, SAFE_HEIGHT_M))
