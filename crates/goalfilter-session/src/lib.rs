@@ -16,6 +16,7 @@ pub mod operator;
 pub mod run;
 pub mod safety;
 pub mod session;
+pub mod skill_jobs;
 
 pub use device::{DeviceView, InputDevice, ScriptedInputs};
 pub use error::SessionError;
@@ -23,4 +24,8 @@ pub use operator::{OperatorConfig, SimulatedOperator};
 pub use run::{CountingClock, Pacer, Summary, run};
 pub use session::{Session, SessionConfig, SessionStats, StepReport};
 pub mod setup;
-pub use setup::{Condition, session, virtual_session};
+pub use setup::{Condition, session, skill_work, virtual_session};
+pub use skill_jobs::{
+    InlineSkills, LearnRequest, PlanRequest, SkillAnswer, SkillJobs, SkillRefused, SkillWork,
+    ThreadedSkills,
+};

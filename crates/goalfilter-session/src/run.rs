@@ -35,8 +35,10 @@ pub struct Summary {
     pub goals_rejected: u64,
     /// Transitions answered.
     pub transitions: u64,
-    /// Skill versions learnt from the human's episodes, and writer refusals.
+    /// Skill versions learnt from the human's episodes.
     pub skills_learnt: u64,
+    /// Skills that failed while planning (their goals got the straight line).
+    pub skill_failures: u64,
     /// Step cost (the session's step: transitions, tick, safety, bookkeeping), microseconds.
     pub tick_p50_us: f64,
     /// 99th percentile of the step cost.
@@ -45,6 +47,9 @@ pub struct Summary {
     pub tick_max_us: f64,
     /// Steps that started after their deadline (real time only).
     pub deadline_misses: u64,
+    /// Longest the device took to give its input, microseconds (a simulated operator plans its
+    /// way at the start of each goal).
+    pub device_poll_max_us: f64,
     /// Steps taken.
     pub steps: u64,
 }
@@ -70,6 +75,12 @@ pub trait Pacer {
     /// Waits until the step at `session_time` (counted from the run's start) is due; false when
     /// it was already late (a deadline miss). Virtual time never waits and is never late.
     fn wait_until(&mut self, session_time: Duration) -> bool;
+
+    /// After the last step: waits a little for background work (a skill being learnt); false
+    /// once it has waited long enough. Virtual time does not wait (its jobs are done inline).
+    fn linger(&mut self) -> bool {
+        false
+    }
 }
 
 /// The fake: virtual time whose clock advances 1 µs per reading.
@@ -111,14 +122,17 @@ pub fn run(
             .min(1 << 20),
     );
     let (mut judged, mut right, mut misses) = (0u64, 0u64, 0u64);
+    let mut poll_max = Duration::ZERO;
     while now < limit && !device.finished() {
         misses += u64::from(!pacer.wait_until(now));
+        let polled = pacer.elapsed();
         let input = device.poll(&DeviceView {
             now,
             world: session.world(),
             arm_twist: arm,
         });
         let started = pacer.elapsed();
+        poll_max = poll_max.max(started.saturating_sub(polled));
         let report = session.step(now, input)?;
         let cost = pacer.elapsed().saturating_sub(started);
         costs_ns.push(u64::try_from(cost.as_nanos()).unwrap_or(u64::MAX));
@@ -132,6 +146,7 @@ pub fn run(
         on_step(now, &report);
         now += period;
     }
+    while session.settle()? > 0 && pacer.linger() {}
     costs_ns.sort_unstable();
     let s = &session.stats;
     let period_s = period.as_secs_f64();
@@ -148,10 +163,12 @@ pub fn run(
         goals_rejected: s.rejected,
         transitions: s.transitions.1,
         skills_learnt: s.learnt.0,
+        skill_failures: s.skill_failures,
         tick_p50_us: percentile_us(&costs_ns, 0.5),
         tick_p99_us: percentile_us(&costs_ns, 0.99),
         tick_max_us: costs_ns.last().map_or(0.0, |&n| n as f64 / 1000.0),
         deadline_misses: misses,
+        device_poll_max_us: poll_max.as_secs_f64() * 1e6,
         steps: s.steps,
     })
 }

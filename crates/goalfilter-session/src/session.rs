@@ -1,6 +1,7 @@
-//! One shared-autonomy session on the simulator: the controller (core), transition jobs, the
-//! skill planner and writer, the history, the episode recorder and the safety layer, stepped
-//! with the time as an argument.
+//! One shared-autonomy session on the simulator: the controller (core), transition jobs, skill
+//! jobs (plans and learning), the history, the episode buffer and the safety layer, stepped with
+//! the time as an argument. The step itself runs no skill and writes nothing: it asks, and takes
+//! the answers when they come.
 
 use std::time::Duration;
 
@@ -10,12 +11,11 @@ use goalfilter_core::{
 };
 use goalfilter_llm::{TransitionJobs, TransitionRequest};
 use goalfilter_sim::{Truth, World, describe, evaluate, facts};
-use goalfilter_skills::{
-    EpisodeSample, PlanOutcome, Recorder, SkillPlanner, SkillScene, SkillWriter, WriteRequest,
-};
+use goalfilter_skills::{EpisodeSample, SkillScene};
 
 use crate::error::SessionError;
 use crate::safety::{Freshness, SafeRobot, SafetyLimits};
+use crate::skill_jobs::{LearnRequest, PlanRequest, SkillAnswer, SkillJobs};
 
 /// Everything a session needs besides its parts.
 #[derive(Debug, Clone, PartialEq)]
@@ -33,6 +33,8 @@ pub struct SessionConfig {
     pub confident_weight: f64,
     /// Learn from finished episodes (off for the `ours-no-correction` ablation). Default on.
     pub learn: bool,
+    /// Episodes are recorded at most this often, whatever the control rate. Default 10 ms.
+    pub record_period: Duration,
     /// Ask the transition model at all (off for teleop). Default on.
     pub transitions: bool,
     /// The safety limits; the workspace is the scene's.
@@ -53,6 +55,7 @@ impl Default for SessionConfig {
             reject_after: Duration::from_millis(500),
             confident_weight: 0.8,
             learn: true,
+            record_period: Duration::from_millis(10),
             transitions: true,
             safety: SafetyLimits::default(),
             epoch_unix_ms: 0,
@@ -99,6 +102,10 @@ pub struct SessionStats {
     pub rejected: u64,
     /// Skill versions learnt, and writer refusals.
     pub learnt: (u64, u64),
+    /// Skills that failed while planning (the goal then got the straight line).
+    pub skill_failures: u64,
+    /// Skill jobs the worker's queue had no room for.
+    pub skill_jobs_refused: u64,
 }
 
 /// The episode since the last completion: what a recorder needs once it is known which goal
@@ -109,6 +116,36 @@ struct Episode {
     samples: Vec<EpisodeSample>,
     poses: Vec<goalfilter_core::Pose>,
     start: SkillScene,
+    /// Time between samples kept (doubles each time the buffers fill).
+    every: Duration,
+}
+
+/// Samples an episode's buffers hold (80 s at 100 Hz) before it keeps every other one: the
+/// buffers never grow, so recording costs the step the same at 100 Hz and 1 kHz.
+const EPISODE_SAMPLES: usize = 8192;
+
+impl Episode {
+    fn new(world: &World, every: Duration) -> Self {
+        Self {
+            samples: Vec::with_capacity(EPISODE_SAMPLES),
+            poses: Vec::with_capacity(EPISODE_SAMPLES * world.objects().len()),
+            start: SkillScene::from_world(world),
+            every,
+        }
+    }
+
+    /// Keeps every other sample (the first and, as the next sample comes, the latest stay).
+    fn thin(&mut self, objects: usize) {
+        let kept = self.samples.len().div_ceil(2);
+        for i in 1..kept {
+            self.samples[i] = self.samples[2 * i];
+            self.poses
+                .copy_within(2 * i * objects..(2 * i + 1) * objects, i * objects);
+        }
+        self.samples.truncate(kept);
+        self.poses.truncate(kept * objects);
+        self.every *= 2;
+    }
 }
 
 /// A session.
@@ -118,8 +155,7 @@ pub struct Session {
     robot: SafeRobot<World>,
     controller: Controller,
     transitions: Box<dyn TransitionJobs>,
-    planner: SkillPlanner,
-    writer: Box<dyn SkillWriter>,
+    skills: Box<dyn SkillJobs>,
     history: History,
     perceived: PerceivedState,
     episode: Option<Episode>,
@@ -154,8 +190,7 @@ impl Session {
         world: World,
         mut cfg: SessionConfig,
         transitions: Box<dyn TransitionJobs>,
-        planner: SkillPlanner,
-        writer: Box<dyn SkillWriter>,
+        skills: Box<dyn SkillJobs>,
     ) -> Result<Self, SessionError> {
         let controller =
             Controller::new(cfg.core.clone()).map_err(|e| SessionError::Config(e.to_string()))?;
@@ -167,8 +202,7 @@ impl Session {
             robot,
             controller,
             transitions,
-            planner,
-            writer,
+            skills,
             history: History::default(),
             perceived: PerceivedState::default(),
             episode: None,
@@ -200,34 +234,57 @@ impl Session {
         &self.history
     }
 
-    /// The skill planner and its library.
-    pub fn planner(&self) -> &SkillPlanner {
-        &self.planner
+    /// Takes the skill answers that have arrived (the step does this too) and says how many
+    /// jobs are still out: at the end of a run, to wait for the last lesson.
+    ///
+    /// # Errors
+    /// [`SessionError::Skills`] when the library failed.
+    pub fn settle(&mut self) -> Result<usize, SessionError> {
+        self.skills_step()?;
+        Ok(self.skills.pending())
     }
 
     fn at_unix_ms(&self, now: Duration) -> i64 {
         self.cfg.epoch_unix_ms + i64::try_from(now.as_millis()).unwrap_or(i64::MAX)
     }
 
-    /// Plans every goal of the set against the world as it is.
-    fn replan(&mut self, now: Duration) -> Result<(), SessionError> {
-        let scene = SkillScene::from_world(self.world());
-        let goals: Vec<Goal> = self.controller.belief().goals().to_vec();
-        let at = self.at_unix_ms(now);
-        for goal in goals {
-            let plan = match self.planner.plan(&goal, &scene, at)? {
-                PlanOutcome::Planned { plan, .. } => Some(plan),
-                PlanOutcome::NoSkill | PlanOutcome::Failed { .. } => None,
-            };
-            // The goal is in the set: set_plan cannot refuse it.
-            let _ = self.controller.set_plan(&goal, plan);
+    /// Asks for plans for every goal of the set against the world as it is.
+    fn replan(&mut self, now: Duration) {
+        let request = PlanRequest {
+            goals: self.controller.belief().goals().to_vec(),
+            scene: SkillScene::from_world(self.world()),
+            at_unix_ms: self.at_unix_ms(now),
+        };
+        if self.skills.plan(request).is_err() {
+            self.stats.skill_jobs_refused += 1;
+        }
+    }
+
+    /// Takes every skill answer that has arrived.
+    fn skills_step(&mut self) -> Result<(), SessionError> {
+        while let Some(answer) = self.skills.poll() {
+            match answer {
+                SkillAnswer::Plans { plans, failures } => {
+                    self.stats.skill_failures += failures;
+                    for (goal, plan) in plans {
+                        // A goal no longer in the set is refused; its plan is not needed.
+                        let _ = self.controller.set_plan(&goal, plan);
+                    }
+                }
+                SkillAnswer::Learnt { outcome, .. } => match outcome {
+                    Ok(Some(_)) => self.stats.learnt.0 += 1,
+                    Ok(None) => {}
+                    Err(_) => self.stats.learnt.1 += 1,
+                },
+                SkillAnswer::LibraryFailed(e) => return Err(SessionError::Skills(e)),
+            }
         }
         Ok(())
     }
 
-    fn transitions_step(&mut self, now: Duration) -> Result<(), SessionError> {
+    fn transitions_step(&mut self, now: Duration) {
         if !self.cfg.transitions {
-            return Ok(());
+            return;
         }
         if let Some(answer) = self.transitions.poll(now) {
             self.stats.transitions.1 += 1;
@@ -242,7 +299,7 @@ impl Session {
                 .iter()
                 .map(|g| evaluate(self.world(), g) == Truth::Holds)
                 .collect();
-            self.replan(now)?;
+            self.replan(now);
         }
         let due = self
             .last_request
@@ -265,7 +322,6 @@ impl Session {
                 self.none_aligned_reported = false;
             }
         }
-        Ok(())
     }
 
     /// One step at time `now` with the human's newest sample, if one arrived.
@@ -282,7 +338,8 @@ impl Session {
             .last_step
             .map_or(Duration::ZERO, |t| now.saturating_sub(t));
         self.last_step = Some(now);
-        self.transitions_step(now)?;
+        self.transitions_step(now);
+        self.skills_step()?;
         if let Some(i) = input {
             self.last_input = Some(i);
         }
@@ -315,7 +372,7 @@ impl Session {
                 .map(|g| (g.clone(), w))
         });
         self.watch_override(now, map.as_ref(), active);
-        let completed = self.completions(now)?;
+        let completed = self.completions(now);
         let s = &mut self.stats;
         s.steps += 1;
         s.control_steps += u64::from(active);
@@ -337,11 +394,20 @@ impl Session {
             return;
         }
         let world = &self.robot.inner;
-        let episode = self.episode.get_or_insert_with(|| Episode {
-            samples: Vec::with_capacity(4096),
-            poses: Vec::with_capacity(4096 * world.objects().len()),
-            start: SkillScene::from_world(world),
+        let every = self.cfg.record_period;
+        let episode = self
+            .episode
+            .get_or_insert_with(|| Episode::new(world, every));
+        // A sample every `every`, and whenever the gripper changes (the writer cuts there).
+        let due = episode.samples.last().is_none_or(|last| {
+            now.saturating_sub(last.t) >= episode.every || last.gripper != world.gripper()
         });
+        if !due {
+            return;
+        }
+        if episode.samples.len() == EPISODE_SAMPLES {
+            episode.thin(world.objects().len());
+        }
         episode.samples.push(EpisodeSample {
             t: now,
             world_from_ee: world.world_from_ee(),
@@ -403,7 +469,7 @@ impl Session {
     }
 
     /// Goals of the set whose predicate turned true since the set was installed.
-    fn completions(&mut self, now: Duration) -> Result<Vec<Goal>, SessionError> {
+    fn completions(&mut self, now: Duration) -> Vec<Goal> {
         let mut completed = Vec::new();
         let goals = self.controller.belief().goals();
         for (i, goal) in goals.iter().enumerate() {
@@ -429,18 +495,19 @@ impl Session {
         if !completed.is_empty() {
             self.rejected_in_episode.clear();
             self.episode = None;
-            self.replan(now)?;
+            self.replan(now);
         }
-        Ok(completed)
+        completed
     }
 
-    /// Writes a skill from the episode that ended with `goal`, when the library had none for it
-    /// or the human rejected its assistance.
+    /// Hands the episode that ended with `goal` to the skill jobs, which learn from it when the
+    /// library had no skill for it or the human rejected its assistance.
     fn learn_from_episode(&mut self, goal: &Goal, now: Duration) {
         let Some(Episode {
             samples,
             poses,
-            start: start_scene,
+            start,
+            ..
         }) = self.episode.take()
         else {
             return;
@@ -449,35 +516,19 @@ impl Session {
         let Some(k) = self.world().scene().index_of(anchor) else {
             return;
         };
-        let n = self.world().objects().len().max(1);
-        let corrected = self.rejected_in_episode.contains(goal);
-        let by_kind = start_scene
-            .object(&goal.object)
-            .map(goalfilter_skills::object_kinds)
-            .and_then(|kinds| self.planner.library.retrieve(goal, &kinds).ok().flatten());
-        if by_kind.is_some() && !corrected {
-            return;
-        }
-        let mut recorder = Recorder::new(goal.clone(), samples.len());
-        recorder.extend(samples.iter().enumerate().map(|(i, s)| EpisodeSample {
-            world_from_anchor: poses.get(i * n + k).copied().unwrap_or(s.world_from_anchor),
-            ..*s
-        }));
-        let Ok(demonstration) = recorder.finish(&self.cfg.core.compression) else {
-            // Too short or not finite: nothing to learn from, counted as a refusal.
-            self.stats.learnt.1 += 1;
-            return;
+        let request = LearnRequest {
+            goal: goal.clone(),
+            samples,
+            poses,
+            objects: self.world().objects().len(),
+            anchor: k,
+            start,
+            corrected: self.rejected_in_episode.contains(goal),
+            compression: self.cfg.core.compression,
+            at_unix_ms: self.at_unix_ms(now),
         };
-        let request = WriteRequest {
-            goal,
-            demonstration: &demonstration,
-            previous: by_kind.as_ref().map(|r| r.version.source.as_str()),
-            scene: &start_scene,
-        };
-        let at = self.at_unix_ms(now);
-        match self.planner.learn(self.writer.as_mut(), &request, at) {
-            Ok(_) => self.stats.learnt.0 += 1,
-            Err(_) => self.stats.learnt.1 += 1,
+        if self.skills.learn(request).is_err() {
+            self.stats.skill_jobs_refused += 1;
         }
     }
 }

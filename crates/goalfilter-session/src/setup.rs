@@ -12,6 +12,7 @@ use goalfilter_skills::{
 
 use crate::error::SessionError;
 use crate::session::{Session, SessionConfig};
+use crate::skill_jobs::{InlineSkills, SkillJobs, SkillWork};
 
 /// A way of assisting, as the paper's study compares them.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -50,32 +51,41 @@ impl Condition {
     }
 }
 
-/// A session of `condition` on `scene` with `transitions`, the demonstration writer, and
-/// `library`.
+/// The skill work of every condition: the planner over `library` in a sandbox with the default
+/// budget, and the demonstration writer.
 ///
 /// # Errors
-/// [`SessionError`] when the sandbox or the configuration fails.
+/// [`SessionError::Skills`] when the sandbox cannot be made.
+pub fn skill_work(library: SkillLibrary) -> Result<SkillWork, SessionError> {
+    Ok(SkillWork {
+        planner: SkillPlanner::new(library, SkillRunner::new(Budget::default())?),
+        writer: Box::new(DemonstrationWriter::new(
+            DemonstrationWriterConfig::default(),
+        )?),
+    })
+}
+
+/// A session of `condition` on `scene` with `transitions` and `skills`.
+///
+/// # Errors
+/// [`SessionError`] when the configuration fails.
 pub fn session(
     scene: Scene,
     condition: Condition,
     cfg: SessionConfig,
-    library: SkillLibrary,
     transitions: Box<dyn TransitionJobs>,
+    skills: Box<dyn SkillJobs>,
 ) -> Result<Session, SessionError> {
-    let cfg = condition.configure(cfg);
-    let planner = SkillPlanner::new(library, SkillRunner::new(Budget::default())?);
-    let writer = DemonstrationWriter::new(DemonstrationWriterConfig::default())?;
     Session::new(
         World::new(scene, SimConfig::default()),
-        cfg,
+        condition.configure(cfg),
         transitions,
-        planner,
-        Box::new(writer),
+        skills,
     )
 }
 
 /// A virtual-time [`session`] with the built-in proposer, whose answers arrive `latency` after
-/// they were asked for.
+/// they were asked for, and skill jobs done inline.
 ///
 /// # Errors
 /// As [`session`].
@@ -91,5 +101,12 @@ pub fn virtual_session(
         cfg.core.coverage.clone(),
         latency,
     );
-    session(scene, condition, cfg, library, Box::new(transitions))
+    let skills = InlineSkills::new(skill_work(library)?);
+    session(
+        scene,
+        condition,
+        cfg,
+        Box::new(transitions),
+        Box::new(skills),
+    )
 }

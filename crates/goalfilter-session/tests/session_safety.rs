@@ -76,21 +76,9 @@ fn nan_and_stale_input_give_what_the_safety_rules_say_and_a_broken_skill_is_surv
     assert!(sent[69..].iter().all(|&x| x == 0.0), "{:?}", &sent[69..]);
     // The broken skills were run (a goal set arrived) and charged, and the session went on.
     assert!(!session.controller().belief().is_empty());
-    let failures: u64 = ["open(hinged)", "pick(graspable)", "place(graspable)"]
-        .iter()
-        .map(|l| {
-            session
-                .planner()
-                .library
-                .head(l)
-                .unwrap()
-                .unwrap()
-                .stats
-                .failures
-        })
-        .sum();
+    // The session counted them; each was recorded against its version.
     assert!(
-        failures >= 1,
+        session.stats.skill_failures >= 1,
         "no broken skill was run: {:?}",
         session.controller().belief().goals()
     );

@@ -4,7 +4,7 @@
 
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use anyhow::{Context, Result, bail};
 use clap::{Args, ValueEnum};
@@ -14,9 +14,11 @@ use goalfilter_llm::{
     VirtualTransitions,
 };
 use goalfilter_session::{
-    Condition, OperatorConfig, Pacer, SessionConfig, SimulatedOperator, StepReport, Summary,
-    session,
+    Condition, InlineSkills, InputDevice, OperatorConfig, SessionConfig, SimulatedOperator,
+    SkillJobs, Summary, ThreadedSkills, session, skill_work,
 };
+
+use crate::runtime::{Pace, Status, run_on_control_thread};
 use goalfilter_sim::{Scenario, builtin_scenario, parse_scenario};
 use goalfilter_skills::{SkillLibrary, load_starter_skills};
 
@@ -35,71 +37,45 @@ pub(crate) enum DemoProposer {
 pub(crate) struct DemoArgs {
     /// A scene file (with its NAME.scenario.toml beside it), or the name of a built-in scene.
     #[arg(long, default_value = "kitchen")]
-    scene: String,
+    pub(crate) scene: String,
     /// Who drives: only the simulated operator so far.
     #[arg(long, default_value = "simulated")]
-    user: String,
+    pub(crate) user: String,
     /// The condition: ours (the paper's method) or teleop (no assistance).
     #[arg(long, default_value = "ours")]
-    condition: String,
+    pub(crate) condition: String,
     /// Which transition model.
     #[arg(long, value_enum, default_value_t = DemoProposer::Builtin)]
-    proposer: DemoProposer,
+    pub(crate) proposer: DemoProposer,
     /// Base URL of the OpenAI-compatible server, up to and including /v1 (--proposer llm).
     #[arg(long, default_value = "http://127.0.0.1:8080/v1")]
-    llm_url: String,
+    pub(crate) llm_url: String,
     /// Model name the server knows (--proposer llm).
     #[arg(long, default_value = "default")]
-    model: String,
+    pub(crate) model: String,
     /// An existing skill library (goalfilter skills init makes one). Default: a fresh one with
     /// the starter skills, or empty for an out-of-distribution scene, in a temporary file named
     /// at the start and removed at the end unless skills were learnt.
     #[arg(long)]
-    library: Option<PathBuf>,
+    pub(crate) library: Option<PathBuf>,
     /// How many of the scenario's tasks the operator does (0: all).
     #[arg(long, default_value_t = 1)]
-    tasks: usize,
+    pub(crate) tasks: usize,
     /// Time limit, seconds (the paper's trials: 90 s).
     #[arg(long, default_value_t = 90.0)]
-    seconds: f64,
+    pub(crate) seconds: f64,
     /// Control rate, Hz.
     #[arg(long, default_value_t = 100.0)]
-    rate_hz: f64,
+    pub(crate) rate_hz: f64,
     /// Virtual time, as fast as it computes (transitions then take a simulated 2 s).
     #[arg(long)]
-    fast: bool,
+    pub(crate) fast: bool,
     /// Seed of the operator's noise and of the transitions.
     #[arg(long, default_value_t = 1)]
-    seed: u64,
+    pub(crate) seed: u64,
     /// Print the summary as one JSON object (and no status line).
     #[arg(long)]
-    json: bool,
-}
-
-/// Real time on `Instant`: waits for each step's deadline (or, virtual, never waits).
-struct InstantPacer {
-    start: Instant,
-    real_time: bool,
-}
-
-impl Pacer for InstantPacer {
-    fn elapsed(&mut self) -> Duration {
-        self.start.elapsed()
-    }
-
-    fn wait_until(&mut self, session_time: Duration) -> bool {
-        if !self.real_time {
-            return true;
-        }
-        let now = self.start.elapsed();
-        if now > session_time + Duration::from_millis(1) {
-            return false;
-        }
-        if let Some(left) = session_time.checked_sub(now) {
-            std::thread::sleep(left);
-        }
-        true
-    }
+    pub(crate) json: bool,
 }
 
 fn scenario_for(scene_arg: &str, scene: &goalfilter_sim::Scene) -> Result<Scenario> {
@@ -135,44 +111,61 @@ fn library_for(args: &DemoArgs, out_of_distribution: bool) -> Result<(SkillLibra
     Ok((lib, path.display().to_string()))
 }
 
-fn transitions(args: &DemoArgs, cfg: &SessionConfig) -> Result<Box<dyn TransitionJobs>> {
-    let coverage = cfg.core.coverage.clone();
-    let llm = || {
-        LlmProposer::new(LlmConfig {
-            base_url: args.llm_url.clone(),
-            model: args.model.clone(),
-            ..LlmConfig::default()
-        })
-    };
-    Ok(match (args.proposer, args.fast) {
-        (DemoProposer::Builtin, true) => Box::new(VirtualTransitions::new(
-            Box::new(BuiltinProposer::default()),
-            coverage,
-            Duration::from_secs(2),
-        )),
-        (DemoProposer::Builtin, false) => Box::new(ThreadedTransitions::new(
-            Box::new(BuiltinProposer::default()),
-            coverage,
-        )),
-        (DemoProposer::Llm, true) => Box::new(VirtualTransitions::new(
-            Box::new(llm()?),
-            coverage,
-            Duration::from_secs(2),
-        )),
-        (DemoProposer::Llm, false) => {
-            Box::new(ThreadedTransitions::new(Box::new(llm()?), coverage))
-        }
-    })
+/// Where the transition model lives, sent to the control thread that builds the jobs.
+#[derive(Debug, Clone)]
+struct TransitionSpec {
+    proposer: DemoProposer,
+    llm: LlmConfig,
+    fast: bool,
 }
 
-fn status(now: Duration, r: &StepReport, done: usize) -> String {
+impl TransitionSpec {
+    fn of(args: &DemoArgs) -> Self {
+        Self {
+            proposer: args.proposer,
+            llm: LlmConfig {
+                base_url: args.llm_url.clone(),
+                model: args.model.clone(),
+                ..LlmConfig::default()
+            },
+            fast: args.fast,
+        }
+    }
+
+    fn jobs(self, cfg: &SessionConfig) -> Result<Box<dyn TransitionJobs>> {
+        let coverage = cfg.core.coverage.clone();
+        let latency = Duration::from_secs(2);
+        Ok(match (self.proposer, self.fast) {
+            (DemoProposer::Builtin, true) => Box::new(VirtualTransitions::new(
+                Box::new(BuiltinProposer::default()),
+                coverage,
+                latency,
+            )),
+            (DemoProposer::Builtin, false) => Box::new(ThreadedTransitions::new(
+                Box::new(BuiltinProposer::default()),
+                coverage,
+            )),
+            (DemoProposer::Llm, true) => Box::new(VirtualTransitions::new(
+                Box::new(LlmProposer::new(self.llm)?),
+                coverage,
+                latency,
+            )),
+            (DemoProposer::Llm, false) => Box::new(ThreadedTransitions::new(
+                Box::new(LlmProposer::new(self.llm)?),
+                coverage,
+            )),
+        })
+    }
+}
+
+fn status(r: &Status) -> String {
     let map = r
         .map
         .as_ref()
         .map_or("-".to_owned(), |(g, w)| format!("{g} {w:.2}"));
     format!(
-        "t {:>5.1} s  MAP {map:<28}  α {:.1}  goals {:>2}  {}  done {done}",
-        now.as_secs_f64(),
+        "t {:>5.1} s  MAP {map:<28}  α {:.1}  goals {:>2}  {}  done {}",
+        r.now.as_secs_f64(),
         r.alpha,
         r.goal_set_size,
         if r.inferring {
@@ -180,6 +173,7 @@ fn status(now: Duration, r: &StepReport, done: usize) -> String {
         } else {
             "         "
         },
+        r.done,
     )
 }
 
@@ -209,6 +203,22 @@ fn check(args: &DemoArgs) -> Result<Condition> {
 }
 
 pub(crate) fn run(args: &DemoArgs) -> Result<()> {
+    let outcome = execute(args)?;
+    print_summary(args, &outcome)
+}
+
+/// What a run of the demo gave.
+pub(crate) struct Outcome {
+    /// The condition run.
+    pub condition: Condition,
+    /// The study's figures.
+    pub summary: Summary,
+    /// The control thread ran under `SCHED_FIFO`.
+    pub real_time_priority: bool,
+}
+
+/// Runs the session the arguments describe (printing the status line unless `--json`).
+pub(crate) fn execute(args: &DemoArgs) -> Result<Outcome> {
     let condition = check(args)?;
     let scene = crate::scene_cmd::load_scene(&args.scene)?;
     let scenario = scenario_for(&args.scene, &scene)?;
@@ -229,10 +239,9 @@ pub(crate) fn run(args: &DemoArgs) -> Result<()> {
         epoch_unix_ms: crate::library_cmd::now_unix_ms(),
         ..SessionConfig::default()
     };
-    let jobs = transitions(args, &cfg)?;
+    let spec = TransitionSpec::of(args);
     let scene_name = scene.name.clone();
-    let mut session = session(scene, condition, cfg, library, jobs)?;
-    let mut operator = SimulatedOperator::new(
+    let operator = SimulatedOperator::new(
         goals.clone(),
         OperatorConfig {
             seed: args.seed,
@@ -252,36 +261,34 @@ pub(crate) fn run(args: &DemoArgs) -> Result<()> {
             }
         );
     }
-    let period = Duration::from_secs_f64(1.0 / args.rate_hz);
-    let limit = Duration::from_secs_f64(args.seconds);
-    let mut pacer = InstantPacer {
-        start: Instant::now(),
-        real_time: !args.fast,
+    let fast = args.fast;
+    let make = move || -> Result<crate::runtime::Parts> {
+        let transitions = spec.jobs(&cfg)?;
+        let skills: Box<dyn SkillJobs> = if fast {
+            Box::new(InlineSkills::new(skill_work(library)?))
+        } else {
+            Box::new(ThreadedSkills::new(move || skill_work(library))?)
+        };
+        let session = session(scene, condition, cfg, transitions, skills)?;
+        let device: Box<dyn InputDevice> = Box::new(operator);
+        Ok((session, device))
     };
-    let mut last_status = None::<Duration>;
-    let (live, fast) = (!args.json, args.fast);
-    let mut done = 0;
-    let summary = goalfilter_session::run(
-        &mut session,
-        &mut operator,
-        period,
-        limit,
-        &mut pacer,
-        &mut |now, report| {
-            done += report.completed.len();
-            let due =
-                last_status.is_none_or(|t| now.saturating_sub(t) >= Duration::from_millis(100));
-            if live && !fast && due {
-                last_status = Some(now);
-                eprint!("\r{}", status(now, report, done));
-                let _ = std::io::stderr().flush();
-            }
-        },
-    )?;
+    let pace = Pace {
+        period: Duration::from_secs_f64(1.0 / args.rate_hz),
+        limit: Duration::from_secs_f64(args.seconds),
+        real_time: !fast,
+        status_every: Duration::from_millis(100),
+    };
+    let live = !args.json;
+    let (summary, real_time_priority) = run_on_control_thread(make, pace, |s| {
+        if live && !fast {
+            eprint!("\r{}", status(s));
+            let _ = std::io::stderr().flush();
+        }
+    })?;
     if live && !fast {
         eprintln!();
     }
-    drop(session);
     if args.library.is_none() {
         if summary.skills_learnt == 0 {
             for suffix in ["", "-wal", "-shm"] {
@@ -291,15 +298,21 @@ pub(crate) fn run(args: &DemoArgs) -> Result<()> {
             eprintln!("the skills learnt are kept in {library_path}");
         }
     }
-    print_summary(args, condition, &summary)
+    Ok(Outcome {
+        condition,
+        summary,
+        real_time_priority,
+    })
 }
 
-fn print_summary(args: &DemoArgs, condition: Condition, s: &Summary) -> Result<()> {
+fn print_summary(args: &DemoArgs, outcome: &Outcome) -> Result<()> {
+    let s = &outcome.summary;
     if args.json {
         let mut j = serde_json::to_value(s)?;
         j["scene"] = serde_json::json!(args.scene);
-        j["condition"] = serde_json::json!(condition.name());
+        j["condition"] = serde_json::json!(outcome.condition.name());
         j["seed"] = serde_json::json!(args.seed);
+        j["real_time_priority"] = serde_json::json!(outcome.real_time_priority);
         println!("{j}");
         return Ok(());
     }
@@ -324,8 +337,19 @@ fn print_summary(args: &DemoArgs, condition: Condition, s: &Summary) -> Result<(
         s.skills_learnt
     );
     println!(
-        "step cost p50 {:.1} µs, p99 {:.1} µs, max {:.1} µs; {} deadline misses in {} steps",
-        s.tick_p50_us, s.tick_p99_us, s.tick_max_us, s.deadline_misses, s.steps
+        "step cost p50 {:.1} µs, p99 {:.1} µs, max {:.1} µs; {} deadline misses in {} steps{}",
+        s.tick_p50_us,
+        s.tick_p99_us,
+        s.tick_max_us,
+        s.deadline_misses,
+        s.steps,
+        if args.fast {
+            " (virtual time)"
+        } else if outcome.real_time_priority {
+            " (control thread under SCHED_FIFO)"
+        } else {
+            " (normal scheduling: SCHED_FIFO needs CAP_SYS_NICE)"
+        }
     );
     Ok(())
 }

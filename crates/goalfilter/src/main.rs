@@ -10,6 +10,7 @@ mod demo_cmd;
 mod learn_cmd;
 mod library_cmd;
 mod propose_cmd;
+mod runtime;
 mod scene_cmd;
 mod skills_cmd;
 

@@ -1,5 +1,6 @@
 //! `goalfilter bench …`: measurements that print figures (JSON with `--json`).
 
+mod runtime;
 mod sim;
 mod skills;
 mod tick;
@@ -32,6 +33,10 @@ pub(crate) enum BenchCommand {
     /// The tracking measurement holds the arm still, so every tracker works on its first
     /// waypoint (re-anchored to its object each tick), as trackers do between waypoints.
     Skills(skills::SkillsArgs),
+    /// Run the whole session in real time on the control thread (the simulated operator does
+    /// every task of the scene with the paper's method) and report what a step costs and how
+    /// many deadlines were missed: the 1 kHz check.
+    Runtime(runtime::RuntimeArgs),
 }
 
 pub(crate) fn run(cmd: &BenchCommand) -> Result<()> {
@@ -40,5 +45,6 @@ pub(crate) fn run(cmd: &BenchCommand) -> Result<()> {
         BenchCommand::Sim(args) => sim::run(args),
         BenchCommand::Transition(args) => transition::run(args),
         BenchCommand::Skills(args) => skills::run(args),
+        BenchCommand::Runtime(args) => runtime::run(args),
     }
 }

@@ -1,0 +1,192 @@
+//! The real-time runtime: the session on a dedicated control thread, paced by the monotonic
+//! clock, with transitions and skill jobs on worker threads of their own behind bounded
+//! channels, and the status handed to the main thread (which prints) over a bounded channel
+//! that drops a status rather than wait. The control thread prints nothing, takes no lock, and
+//! never waits for anything but its next deadline.
+
+use std::sync::mpsc::{RecvTimeoutError, TrySendError, sync_channel};
+use std::time::{Duration, Instant};
+
+use anyhow::{Context, Result, anyhow};
+use goalfilter_core::Goal;
+use goalfilter_session::{InputDevice, Pacer, Session, StepReport, Summary};
+
+/// Real time on `Instant` (or, virtual, never waiting).
+pub(crate) struct InstantPacer {
+    start: Instant,
+    period: Duration,
+    real_time: bool,
+    lingered: Duration,
+}
+
+impl InstantPacer {
+    /// A pacer for steps every `period`, starting now; `real_time: false` never waits.
+    pub(crate) fn new(period: Duration, real_time: bool) -> Self {
+        Self {
+            start: Instant::now(),
+            period,
+            real_time,
+            lingered: Duration::ZERO,
+        }
+    }
+}
+
+/// How long a run waits at its end for a skill still being learnt.
+const LINGER: Duration = Duration::from_secs(10);
+
+impl Pacer for InstantPacer {
+    fn elapsed(&mut self) -> Duration {
+        self.start.elapsed()
+    }
+
+    /// A step is late (a deadline miss) when it starts after the next step was due.
+    fn wait_until(&mut self, session_time: Duration) -> bool {
+        if !self.real_time {
+            return true;
+        }
+        let now = self.start.elapsed();
+        if now > session_time + self.period {
+            return false;
+        }
+        if let Some(left) = session_time.checked_sub(now) {
+            std::thread::sleep(left);
+        }
+        true
+    }
+
+    fn linger(&mut self) -> bool {
+        if self.lingered >= LINGER {
+            return false;
+        }
+        std::thread::sleep(Duration::from_millis(5));
+        self.lingered += Duration::from_millis(5);
+        true
+    }
+}
+
+/// What the control thread tells the main thread, at most every `status_every`.
+#[derive(Debug, Clone)]
+pub(crate) struct Status {
+    /// Session time.
+    pub now: Duration,
+    /// The MAP goal and its weight.
+    pub map: Option<(Goal, f64)>,
+    /// The blending coefficient.
+    pub alpha: f64,
+    /// Goals in the set.
+    pub goal_set_size: usize,
+    /// A transition is in flight.
+    pub inferring: bool,
+    /// Goals completed so far (recognised by the session).
+    pub done: usize,
+}
+
+/// How a live run is paced.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Pace {
+    /// Between steps.
+    pub period: Duration,
+    /// The run ends after this much session time.
+    pub limit: Duration,
+    /// Real time (false: virtual time, as fast as it computes).
+    pub real_time: bool,
+    /// How often a status goes to the main thread.
+    pub status_every: Duration,
+}
+
+/// Asks the OS to run the calling thread under `SCHED_FIFO` (priority 10), so that ordinary
+/// threads — ours, the compiler, a browser — cannot preempt a step. Needs `CAP_SYS_NICE` (root,
+/// or `setcap cap_sys_nice+ep` on the binary, or an rtprio limit); without it the thread keeps
+/// the normal scheduler. True when it worked.
+#[cfg(target_os = "linux")]
+#[allow(unsafe_code)] // One FFI call with a valid, initialised argument; no memory is shared.
+fn real_time_priority() -> bool {
+    let param = libc::sched_param { sched_priority: 10 };
+    // SAFETY: `param` outlives the call; pid 0 names the calling thread.
+    unsafe { libc::sched_setscheduler(0, libc::SCHED_FIFO, &raw const param) == 0 }
+}
+
+#[cfg(not(target_os = "linux"))]
+fn real_time_priority() -> bool {
+    false
+}
+
+/// What `make` builds on the control thread: the session and the device that drives it.
+pub(crate) type Parts = (Session, Box<dyn InputDevice>);
+
+/// Runs a session built by `make` on a dedicated control thread (under `SCHED_FIFO` when the
+/// OS allows it, in real time); `on_status` runs on this thread with each status that arrives.
+/// Returns the summary once the run is over, and whether the control thread had real-time
+/// priority.
+pub(crate) fn run_on_control_thread(
+    make: impl FnOnce() -> Result<Parts> + Send + 'static,
+    pace: Pace,
+    mut on_status: impl FnMut(&Status),
+) -> Result<(Summary, bool)> {
+    let (status_tx, status_rx) = sync_channel::<Status>(8);
+    let control = std::thread::Builder::new()
+        .name("goalfilter-control".to_owned())
+        .spawn(move || -> Result<(Summary, bool)> {
+            let (mut session, mut device) = make()?;
+            let fifo = pace.real_time && real_time_priority();
+            let mut pacer = InstantPacer::new(pace.period, pace.real_time);
+            let mut last = None::<Duration>;
+            let mut done = 0;
+            let summary = goalfilter_session::run(
+                &mut session,
+                device.as_mut(),
+                pace.period,
+                pace.limit,
+                &mut pacer,
+                &mut |now, report: &StepReport| {
+                    done += report.completed.len();
+                    if last.is_none_or(|t| now.saturating_sub(t) >= pace.status_every) {
+                        last = Some(now);
+                        let status = Status {
+                            now,
+                            map: report.map.clone(),
+                            alpha: report.alpha,
+                            goal_set_size: report.goal_set_size,
+                            inferring: report.inferring,
+                            done,
+                        };
+                        // A full channel drops the status: the printer is behind, not us.
+                        if let Err(TrySendError::Disconnected(_)) = status_tx.try_send(status) {
+                            last = Some(Duration::MAX);
+                        }
+                    }
+                },
+            )?;
+            Ok((summary, fifo))
+        })
+        .context("cannot start the control thread")?;
+    loop {
+        match status_rx.recv_timeout(Duration::from_millis(200)) {
+            Ok(status) => on_status(&status),
+            Err(RecvTimeoutError::Timeout) => {}
+            Err(RecvTimeoutError::Disconnected) => break,
+        }
+    }
+    control
+        .join()
+        .map_err(|_| anyhow!("the control thread panicked"))?
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_late_step_is_a_miss_and_an_early_one_waits() {
+        let period = Duration::from_millis(10);
+        let mut pacer = InstantPacer::new(period, true);
+        let waited = Instant::now();
+        assert!(pacer.wait_until(Duration::from_millis(20)));
+        assert!(waited.elapsed() >= Duration::from_millis(20));
+        std::thread::sleep(Duration::from_millis(30));
+        // Now at ≥ 50 ms: the step due at 30 ms missed its deadline (40 ms).
+        assert!(!pacer.wait_until(Duration::from_millis(30)));
+        let mut virtual_time = InstantPacer::new(period, false);
+        assert!(virtual_time.wait_until(Duration::from_hours(1)));
+    }
+}
