@@ -532,3 +532,43 @@ impl Session {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use goalfilter_core::{Gripper, Pose};
+    use goalfilter_sim::{SimConfig, builtin_scene};
+    use nalgebra::Vector3;
+
+    #[test]
+    fn a_full_episode_keeps_every_other_sample_with_its_poses() {
+        let world = World::new(builtin_scene("kitchen").unwrap(), SimConfig::default());
+        let mut episode = Episode::new(&world, Duration::from_millis(10));
+        let objects = 3u32;
+        for i in 0..9u32 {
+            episode.samples.push(EpisodeSample {
+                t: Duration::from_millis(u64::from(i) * 10),
+                world_from_ee: Pose::IDENTITY,
+                gripper: Gripper::Open,
+                human: Twist::ZERO,
+                world_from_anchor: Pose::IDENTITY,
+            });
+            for k in 0..objects {
+                episode.poses.push(Pose {
+                    position_m: Vector3::new(f64::from(i), f64::from(k), 0.0),
+                    ..Pose::IDENTITY
+                });
+            }
+        }
+        episode.thin(3);
+        let kept: Vec<u128> = episode.samples.iter().map(|s| s.t.as_millis()).collect();
+        assert_eq!(kept, vec![0, 20, 40, 60, 80]);
+        assert_eq!(episode.every, Duration::from_millis(20));
+        assert_eq!(episode.poses.len(), 5 * 3);
+        for (p, i) in episode.poses.iter().zip(0u32..) {
+            let (sample, k) = (i / 3, i % 3);
+            let want = Vector3::new(2.0 * f64::from(sample), f64::from(k), 0.0);
+            assert_eq!(p.position_m, want);
+        }
+    }
+}

@@ -38,7 +38,8 @@ pub(crate) struct DemoArgs {
     /// A scene file (with its NAME.scenario.toml beside it), or the name of a built-in scene.
     #[arg(long, default_value = "kitchen")]
     pub(crate) scene: String,
-    /// Who drives: only the simulated operator so far.
+    /// Who drives: simulated (the simulated operator doing the scenario's tasks) or keyboard
+    /// (you, in this terminal).
     #[arg(long, default_value = "simulated")]
     pub(crate) user: String,
     /// The condition: ours (the paper's method) or teleop (no assistance).
@@ -179,12 +180,13 @@ fn status(r: &Status) -> String {
 
 /// The condition, after checking the arguments that are not checked by their types.
 fn check(args: &DemoArgs) -> Result<Condition> {
-    if args.user != "simulated" {
-        bail!(
-            "--user {:?}: only the simulated operator exists so far (keyboard and gamepad come \
-             with the runtime)",
-            args.user
-        );
+    match args.user.as_str() {
+        "keyboard" if args.fast => bail!("--user keyboard runs in real time: drop --fast"),
+        "keyboard" if args.json => bail!("--user keyboard shows the status line: drop --json"),
+        "simulated" | "keyboard" => {}
+        other => {
+            bail!("--user {other:?}: expected simulated or keyboard (the gamepad is not built yet)")
+        }
     }
     let condition = Condition::from_name(&args.condition).with_context(|| {
         format!(
@@ -233,6 +235,20 @@ pub(crate) fn execute(args: &DemoArgs) -> Result<Outcome> {
         .take(take)
         .flat_map(|t| t.goals.iter().cloned())
         .collect();
+    // The terminal stays raw until the run is over (the guard is dropped at the end).
+    let (device, _terminal): (Box<dyn InputDevice + Send>, _) = if args.user == "keyboard" {
+        let (keyboard, terminal) = crate::keyboard::open()?;
+        (Box::new(keyboard), Some(terminal))
+    } else {
+        let operator = SimulatedOperator::new(
+            goals.clone(),
+            OperatorConfig {
+                seed: args.seed,
+                ..OperatorConfig::default()
+            },
+        );
+        (Box::new(operator), None)
+    };
     let (library, library_path) = library_for(args, scene.out_of_distribution)?;
     let cfg = SessionConfig {
         seed: args.seed,
@@ -241,19 +257,17 @@ pub(crate) fn execute(args: &DemoArgs) -> Result<Outcome> {
     };
     let spec = TransitionSpec::of(args);
     let scene_name = scene.name.clone();
-    let operator = SimulatedOperator::new(
-        goals.clone(),
-        OperatorConfig {
-            seed: args.seed,
-            ..OperatorConfig::default()
-        },
-    );
+    let who = if args.user == "keyboard" {
+        "you at the keyboard (w/s x, a/d y, r/f z, space gripper, q or Esc to stop)".to_owned()
+    } else {
+        format!("{} goals for the simulated operator", goals.len())
+    };
     if !args.json {
-        eprintln!(
-            "goalfilter demo: scene {scene_name}, condition {}, {} goals for the simulated \
-             operator, {}; skill library {library_path}",
+        // Carriage return and line feed: the terminal may be raw already.
+        eprint!(
+            "goalfilter demo: scene {scene_name}, condition {}, {who}, {}; skill library \
+             {library_path}\r\n",
             condition.name(),
-            goals.len(),
             if args.fast {
                 "virtual time"
             } else {
@@ -270,7 +284,7 @@ pub(crate) fn execute(args: &DemoArgs) -> Result<Outcome> {
             Box::new(ThreadedSkills::new(move || skill_work(library))?)
         };
         let session = session(scene, condition, cfg, transitions, skills)?;
-        let device: Box<dyn InputDevice> = Box::new(operator);
+        let device: Box<dyn InputDevice> = device;
         Ok((session, device))
     };
     let pace = Pace {

@@ -7,6 +7,7 @@
 
 mod bench;
 mod demo_cmd;
+mod keyboard;
 mod learn_cmd;
 mod library_cmd;
 mod propose_cmd;

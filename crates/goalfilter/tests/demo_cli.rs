@@ -49,7 +49,11 @@ fn bad_arguments_are_named() {
             &["--condition", "casper"][..],
             "--condition \"casper\": expected one of ours, teleop",
         ),
-        (&["--user", "keyboard"], "--user \"keyboard\""),
+        (&["--user", "keyboard"], "--user keyboard runs in real time"),
+        (
+            &["--user", "gamepad"],
+            "--user \"gamepad\": expected simulated or keyboard",
+        ),
         (
             &["--scene", "moon"],
             "\"moon\" is neither a file nor a built-in scene",

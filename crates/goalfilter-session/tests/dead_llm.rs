@@ -1,0 +1,61 @@
+//! The LLM proposer pointed at a port where nothing listens: every transition comes back empty,
+//! the session gives no assistance (as teleop does), and the operator still finishes; nothing
+//! panics.
+
+use std::time::Duration;
+
+use goalfilter_llm::{LlmConfig, LlmProposer, VirtualTransitions};
+use goalfilter_session::{
+    Condition, CountingClock, InlineSkills, OperatorConfig, SessionConfig, SimulatedOperator,
+    session, skill_work,
+};
+use goalfilter_sim::{builtin_scenario, builtin_scene};
+use goalfilter_skills::{SkillLibrary, load_starter_skills};
+
+#[test]
+fn a_dead_llm_server_leaves_the_human_in_control_to_the_end() {
+    // Port 9 (discard) on loopback: refused at once on any ordinary machine.
+    let proposer = LlmProposer::new(LlmConfig {
+        base_url: "http://127.0.0.1:9/v1".to_owned(),
+        deadline: Duration::from_secs(2),
+        request_timeout: Duration::from_secs(1),
+        max_retries: 1,
+        backoff_initial: Duration::from_millis(5),
+        ..LlmConfig::default()
+    })
+    .unwrap();
+    let cfg = SessionConfig::default();
+    let transitions = VirtualTransitions::new(
+        Box::new(proposer),
+        cfg.core.coverage.clone(),
+        Duration::from_secs(2),
+    );
+    let mut library = SkillLibrary::in_memory().unwrap();
+    load_starter_skills(&mut library, 0).unwrap();
+    let skills = InlineSkills::new(skill_work(library).unwrap());
+    let mut session = session(
+        builtin_scene("kitchen").unwrap(),
+        Condition::Ours,
+        cfg,
+        Box::new(transitions),
+        Box::new(skills),
+    )
+    .unwrap();
+    let goals = builtin_scenario("kitchen").unwrap().tasks[0].goals.clone();
+    let mut operator = SimulatedOperator::new(goals.clone(), OperatorConfig::default());
+    let summary = goalfilter_session::run(
+        &mut session,
+        &mut operator,
+        Duration::from_millis(10),
+        Duration::from_secs(90),
+        &mut CountingClock::default(),
+        &mut |_, report| assert_eq!(report.alpha, 0.0),
+    )
+    .unwrap();
+    assert!(summary.success, "{summary:?}");
+    assert_eq!(summary.goals_completed, goals.len());
+    assert!(summary.transitions >= 5, "{summary:?}");
+    assert_eq!(summary.assisted_time_s, 0.0);
+    assert_eq!(summary.goals_recognised, 0);
+    assert!(session.controller().belief().is_empty());
+}
