@@ -9,7 +9,8 @@ use crate::error::{Error, Result};
 use crate::geometry::Twist;
 
 /// A blending rule.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(tag = "rule", rename_all = "snake_case", deny_unknown_fields)]
 pub enum Arbitration {
     /// α = 0 always: plain teleoperation.
     Teleop,

@@ -28,7 +28,8 @@ pub struct TrajectorySample {
 }
 
 /// Compression tolerances.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct CompressionConfig {
     /// Largest position error a dropped sample may have, metres. Default 1 cm.
     pub tolerance_m: f64,

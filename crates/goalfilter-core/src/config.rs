@@ -9,7 +9,8 @@ use crate::transition::{CoverageConfig, MergePolicy};
 
 /// Every parameter of the algorithm (DESIGN.md §3). `Config::default()` is the paper's method;
 /// the ablations switch one part off by changing one field.
-#[derive(Debug, Clone, PartialEq, Default)]
+#[derive(Debug, Clone, PartialEq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct Config {
     /// Smoothing, β, cap, floor, idle detection, the no-match gate.
     pub observation: ObservationConfig,

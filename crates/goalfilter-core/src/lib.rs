@@ -77,6 +77,7 @@ pub mod observation;
 pub mod plan;
 pub mod proposer;
 pub mod seams;
+pub mod serde_secs;
 pub mod state;
 pub mod transition;
 pub mod workload;

@@ -13,7 +13,8 @@ use crate::error::{Error, Result};
 use crate::geometry::Twist;
 
 /// Which part of a twist the cosine compares.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum CosineSubspace {
     /// Linear velocity only: the paper's joystick drives the end effector's position.
     Linear,
@@ -27,9 +28,11 @@ pub enum CosineSubspace {
 }
 
 /// The observation model's parameters.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct ObservationConfig {
     /// Span over which `a_H` is averaged. Paper: 1 s.
+    #[serde(rename = "smoothing_window_s", with = "crate::serde_secs")]
     pub smoothing_window: Duration,
     /// Samples the smoothing ring holds; at least `smoothing_window × input rate`. Default 2048
     /// (1 s at 1 kHz with room to spare).
@@ -42,6 +45,7 @@ pub struct ObservationConfig {
     pub beta_per_s: f64,
     /// Longest time step one update may use, so a stall does not turn into one huge jump.
     /// Default 50 ms.
+    #[serde(rename = "max_update_dt_s", with = "crate::serde_secs")]
     pub max_update_dt: Duration,
     /// Upper bound on any weight. Paper: 0.95. 1.0 switches the cap off.
     pub weight_cap: f64,

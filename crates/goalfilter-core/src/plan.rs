@@ -104,7 +104,8 @@ impl Plan {
 
 /// Gains and limits of the tracker. Our values (the paper gives none); assistance is blended at
 /// α = 0.1, so its speed only needs to be of the order of the human's.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct TrackerConfig {
     /// Proportional gain on position error, 1/s. Default 2 /s: full speed beyond 7.5 cm.
     pub gain_per_s: f64,

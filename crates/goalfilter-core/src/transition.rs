@@ -114,7 +114,8 @@ impl Canonicaliser for MapCanonicaliser {
 }
 
 /// When to stop processing proposals.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(tag = "rule", rename_all = "snake_case", deny_unknown_fields)]
 pub enum Stopping {
     /// The paper's: stop at Good–Turing coverage `1 − f1/n ≥ target`, once at least
     /// `min_samples` proposals were counted.
@@ -126,11 +127,15 @@ pub enum Stopping {
         min_samples: usize,
     },
     /// Ablation `ours-fixed-n`: count exactly this many proposals, no coverage test.
-    Fixed(usize),
+    Fixed {
+        /// Proposals to count.
+        samples: usize,
+    },
 }
 
 /// Parameters of a transition.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct CoverageConfig {
     /// The stopping rule. Default: Good–Turing at 0.95 after 10 samples.
     pub stopping: Stopping,
@@ -323,7 +328,7 @@ impl CoverageSampler {
                 target,
                 min_samples,
             } => self.counted >= min_samples.max(1) && self.coverage() >= target,
-            Stopping::Fixed(n) => self.counted >= n,
+            Stopping::Fixed { samples } => self.counted >= samples,
         };
         if covered {
             self.stopped = Some(StopReason::Covered);
@@ -358,7 +363,8 @@ impl CoverageSampler {
 }
 
 /// How a new goal set enters the belief.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(tag = "rule", rename_all = "snake_case", deny_unknown_fields)]
 pub enum MergePolicy {
     /// The paper's: the new set with its prior replaces the belief.
     #[default]
@@ -476,7 +482,7 @@ mod tests {
             10
         );
         let fixed = CoverageConfig {
-            stopping: Stopping::Fixed(25),
+            stopping: Stopping::Fixed { samples: 25 },
             ..CoverageConfig::default()
         };
         assert_eq!(run(&stream, fixed, &IdentityCanonicaliser).counted, 25);

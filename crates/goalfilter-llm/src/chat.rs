@@ -9,7 +9,8 @@ use goalfilter_core::{Error, Result};
 use serde_json::{Value, json};
 
 /// Whether to ask for schema-constrained output.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
 pub enum StructuredOutput {
     /// Ask for it; fall back to free text if the server refuses.
     Auto,
@@ -20,13 +21,16 @@ pub enum StructuredOutput {
 }
 
 /// Where the server is and how to talk to it. Defaults suit a local llama.cpp or vLLM server.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct LlmConfig {
     /// Base URL up to and including `/v1`, e.g. `http://127.0.0.1:8080/v1`.
     pub base_url: String,
     /// Model name the server knows.
     pub model: String,
-    /// Bearer token, if the server wants one (the binary reads it from an environment variable).
+    /// Bearer token, if the server wants one (the binary reads it from an environment variable;
+    /// it is never read from or written to a configuration file).
+    #[serde(skip)]
     pub api_key: Option<String>,
     /// Sampling temperature: proposals must be stochastic. Default 1.0.
     pub temperature: f64,
@@ -36,14 +40,18 @@ pub struct LlmConfig {
     /// Requests in flight at once. Default 5 (with `n` = 4, one batch of 20 in one wave).
     pub max_concurrent_requests: usize,
     /// The whole transition's time budget. Default 30 s.
+    #[serde(rename = "deadline_s", with = "goalfilter_core::serde_secs")]
     pub deadline: Duration,
     /// One request's time budget. Default 15 s.
+    #[serde(rename = "request_timeout_s", with = "goalfilter_core::serde_secs")]
     pub request_timeout: Duration,
     /// Retries of one request after the first try. Default 3.
     pub max_retries: u32,
     /// First backoff; it doubles on every retry. Default 0.5 s.
+    #[serde(rename = "backoff_initial_s", with = "goalfilter_core::serde_secs")]
     pub backoff_initial: Duration,
     /// Longest backoff, and longest `Retry-After` honoured. Default 8 s.
+    #[serde(rename = "backoff_max_s", with = "goalfilter_core::serde_secs")]
     pub backoff_max: Duration,
     /// Whether to ask for JSON-schema output. Default: auto.
     pub structured_output: StructuredOutput,

@@ -11,10 +11,13 @@
 use std::time::Duration;
 
 use goalfilter_core::{Pose, Robot, RobotCommand, RobotState, Twist};
+
+use crate::error::SessionError;
 use nalgebra::Vector3;
 
 /// The limits (DESIGN.md §7).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct SafetyLimits {
     /// Largest commanded linear speed. Default 0.25 m/s (ISO 10218 reduced speed).
     pub max_speed_m_per_s: f64,
@@ -25,15 +28,65 @@ pub struct SafetyLimits {
     /// Largest angular acceleration. Default 8 rad/s².
     pub max_angular_accel_rad_per_s2: f64,
     /// Human input older than this starts to be faded out. Default 100 ms (as `MoveIt` Servo).
+    #[serde(
+        rename = "input_decelerate_after_s",
+        with = "goalfilter_core::serde_secs"
+    )]
     pub input_decelerate_after: Duration,
     /// Human input older than this gives exactly zero. Default 200 ms.
+    #[serde(rename = "input_stop_after_s", with = "goalfilter_core::serde_secs")]
     pub input_stop_after: Duration,
     /// Robot state older than this stops the arm. Default 20 ms (UR, Franka).
+    #[serde(rename = "state_stop_after_s", with = "goalfilter_core::serde_secs")]
     pub state_stop_after: Duration,
-    /// The box the end effector must stay in, metres (from the scene).
+    /// The box the end effector must stay in, metres (from the scene, never from a file).
+    #[serde(skip)]
     pub workspace_min_m: Vector3<f64>,
     /// Upper corner of the box.
+    #[serde(skip)]
     pub workspace_max_m: Vector3<f64>,
+}
+
+impl SafetyLimits {
+    /// Checks that every limit is a positive finite number and that input fades before it
+    /// stops.
+    ///
+    /// # Errors
+    /// [`SessionError::Config`] naming the field.
+    pub fn validate(&self) -> Result<(), SessionError> {
+        for (field, v) in [
+            ("safety.max_speed_m_per_s", self.max_speed_m_per_s),
+            (
+                "safety.max_angular_speed_rad_per_s",
+                self.max_angular_speed_rad_per_s,
+            ),
+            ("safety.max_accel_m_per_s2", self.max_accel_m_per_s2),
+            (
+                "safety.max_angular_accel_rad_per_s2",
+                self.max_angular_accel_rad_per_s2,
+            ),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(SessionError::Config(format!(
+                    "{field} = {v}: expected a positive finite number"
+                )));
+            }
+        }
+        if self.input_decelerate_after > self.input_stop_after {
+            return Err(SessionError::Config(format!(
+                "safety.input_decelerate_after_s = {} is after input_stop_after_s = {}: input \
+                 must fade before it stops",
+                self.input_decelerate_after.as_secs_f64(),
+                self.input_stop_after.as_secs_f64()
+            )));
+        }
+        if self.state_stop_after.is_zero() {
+            return Err(SessionError::Config(
+                "safety.state_stop_after_s = 0: expected a positive time".to_owned(),
+            ));
+        }
+        Ok(())
+    }
 }
 
 impl Default for SafetyLimits {

@@ -18,31 +18,42 @@ use crate::safety::{Freshness, SafeRobot, SafetyLimits};
 use crate::skill_jobs::{LearnRequest, PlanRequest, SkillAnswer, SkillJobs};
 
 /// Everything a session needs besides its parts.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct SessionConfig {
-    /// The algorithm (the paper's by default).
+    /// The algorithm (the paper's by default); in a configuration file, its own sections.
+    #[serde(skip)]
     pub core: Config,
     /// Ask for a new goal set at least this often. Default 5 s.
+    #[serde(rename = "transition_period_s", with = "goalfilter_core::serde_secs")]
     pub transition_period: Duration,
     /// "None aligned" for this long is reported and triggers a transition. Default 1 s.
+    #[serde(rename = "none_aligned_after_s", with = "goalfilter_core::serde_secs")]
     pub none_aligned_after: Duration,
     /// The human working against a confident MAP goal's assistance for this long rejects it.
     /// Default 0.5 s.
+    #[serde(rename = "reject_after_s", with = "goalfilter_core::serde_secs")]
     pub reject_after: Duration,
     /// Weight above which the MAP goal counts as confident. Default 0.8 (the paper's threshold).
     pub confident_weight: f64,
     /// Learn from finished episodes (off for the `ours-no-correction` ablation). Default on.
     pub learn: bool,
     /// Episodes are recorded at most this often, whatever the control rate. Default 10 ms.
+    #[serde(rename = "record_period_s", with = "goalfilter_core::serde_secs")]
     pub record_period: Duration,
-    /// Ask the transition model at all (off for teleop). Default on.
+    /// Ask the transition model at all (off for teleop; set by the condition).
+    #[serde(skip)]
     pub transitions: bool,
-    /// The safety limits; the workspace is the scene's.
+    /// The safety limits; the workspace is the scene's. In a configuration file, its own
+    /// section.
+    #[serde(skip)]
     pub safety: SafetyLimits,
     /// Wall-clock time of the session's start, for stamping skill versions (the session reads
     /// no clock).
+    #[serde(skip)]
     pub epoch_unix_ms: i64,
-    /// Seed of the transitions.
+    /// Seed of the transitions (from the command line).
+    #[serde(skip)]
     pub seed: u64,
 }
 
@@ -194,6 +205,7 @@ impl Session {
     ) -> Result<Self, SessionError> {
         let controller =
             Controller::new(cfg.core.clone()).map_err(|e| SessionError::Config(e.to_string()))?;
+        cfg.safety.validate()?;
         cfg.safety.workspace_min_m = world.scene().workspace.min_m;
         cfg.safety.workspace_max_m = world.scene().workspace.max_m;
         let robot = SafeRobot::new(world, cfg.safety);

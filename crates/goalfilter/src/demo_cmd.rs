@@ -18,6 +18,7 @@ use goalfilter_session::{
     SkillJobs, Summary, ThreadedSkills, session, skill_work,
 };
 
+use crate::config::FileConfig;
 use crate::runtime::{Pace, Status, run_on_control_thread};
 use goalfilter_sim::{Scenario, builtin_scenario, parse_scenario};
 use goalfilter_skills::{SkillLibrary, load_starter_skills};
@@ -49,11 +50,12 @@ pub(crate) struct DemoArgs {
     #[arg(long, value_enum, default_value_t = DemoProposer::Builtin)]
     pub(crate) proposer: DemoProposer,
     /// Base URL of the OpenAI-compatible server, up to and including /v1 (--proposer llm).
-    #[arg(long, default_value = "http://127.0.0.1:8080/v1")]
-    pub(crate) llm_url: String,
-    /// Model name the server knows (--proposer llm).
-    #[arg(long, default_value = "default")]
-    pub(crate) model: String,
+    /// Default: the config's llm.base_url.
+    #[arg(long)]
+    pub(crate) llm_url: Option<String>,
+    /// Model name the server knows (--proposer llm). Default: the config's llm.model.
+    #[arg(long)]
+    pub(crate) model: Option<String>,
     /// An existing skill library (goalfilter skills init makes one). Default: a fresh one with
     /// the starter skills, or empty for an out-of-distribution scene, in a temporary file named
     /// at the start and removed at the end unless skills were learnt.
@@ -62,12 +64,12 @@ pub(crate) struct DemoArgs {
     /// How many of the scenario's tasks the operator does (0: all).
     #[arg(long, default_value_t = 1)]
     pub(crate) tasks: usize,
-    /// Time limit, seconds (the paper's trials: 90 s).
-    #[arg(long, default_value_t = 90.0)]
-    pub(crate) seconds: f64,
-    /// Control rate, Hz.
-    #[arg(long, default_value_t = 100.0)]
-    pub(crate) rate_hz: f64,
+    /// Time limit, seconds. Default: the config's runtime.seconds (90, as the paper's trials).
+    #[arg(long)]
+    pub(crate) seconds: Option<f64>,
+    /// Control rate, Hz. Default: the config's runtime.rate_hz (100).
+    #[arg(long)]
+    pub(crate) rate_hz: Option<f64>,
     /// Virtual time, as fast as it computes (transitions then take a simulated 2 s).
     #[arg(long)]
     pub(crate) fast: bool,
@@ -77,6 +79,9 @@ pub(crate) struct DemoArgs {
     /// Print the summary as one JSON object (and no status line).
     #[arg(long)]
     pub(crate) json: bool,
+    /// A configuration file (goalfilter config default prints one); flags given win over it.
+    #[arg(long)]
+    pub(crate) config: Option<PathBuf>,
 }
 
 fn scenario_for(scene_arg: &str, scene: &goalfilter_sim::Scene) -> Result<Scenario> {
@@ -98,8 +103,8 @@ fn scenario_for(scene_arg: &str, scene: &goalfilter_sim::Scene) -> Result<Scenar
     Ok(parse_scenario(&beside.display().to_string(), &text, scene)?)
 }
 
-fn library_for(args: &DemoArgs, out_of_distribution: bool) -> Result<(SkillLibrary, String)> {
-    if let Some(path) = &args.library {
+fn library_for(chosen: Option<&Path>, out_of_distribution: bool) -> Result<(SkillLibrary, String)> {
+    if let Some(path) = chosen {
         let lib = crate::library_cmd::open_existing(path)?;
         return Ok((lib, path.display().to_string()));
     }
@@ -118,24 +123,29 @@ struct TransitionSpec {
     proposer: DemoProposer,
     llm: LlmConfig,
     fast: bool,
+    latency: Duration,
 }
 
 impl TransitionSpec {
-    fn of(args: &DemoArgs) -> Self {
-        Self {
-            proposer: args.proposer,
-            llm: LlmConfig {
-                base_url: args.llm_url.clone(),
-                model: args.model.clone(),
-                ..LlmConfig::default()
-            },
-            fast: args.fast,
+    fn of(args: &DemoArgs, file: &FileConfig) -> Result<Self> {
+        let mut llm = file.llm_config();
+        if let Some(url) = &args.llm_url {
+            llm.base_url.clone_from(url);
         }
+        if let Some(model) = &args.model {
+            llm.model.clone_from(model);
+        }
+        Ok(Self {
+            proposer: args.proposer,
+            llm,
+            fast: args.fast,
+            latency: Duration::try_from_secs_f64(file.runtime.virtual_transition_latency_s)?,
+        })
     }
 
     fn jobs(self, cfg: &SessionConfig) -> Result<Box<dyn TransitionJobs>> {
         let coverage = cfg.core.coverage.clone();
-        let latency = Duration::from_secs(2);
+        let latency = self.latency;
         Ok(match (self.proposer, self.fast) {
             (DemoProposer::Builtin, true) => Box::new(VirtualTransitions::new(
                 Box::new(BuiltinProposer::default()),
@@ -178,8 +188,9 @@ fn status(r: &Status) -> String {
     )
 }
 
-/// The condition, after checking the arguments that are not checked by their types.
-fn check(args: &DemoArgs) -> Result<Condition> {
+/// The condition, the rate (Hz) and the time limit (s), after checking the arguments that are
+/// not checked by their types; `file` gives what the flags do not.
+fn check(args: &DemoArgs, file: &FileConfig) -> Result<(Condition, f64, f64)> {
     match args.user.as_str() {
         "keyboard" if args.fast => bail!("--user keyboard runs in real time: drop --fast"),
         "keyboard" if args.json => bail!("--user keyboard shows the status line: drop --json"),
@@ -195,13 +206,15 @@ fn check(args: &DemoArgs) -> Result<Condition> {
             Condition::ALL.map(Condition::name).join(", ")
         )
     })?;
-    if !(args.rate_hz.is_finite() && (1.0..=10_000.0).contains(&args.rate_hz)) {
-        bail!("--rate-hz {}: expected 1 to 10000", args.rate_hz);
+    let rate_hz = args.rate_hz.unwrap_or(file.runtime.rate_hz);
+    if !(rate_hz.is_finite() && (1.0..=10_000.0).contains(&rate_hz)) {
+        bail!("--rate-hz {rate_hz}: expected 1 to 10000");
     }
-    if !(args.seconds.is_finite() && args.seconds > 0.0) {
-        bail!("--seconds {}: expected a positive number", args.seconds);
+    let seconds = args.seconds.unwrap_or(file.runtime.seconds);
+    if !(seconds.is_finite() && seconds > 0.0) {
+        bail!("--seconds {seconds}: expected a positive number");
     }
-    Ok(condition)
+    Ok((condition, rate_hz, seconds))
 }
 
 pub(crate) fn run(args: &DemoArgs) -> Result<()> {
@@ -221,7 +234,8 @@ pub(crate) struct Outcome {
 
 /// Runs the session the arguments describe (printing the status line unless `--json`).
 pub(crate) fn execute(args: &DemoArgs) -> Result<Outcome> {
-    let condition = check(args)?;
+    let file = crate::config::load_or_default(args.config.as_deref())?;
+    let (condition, rate_hz, seconds) = check(args, &file)?;
     let scene = crate::scene_cmd::load_scene(&args.scene)?;
     let scenario = scenario_for(&args.scene, &scene)?;
     let take = if args.tasks == 0 {
@@ -249,13 +263,17 @@ pub(crate) fn execute(args: &DemoArgs) -> Result<Outcome> {
         );
         (Box::new(operator), None)
     };
-    let (library, library_path) = library_for(args, scene.out_of_distribution)?;
+    let chosen_library = args.library.clone().or_else(|| {
+        (!file.runtime.library.as_os_str().is_empty()).then(|| file.runtime.library.clone())
+    });
+    let spec = TransitionSpec::of(args, &file)?;
+    let (library, library_path) =
+        library_for(chosen_library.as_deref(), scene.out_of_distribution)?;
     let cfg = SessionConfig {
         seed: args.seed,
         epoch_unix_ms: crate::library_cmd::now_unix_ms(),
-        ..SessionConfig::default()
+        ..file.session_config()
     };
-    let spec = TransitionSpec::of(args);
     let scene_name = scene.name.clone();
     let who = if args.user == "keyboard" {
         "you at the keyboard (w/s x, a/d y, r/f z, space gripper, q or Esc to stop)".to_owned()
@@ -288,8 +306,8 @@ pub(crate) fn execute(args: &DemoArgs) -> Result<Outcome> {
         Ok((session, device))
     };
     let pace = Pace {
-        period: Duration::from_secs_f64(1.0 / args.rate_hz),
-        limit: Duration::from_secs_f64(args.seconds),
+        period: Duration::from_secs_f64(1.0 / rate_hz),
+        limit: Duration::from_secs_f64(seconds),
         real_time: !fast,
         status_every: Duration::from_millis(100),
     };
@@ -303,7 +321,7 @@ pub(crate) fn execute(args: &DemoArgs) -> Result<Outcome> {
     if live && !fast {
         eprintln!();
     }
-    if args.library.is_none() {
+    if chosen_library.is_none() {
         if summary.skills_learnt == 0 {
             for suffix in ["", "-wal", "-shm"] {
                 let _ = std::fs::remove_file(format!("{library_path}{suffix}"));

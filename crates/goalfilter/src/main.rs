@@ -6,6 +6,7 @@
 //! reads clocks, prints and uses `anyhow`; the libraries return typed errors.
 
 mod bench;
+mod config;
 mod demo_cmd;
 mod keyboard;
 mod learn_cmd;
@@ -55,6 +56,9 @@ enum Command {
     /// List, check and describe the scenes the simulator runs.
     #[command(subcommand)]
     Scene(scene_cmd::SceneCommand),
+    /// The configuration file: print the complete default, or check files.
+    #[command(subcommand)]
+    Config(config::ConfigCommand),
 }
 
 fn main() -> ExitCode {
@@ -75,5 +79,6 @@ fn run(cli: &Cli) -> Result<()> {
         Command::Scene(s) => scene_cmd::run(s),
         Command::Propose(p) => propose_cmd::run(p),
         Command::Skills(s) => skills_cmd::run(s),
+        Command::Config(c) => config::run(c),
     }
 }

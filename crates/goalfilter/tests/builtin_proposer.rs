@@ -46,7 +46,7 @@ fn propose_with(world: &World, history: &History, seed: u64, cfg: &CoverageConfi
 #[test]
 fn the_next_goal_of_every_first_task_is_proposed() {
     let plenty = CoverageConfig {
-        stopping: Stopping::Fixed(200),
+        stopping: Stopping::Fixed { samples: 200 },
         max_samples: 200,
         ..CoverageConfig::default()
     };

@@ -52,15 +52,16 @@ pub(crate) fn run(args: &RuntimeArgs) -> Result<()> {
         user: "simulated".to_owned(),
         condition: "ours".to_owned(),
         proposer: DemoProposer::Builtin,
-        llm_url: String::new(),
-        model: String::new(),
+        llm_url: None,
+        model: None,
         library: args.library.clone(),
         tasks: 0,
-        seconds: args.seconds,
-        rate_hz: args.rate_hz,
+        seconds: Some(args.seconds),
+        rate_hz: Some(args.rate_hz),
         fast: false,
         seed: 1,
         json: true,
+        config: None,
     };
     let outcome = execute(&demo)?;
     let s = outcome.summary;

@@ -67,7 +67,9 @@ pub(crate) fn run(args: &TransitionArgs) -> Result<()> {
     let texts = BuiltinProposer::default().sample(&context(7), 1000, 0)?;
     let proposals: Vec<Proposal> = texts.into_iter().map(Proposal::parse).collect();
     let all = CoverageConfig {
-        stopping: Stopping::Fixed(proposals.len()),
+        stopping: Stopping::Fixed {
+            samples: proposals.len(),
+        },
         max_samples: proposals.len(),
         ..CoverageConfig::default()
     };
