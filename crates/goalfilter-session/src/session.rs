@@ -252,7 +252,8 @@ impl Session {
     /// # Errors
     /// [`SessionError::Skills`] when the library failed.
     pub fn settle(&mut self) -> Result<usize, SessionError> {
-        self.skills_step()?;
+        let now = self.last_step.unwrap_or_default();
+        self.skills_step(now)?;
         Ok(self.skills.pending())
     }
 
@@ -273,8 +274,8 @@ impl Session {
     }
 
     /// Takes every skill answer that has arrived.
-    fn skills_step(&mut self) -> Result<(), SessionError> {
-        while let Some(answer) = self.skills.poll() {
+    fn skills_step(&mut self, now: Duration) -> Result<(), SessionError> {
+        while let Some(answer) = self.skills.poll(now) {
             match answer {
                 SkillAnswer::Plans { plans, failures } => {
                     self.stats.skill_failures += failures;
@@ -351,7 +352,7 @@ impl Session {
             .map_or(Duration::ZERO, |t| now.saturating_sub(t));
         self.last_step = Some(now);
         self.transitions_step(now);
-        self.skills_step()?;
+        self.skills_step(now)?;
         if let Some(i) = input {
             self.last_input = Some(i);
         }

@@ -10,6 +10,7 @@
 
 use std::collections::VecDeque;
 use std::sync::mpsc::{Receiver, SyncSender, TryRecvError, TrySendError, sync_channel};
+use std::time::Duration;
 
 use goalfilter_core::compress::CompressionConfig;
 use goalfilter_core::{Goal, Plan, Pose};
@@ -204,8 +205,8 @@ pub trait SkillJobs {
     /// As [`Self::plan`].
     fn learn(&mut self, request: LearnRequest) -> Result<(), SkillRefused>;
 
-    /// The next finished answer, if any. Never blocks.
-    fn poll(&mut self) -> Option<SkillAnswer>;
+    /// The next answer finished by session time `now`, if any. Never blocks.
+    fn poll(&mut self, now: Duration) -> Option<SkillAnswer>;
 
     /// Jobs asked for and not yet answered.
     fn pending(&self) -> usize;
@@ -242,7 +243,7 @@ impl SkillJobs for InlineSkills {
         Ok(())
     }
 
-    fn poll(&mut self) -> Option<SkillAnswer> {
+    fn poll(&mut self, _now: Duration) -> Option<SkillAnswer> {
         self.answers.pop_front()
     }
 
@@ -329,7 +330,7 @@ impl SkillJobs for ThreadedSkills {
         self.send(Job::Learn(Box::new(request)))
     }
 
-    fn poll(&mut self) -> Option<SkillAnswer> {
+    fn poll(&mut self, _now: Duration) -> Option<SkillAnswer> {
         match self.answers.try_recv() {
             Ok(a) => {
                 self.pending = self.pending.saturating_sub(1);

@@ -27,7 +27,7 @@ fn kitchen() -> SkillScene {
 fn wait_for(jobs: &mut dyn SkillJobs) -> SkillAnswer {
     let start = Instant::now();
     loop {
-        if let Some(a) = jobs.poll() {
+        if let Some(a) = jobs.poll(Duration::ZERO) {
             return a;
         }
         assert!(start.elapsed() < Duration::from_secs(20), "no answer");

@@ -19,6 +19,8 @@ use goalfilter_session::{
 };
 
 use crate::config::FileConfig;
+use crate::keyboard::RawTerminal;
+use crate::record::Header;
 use crate::runtime::{Pace, Status, run_on_control_thread};
 use goalfilter_sim::{Scenario, builtin_scenario, parse_scenario};
 use goalfilter_skills::{SkillLibrary, load_starter_skills};
@@ -82,6 +84,9 @@ pub(crate) struct DemoArgs {
     /// A configuration file (goalfilter config default prints one); flags given win over it.
     #[arg(long)]
     pub(crate) config: Option<PathBuf>,
+    /// Record the session to this file (JSON Lines) for goalfilter replay.
+    #[arg(long)]
+    pub(crate) record: Option<PathBuf>,
 }
 
 fn scenario_for(scene_arg: &str, scene: &goalfilter_sim::Scene) -> Result<Scenario> {
@@ -232,6 +237,57 @@ pub(crate) struct Outcome {
     pub real_time_priority: bool,
 }
 
+/// The line that says what is about to run.
+fn banner(args: &DemoArgs, scene: &str, condition: Condition, goals: usize, library: &str) {
+    let who = if args.user == "keyboard" {
+        "you at the keyboard (w/s x, a/d y, r/f z, space gripper, q or Esc to stop)".to_owned()
+    } else {
+        format!("{goals} goals for the simulated operator")
+    };
+    let time = if args.fast {
+        "virtual time"
+    } else {
+        "real time"
+    };
+    // Carriage return and line feed: the terminal may be raw already.
+    eprint!(
+        "goalfilter demo: scene {scene}, condition {}, {who}, {time}; skill library \
+         {library}\r\n",
+        condition.name()
+    );
+}
+
+/// Removes a temporary library unless skills were learnt into it (then says where it is).
+fn tidy_temporary_library(path: &str, skills_learnt: u64, say: bool) {
+    if skills_learnt == 0 {
+        for suffix in ["", "-wal", "-shm"] {
+            let _ = std::fs::remove_file(format!("{path}{suffix}"));
+        }
+    } else if say {
+        eprintln!("the skills learnt are kept in {path}");
+    }
+}
+
+/// Who drives: the keyboard (with the raw terminal's guard, to be kept until the end) or the
+/// simulated operator doing `goals`.
+fn device_for(
+    args: &DemoArgs,
+    goals: &[Goal],
+) -> Result<(Box<dyn InputDevice + Send>, Option<RawTerminal>)> {
+    if args.user == "keyboard" {
+        let (keyboard, terminal) = crate::keyboard::open()?;
+        return Ok((Box::new(keyboard), Some(terminal)));
+    }
+    let operator = SimulatedOperator::new(
+        goals.to_vec(),
+        OperatorConfig {
+            seed: args.seed,
+            ..OperatorConfig::default()
+        },
+    );
+    Ok((Box::new(operator), None))
+}
+
 /// Runs the session the arguments describe (printing the status line unless `--json`).
 pub(crate) fn execute(args: &DemoArgs) -> Result<Outcome> {
     let file = crate::config::load_or_default(args.config.as_deref())?;
@@ -250,19 +306,7 @@ pub(crate) fn execute(args: &DemoArgs) -> Result<Outcome> {
         .flat_map(|t| t.goals.iter().cloned())
         .collect();
     // The terminal stays raw until the run is over (the guard is dropped at the end).
-    let (device, _terminal): (Box<dyn InputDevice + Send>, _) = if args.user == "keyboard" {
-        let (keyboard, terminal) = crate::keyboard::open()?;
-        (Box::new(keyboard), Some(terminal))
-    } else {
-        let operator = SimulatedOperator::new(
-            goals.clone(),
-            OperatorConfig {
-                seed: args.seed,
-                ..OperatorConfig::default()
-            },
-        );
-        (Box::new(operator), None)
-    };
+    let (device, _terminal) = device_for(args, &goals)?;
     let chosen_library = args.library.clone().or_else(|| {
         (!file.runtime.library.as_os_str().is_empty()).then(|| file.runtime.library.clone())
     });
@@ -275,25 +319,30 @@ pub(crate) fn execute(args: &DemoArgs) -> Result<Outcome> {
         ..file.session_config()
     };
     let scene_name = scene.name.clone();
-    let who = if args.user == "keyboard" {
-        "you at the keyboard (w/s x, a/d y, r/f z, space gripper, q or Esc to stop)".to_owned()
-    } else {
-        format!("{} goals for the simulated operator", goals.len())
-    };
     if !args.json {
-        // Carriage return and line feed: the terminal may be raw already.
-        eprint!(
-            "goalfilter demo: scene {scene_name}, condition {}, {who}, {}; skill library \
-             {library_path}\r\n",
-            condition.name(),
-            if args.fast {
-                "virtual time"
-            } else {
-                "real time"
-            }
-        );
+        banner(args, &scene_name, condition, goals.len(), &library_path);
     }
     let fast = args.fast;
+    let recording = match &args.record {
+        Some(path) => Some(crate::record::start(
+            path,
+            Header {
+                format: crate::record::LOG_FORMAT.to_owned(),
+                version: crate::record::LOG_VERSION,
+                scene: scene_name,
+                scene_toml: crate::scene_cmd::scene_text(&args.scene)?,
+                config_toml: toml::to_string(&file)?,
+                condition: condition.name().to_owned(),
+                user: args.user.clone(),
+                seed: args.seed,
+                rate_hz,
+                seconds,
+                epoch_unix_ms: cfg.epoch_unix_ms,
+            },
+        )?),
+        None => None,
+    };
+    let log = recording.as_ref().map(|(log, _)| log.clone());
     let make = move || -> Result<crate::runtime::Parts> {
         let transitions = spec.jobs(&cfg)?;
         let skills: Box<dyn SkillJobs> = if fast {
@@ -301,9 +350,12 @@ pub(crate) fn execute(args: &DemoArgs) -> Result<Outcome> {
         } else {
             Box::new(ThreadedSkills::new(move || skill_work(library))?)
         };
+        let (transitions, skills, device) = match &log {
+            Some(log) => crate::record::recorded(log, transitions, skills, device),
+            None => (transitions, skills, device as Box<dyn InputDevice>),
+        };
         let session = session(scene, condition, cfg, transitions, skills)?;
-        let device: Box<dyn InputDevice> = device;
-        Ok((session, device))
+        Ok((session, device, log))
     };
     let pace = Pace {
         period: Duration::from_secs_f64(1.0 / rate_hz),
@@ -321,14 +373,18 @@ pub(crate) fn execute(args: &DemoArgs) -> Result<Outcome> {
     if live && !fast {
         eprintln!();
     }
-    if chosen_library.is_none() {
-        if summary.skills_learnt == 0 {
-            for suffix in ["", "-wal", "-shm"] {
-                let _ = std::fs::remove_file(format!("{library_path}{suffix}"));
-            }
-        } else if !args.json {
-            eprintln!("the skills learnt are kept in {library_path}");
+    if let Some((log, logger)) = recording {
+        drop(log);
+        let written = logger
+            .join()
+            .map_err(|_| anyhow::anyhow!("the logger panicked"))??;
+        if live {
+            let path = args.record.as_deref().unwrap_or(Path::new(""));
+            eprintln!("recorded {written} entries to {}", path.display());
         }
+    }
+    if chosen_library.is_none() {
+        tidy_temporary_library(&library_path, summary.skills_learnt, live);
     }
     Ok(Outcome {
         condition,

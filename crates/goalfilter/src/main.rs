@@ -12,6 +12,8 @@ mod keyboard;
 mod learn_cmd;
 mod library_cmd;
 mod propose_cmd;
+mod record;
+mod replay_cmd;
 mod runtime;
 mod scene_cmd;
 mod skills_cmd;
@@ -56,6 +58,9 @@ enum Command {
     /// List, check and describe the scenes the simulator runs.
     #[command(subcommand)]
     Scene(scene_cmd::SceneCommand),
+    /// Re-run a session recorded with demo --record in virtual time and check that it sends the
+    /// recorded commands, bit for bit; print its summary.
+    Replay(replay_cmd::ReplayArgs),
     /// The configuration file: print the complete default, or check files.
     #[command(subcommand)]
     Config(config::ConfigCommand),
@@ -80,5 +85,6 @@ fn run(cli: &Cli) -> Result<()> {
         Command::Propose(p) => propose_cmd::run(p),
         Command::Skills(s) => skills_cmd::run(s),
         Command::Config(c) => config::run(c),
+        Command::Replay(r) => replay_cmd::run(r),
     }
 }

@@ -11,6 +11,8 @@ use anyhow::{Context, Result, anyhow};
 use goalfilter_core::Goal;
 use goalfilter_session::{InputDevice, Pacer, Session, StepReport, Summary};
 
+use crate::record::{Entry, Log, ns};
+
 /// Real time on `Instant` (or, virtual, never waiting).
 pub(crate) struct InstantPacer {
     start: Instant,
@@ -111,8 +113,9 @@ fn real_time_priority() -> bool {
     false
 }
 
-/// What `make` builds on the control thread: the session and the device that drives it.
-pub(crate) type Parts = (Session, Box<dyn InputDevice>);
+/// What `make` builds on the control thread: the session, the device that drives it, and the
+/// log that records the run, if any.
+pub(crate) type Parts = (Session, Box<dyn InputDevice>, Option<Log>);
 
 /// Runs a session built by `make` on a dedicated control thread (under `SCHED_FIFO` when the
 /// OS allows it, in real time); `on_status` runs on this thread with each status that arrives.
@@ -127,7 +130,7 @@ pub(crate) fn run_on_control_thread(
     let control = std::thread::Builder::new()
         .name("goalfilter-control".to_owned())
         .spawn(move || -> Result<(Summary, bool)> {
-            let (mut session, mut device) = make()?;
+            let (mut session, mut device, log) = make()?;
             let fifo = pace.real_time && real_time_priority();
             let mut pacer = InstantPacer::new(pace.period, pace.real_time);
             let mut last = None::<Duration>;
@@ -140,6 +143,13 @@ pub(crate) fn run_on_control_thread(
                 &mut pacer,
                 &mut |now, report: &StepReport| {
                     done += report.completed.len();
+                    if let Some(log) = &log {
+                        log.send(Entry::Command {
+                            t_ns: ns(now),
+                            twist: report.sent.twist.into(),
+                            gripper: report.sent.gripper,
+                        });
+                    }
                     if last.is_none_or(|t| now.saturating_sub(t) >= pace.status_every) {
                         last = Some(now);
                         let status = Status {
@@ -157,6 +167,9 @@ pub(crate) fn run_on_control_thread(
                     }
                 },
             )?;
+            if let Some(log) = &log {
+                log.end(device.succeeded(), device.goals_done());
+            }
             Ok((summary, fifo))
         })
         .context("cannot start the control thread")?;

@@ -77,6 +77,20 @@ pub(crate) fn load_scene(name_or_path: &str) -> Result<Scene> {
     }
 }
 
+/// The text of the scene file `name_or_path` names (a file, or a built-in scene).
+pub(crate) fn scene_text(name_or_path: &str) -> Result<String> {
+    let path = Path::new(name_or_path);
+    if path.exists() {
+        return std::fs::read_to_string(path)
+            .with_context(|| format!("cannot read {}", path.display()));
+    }
+    goalfilter_sim::BUILTINS
+        .iter()
+        .find(|b| b.name == name_or_path)
+        .map(|b| b.scene_toml.to_owned())
+        .with_context(|| format!("{name_or_path:?} is neither a file nor a built-in scene"))
+}
+
 fn check(files: &[PathBuf]) -> Result<()> {
     let mut failed = 0;
     for path in files {

@@ -62,6 +62,7 @@ pub(crate) fn run(args: &RuntimeArgs) -> Result<()> {
         seed: 1,
         json: true,
         config: None,
+        record: None,
     };
     let outcome = execute(&demo)?;
     let s = outcome.summary;
