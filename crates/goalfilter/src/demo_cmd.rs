@@ -41,8 +41,8 @@ pub(crate) struct DemoArgs {
     /// A scene file (with its NAME.scenario.toml beside it), or the name of a built-in scene.
     #[arg(long, default_value = "kitchen")]
     pub(crate) scene: String,
-    /// Who drives: simulated (the simulated operator doing the scenario's tasks) or keyboard
-    /// (you, in this terminal).
+    /// Who drives: simulated (the simulated operator doing the scenario's tasks), keyboard (you,
+    /// in this terminal) or gamepad (you, with a pad; needs the gamepad feature).
     #[arg(long, default_value = "simulated")]
     pub(crate) user: String,
     /// The condition: ours (the paper's method) or teleop (no assistance).
@@ -197,12 +197,20 @@ fn status(r: &Status) -> String {
 /// not checked by their types; `file` gives what the flags do not.
 fn check(args: &DemoArgs, file: &FileConfig) -> Result<(Condition, f64, f64)> {
     match args.user.as_str() {
-        "keyboard" if args.fast => bail!("--user keyboard runs in real time: drop --fast"),
-        "keyboard" if args.json => bail!("--user keyboard shows the status line: drop --json"),
-        "simulated" | "keyboard" => {}
-        other => {
-            bail!("--user {other:?}: expected simulated or keyboard (the gamepad is not built yet)")
+        "keyboard" | "gamepad" if args.fast => {
+            bail!(
+                "--user {}: a person drives in real time: drop --fast",
+                args.user
+            )
         }
+        "keyboard" if args.json => bail!("--user keyboard shows the status line: drop --json"),
+        "gamepad" if !cfg!(feature = "gamepad") => bail!(
+            "--user gamepad: this goalfilter was built without gamepads; build it with \
+             `cargo build --release -p goalfilter --features gamepad` (on Linux that needs \
+             libudev-dev and pkg-config)"
+        ),
+        "simulated" | "keyboard" | "gamepad" => {}
+        other => bail!("--user {other:?}: expected simulated, keyboard or gamepad"),
     }
     let condition = Condition::from_name(&args.condition).with_context(|| {
         format!(
@@ -241,6 +249,10 @@ pub(crate) struct Outcome {
 fn banner(args: &DemoArgs, scene: &str, condition: Condition, goals: usize, library: &str) {
     let who = if args.user == "keyboard" {
         "you at the keyboard (w/s x, a/d y, r/f z, space gripper, q or Esc to stop)".to_owned()
+    } else if args.user == "gamepad" {
+        "you at the gamepad (left stick x/y, right stick z and yaw, triggers roll, A gripper, \
+         Start to stop)"
+            .to_owned()
     } else {
         format!("{goals} goals for the simulated operator")
     };
@@ -277,6 +289,10 @@ fn device_for(
     if args.user == "keyboard" {
         let (keyboard, terminal) = crate::keyboard::open()?;
         return Ok((Box::new(keyboard), Some(terminal)));
+    }
+    #[cfg(feature = "gamepad")]
+    if args.user == "gamepad" {
+        return Ok((Box::new(crate::gamepad::open()?), None));
     }
     let operator = SimulatedOperator::new(
         goals.to_vec(),

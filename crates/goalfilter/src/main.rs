@@ -8,6 +8,7 @@
 mod bench;
 mod config;
 mod demo_cmd;
+mod gamepad;
 mod keyboard;
 mod learn_cmd;
 mod library_cmd;

@@ -49,10 +49,10 @@ fn bad_arguments_are_named() {
             &["--condition", "casper"][..],
             "--condition \"casper\": expected one of ours, teleop",
         ),
-        (&["--user", "keyboard"], "--user keyboard runs in real time"),
+        (&["--user", "keyboard"], "a person drives in real time"),
         (
-            &["--user", "gamepad"],
-            "--user \"gamepad\": expected simulated or keyboard",
+            &["--user", "joystick"],
+            "--user \"joystick\": expected simulated, keyboard or gamepad",
         ),
         (
             &["--scene", "moon"],
