@@ -35,6 +35,8 @@ pub struct Summary {
     pub goals_rejected: u64,
     /// Transitions answered.
     pub transitions: u64,
+    /// Times the scene's discrete state changed and asked for a transition.
+    pub scene_changes: u64,
     /// Skill versions learnt from the human's episodes.
     pub skills_learnt: u64,
     /// Skills that failed while planning (their goals got the straight line).
@@ -162,6 +164,7 @@ pub fn run(
         goals_recognised: s.completed.len(),
         goals_rejected: s.rejected,
         transitions: s.transitions.1,
+        scene_changes: s.scene_changes,
         skills_learnt: s.learnt.0,
         skill_failures: s.skill_failures,
         tick_p50_us: percentile_us(&costs_ns, 0.5),

@@ -6,8 +6,8 @@
 use std::time::Duration;
 
 use goalfilter_core::{
-    Alignment, Config, Controller, Goal, History, HistoryEvent, HumanInput, PerceivedState, Robot,
-    RobotCommand, SceneSource, Twist,
+    Config, Controller, Goal, History, HumanInput, PerceivedState, Robot, RobotCommand,
+    SceneSource, Twist,
 };
 use goalfilter_llm::{TransitionJobs, TransitionRequest};
 use goalfilter_sim::{Truth, World, describe, evaluate, facts};
@@ -16,6 +16,8 @@ use goalfilter_skills::{EpisodeSample, SkillScene};
 use crate::error::SessionError;
 use crate::safety::{Freshness, SafeRobot, SafetyLimits};
 use crate::skill_jobs::{LearnRequest, PlanRequest, SkillAnswer, SkillJobs};
+
+mod watch;
 
 /// Everything a session needs besides its parts.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -36,6 +38,14 @@ pub struct SessionConfig {
     pub reject_after: Duration,
     /// Weight above which the MAP goal counts as confident. Default 0.8 (the paper's threshold).
     pub confident_weight: f64,
+    /// A goal that was confident and whose weight fell below this while the human kept
+    /// driving is rejected (the human went elsewhere). Default 0.05.
+    pub collapse_weight: f64,
+    /// How often the scene's discrete state (what is held, on or in what, which joints are
+    /// closed, part-way or open) is compared with the last; a change asks for a new goal set.
+    /// Default 0.5 s.
+    #[serde(rename = "scene_check_period_s", with = "goalfilter_core::serde_secs")]
+    pub scene_check_period: Duration,
     /// Learn from finished episodes (off for the `ours-no-correction` ablation). Default on.
     pub learn: bool,
     /// Episodes are recorded at most this often, whatever the control rate. Default 10 ms.
@@ -65,6 +75,8 @@ impl Default for SessionConfig {
             none_aligned_after: Duration::from_secs(1),
             reject_after: Duration::from_millis(500),
             confident_weight: 0.8,
+            collapse_weight: 0.05,
+            scene_check_period: Duration::from_millis(500),
             learn: true,
             record_period: Duration::from_millis(10),
             transitions: true,
@@ -117,6 +129,8 @@ pub struct SessionStats {
     pub skill_failures: u64,
     /// Skill jobs the worker's queue had no room for.
     pub skill_jobs_refused: u64,
+    /// Times the scene's discrete state changed (each asked for a new goal set).
+    pub scene_changes: u64,
 }
 
 /// The episode since the last completion: what a recorder needs once it is known which goal
@@ -159,6 +173,17 @@ impl Episode {
     }
 }
 
+/// What the session has noted about one goal of the current set.
+#[derive(Debug, Clone, Copy, Default)]
+struct GoalMarks {
+    /// Held when the set arrived, or completed since.
+    done: bool,
+    /// Its weight has been above the confident weight.
+    confident: bool,
+    /// Rejected already.
+    rejected: bool,
+}
+
 /// A session.
 pub struct Session {
     /// Its settings.
@@ -170,7 +195,10 @@ pub struct Session {
     history: History,
     perceived: PerceivedState,
     episode: Option<Episode>,
-    held_at_set: Vec<bool>,
+    /// Per goal of the current set, in its order.
+    marks: Vec<GoalMarks>,
+    /// The scene's discrete state when it was last looked at, and when.
+    scene_signature: (String, Option<Duration>),
     rejected_in_episode: Vec<Goal>,
     last_step: Option<Duration>,
     last_input: Option<HumanInput>,
@@ -218,7 +246,8 @@ impl Session {
             history: History::default(),
             perceived: PerceivedState::default(),
             episode: None,
-            held_at_set: Vec::new(),
+            marks: Vec::new(),
+            scene_signature: (String::new(), None),
             rejected_in_episode: Vec::new(),
             last_step: None,
             last_input: None,
@@ -307,10 +336,13 @@ impl Session {
                 .merge
                 .merge(self.controller.belief(), &answer.outcome.set.prior);
             self.controller.set_goal_set(&merged);
-            self.held_at_set = merged
+            self.marks = merged
                 .goals()
                 .iter()
-                .map(|g| evaluate(self.world(), g) == Truth::Holds)
+                .map(|g| GoalMarks {
+                    done: evaluate(self.world(), g) == Truth::Holds,
+                    ..GoalMarks::default()
+                })
                 .collect();
             self.replan(now);
         }
@@ -319,6 +351,7 @@ impl Session {
             .is_none_or(|t| now.saturating_sub(t) >= self.cfg.transition_period);
         if (self.trigger || due) && !self.transitions.busy() {
             let world = self.world();
+            let signature = watch::signature(&facts(world));
             let request = TransitionRequest {
                 description: describe(world),
                 facts: facts(world),
@@ -333,6 +366,8 @@ impl Session {
                 self.last_request = Some(now);
                 self.trigger = false;
                 self.none_aligned_reported = false;
+                // The model has seen the scene as it is now: a change is counted from here.
+                self.scene_signature = (signature, Some(now));
             }
         }
     }
@@ -385,6 +420,8 @@ impl Session {
                 .map(|g| (g.clone(), w))
         });
         self.watch_override(now, map.as_ref(), active);
+        self.watch_collapse(now, active);
+        self.watch_scene(now);
         let completed = self.completions(now);
         let s = &mut self.stats;
         s.steps += 1;
@@ -431,86 +468,6 @@ impl Session {
         episode
             .poses
             .extend(world.objects().iter().map(|o| o.world_from_object));
-    }
-
-    fn watch_alignment(&mut self, now: Duration, alignment: Alignment, active: bool) {
-        if alignment == Alignment::NoneAligned && active {
-            let since = *self.none_aligned_since.get_or_insert(now);
-            if now.saturating_sub(since) >= self.cfg.none_aligned_after
-                && !self.none_aligned_reported
-            {
-                self.history.push(HistoryEvent::NoneAligned {
-                    t: since,
-                    duration: now.saturating_sub(since),
-                });
-                self.none_aligned_reported = true;
-                self.trigger = true;
-            }
-        } else if alignment != Alignment::NoneAligned {
-            self.none_aligned_since = None;
-        }
-    }
-
-    fn watch_override(&mut self, now: Duration, map: Option<&(Goal, f64)>, active: bool) {
-        let against = map.is_some_and(|(goal, w)| {
-            *w > self.cfg.confident_weight
-                && active
-                && self
-                    .controller
-                    .belief()
-                    .position(goal)
-                    .and_then(|i| self.controller.cosines().get(i.0).copied().flatten())
-                    .is_some_and(|c| c < 0.0)
-        });
-        if !against {
-            self.against_since = None;
-            return;
-        }
-        let since = *self.against_since.get_or_insert(now);
-        if now.saturating_sub(since) >= self.cfg.reject_after
-            && let Some((goal, _)) = map
-        {
-            self.history.push(HistoryEvent::Rejected {
-                goal: goal.clone(),
-                t: now,
-            });
-            self.rejected_in_episode.push(goal.clone());
-            self.stats.rejected += 1;
-            self.trigger = true;
-            self.against_since = None;
-        }
-    }
-
-    /// Goals of the set whose predicate turned true since the set was installed.
-    fn completions(&mut self, now: Duration) -> Vec<Goal> {
-        let mut completed = Vec::new();
-        let goals = self.controller.belief().goals();
-        for (i, goal) in goals.iter().enumerate() {
-            let held = self.held_at_set.get(i).copied().unwrap_or(true);
-            if !held && evaluate(self.world(), goal) == Truth::Holds {
-                completed.push(goal.clone());
-            }
-        }
-        for goal in &completed {
-            if let Some(i) = self.controller.belief().position(goal)
-                && let Some(h) = self.held_at_set.get_mut(i.0)
-            {
-                *h = true;
-            }
-            self.history.push(HistoryEvent::Completed {
-                goal: goal.clone(),
-                t: now,
-            });
-            self.stats.completed.push((goal.clone(), now));
-            self.learn_from_episode(goal, now);
-            self.trigger = true;
-        }
-        if !completed.is_empty() {
-            self.rejected_in_episode.clear();
-            self.episode = None;
-            self.replan(now);
-        }
-        completed
     }
 
     /// Hands the episode that ended with `goal` to the skill jobs, which learn from it when the

@@ -68,6 +68,8 @@ fn the_operator_completes_the_kitchen_scenario_with_and_without_assistance() {
     assert_eq!((ours.goals_completed, teleop.goals_completed), (14, 14));
     assert!(ours.goals_recognised >= 10, "{ours:?}");
     assert!(ours.transitions >= 14, "{ours:?}");
+    // Grasps and doors past half-way between completions asked for goal sets too.
+    assert!(ours.scene_changes > 0, "{ours:?}");
     assert!(ours.goal_accuracy.is_some_and(|a| a > 0.0), "{ours:?}");
     assert_eq!((teleop.transitions, teleop.goals_recognised), (0, 0));
 }

@@ -22,7 +22,7 @@ use crate::config::FileConfig;
 use crate::keyboard::RawTerminal;
 use crate::record::Header;
 use crate::runtime::{Pace, Status, run_on_control_thread};
-use goalfilter_sim::{Scenario, builtin_scenario, parse_scenario};
+use goalfilter_sim::{Scenario, Scene, builtin_scenario, parse_scenario};
 use goalfilter_skills::{SkillLibrary, load_starter_skills};
 
 /// Which transition model.
@@ -87,6 +87,11 @@ pub(crate) struct DemoArgs {
     /// Record the session to this file (JSON Lines) for goalfilter replay.
     #[arg(long)]
     pub(crate) record: Option<PathBuf>,
+    /// Afterwards, compare: this many simulated operators (from --seed on) do the same tasks
+    /// with the condition and with assistance off, in virtual time (0: no comparison; only for
+    /// the simulated operator and the built-in proposer).
+    #[arg(long, default_value_t = 8)]
+    pub(crate) compare: u64,
 }
 
 fn scenario_for(scene_arg: &str, scene: &goalfilter_sim::Scene) -> Result<Scenario> {
@@ -243,6 +248,89 @@ pub(crate) struct Outcome {
     pub summary: Summary,
     /// The control thread ran under `SCHED_FIFO`.
     pub real_time_priority: bool,
+    /// The comparison with assistance off, when asked for.
+    pub baseline: Option<crate::baseline::Baseline>,
+}
+
+/// The goals of the scenario's first `tasks` tasks (0: all).
+fn goals_of(scenario: &Scenario, tasks: usize) -> Vec<Goal> {
+    let take = if tasks == 0 { usize::MAX } else { tasks };
+    scenario
+        .tasks
+        .iter()
+        .take(take)
+        .flat_map(|t| t.goals.iter().cloned())
+        .collect()
+}
+
+/// Waits for the logger to write the last entry, and says how many there were.
+fn finish_recording(
+    log: crate::record::Log,
+    logger: std::thread::JoinHandle<Result<u64>>,
+    path: Option<&Path>,
+    say: bool,
+) -> Result<()> {
+    drop(log);
+    let written = logger
+        .join()
+        .map_err(|_| anyhow::anyhow!("the logger panicked"))??;
+    if say {
+        let path = path.unwrap_or(Path::new(""));
+        eprintln!("recorded {written} entries to {}", path.display());
+    }
+    Ok(())
+}
+
+/// What the comparison needs of the run: its scene, goals, settings and transition latency.
+type CompareSpec = (Scene, Vec<Goal>, SessionConfig, Duration);
+
+/// The comparison with assistance off, after the run.
+fn compare_after(
+    args: &DemoArgs,
+    (scene, goals, cfg, latency): CompareSpec,
+    condition: Condition,
+    pace: &Pace,
+    say: bool,
+) -> Result<crate::baseline::Baseline> {
+    if say {
+        eprintln!(
+            "comparing: {} simulated operators with and without assistance, in virtual time …",
+            args.compare
+        );
+    }
+    let trial = crate::baseline::Trial {
+        scene: &scene,
+        goals: &goals,
+        cfg: &cfg,
+        period: pace.period,
+        limit: pace.limit,
+        latency,
+    };
+    crate::baseline::compare(&trial, condition, args.seed, args.compare)
+}
+
+/// The header of a session log.
+fn header(
+    args: &DemoArgs,
+    file: &FileConfig,
+    scene: String,
+    condition: Condition,
+    cfg: &SessionConfig,
+    (rate_hz, seconds): (f64, f64),
+) -> Result<Header> {
+    Ok(Header {
+        format: crate::record::LOG_FORMAT.to_owned(),
+        version: crate::record::LOG_VERSION,
+        scene,
+        scene_toml: crate::scene_cmd::scene_text(&args.scene)?,
+        config_toml: toml::to_string(file)?,
+        condition: condition.name().to_owned(),
+        user: args.user.clone(),
+        seed: args.seed,
+        rate_hz,
+        seconds,
+        epoch_unix_ms: cfg.epoch_unix_ms,
+    })
 }
 
 /// The line that says what is about to run.
@@ -310,17 +398,7 @@ pub(crate) fn execute(args: &DemoArgs) -> Result<Outcome> {
     let (condition, rate_hz, seconds) = check(args, &file)?;
     let scene = crate::scene_cmd::load_scene(&args.scene)?;
     let scenario = scenario_for(&args.scene, &scene)?;
-    let take = if args.tasks == 0 {
-        usize::MAX
-    } else {
-        args.tasks
-    };
-    let goals: Vec<Goal> = scenario
-        .tasks
-        .iter()
-        .take(take)
-        .flat_map(|t| t.goals.iter().cloned())
-        .collect();
+    let goals = goals_of(&scenario, args.tasks);
     // The terminal stays raw until the run is over (the guard is dropped at the end).
     let (device, _terminal) = device_for(args, &goals)?;
     let chosen_library = args.library.clone().or_else(|| {
@@ -339,22 +417,15 @@ pub(crate) fn execute(args: &DemoArgs) -> Result<Outcome> {
         banner(args, &scene_name, condition, goals.len(), &library_path);
     }
     let fast = args.fast;
+    let compare = (args.compare > 0
+        && args.user == "simulated"
+        && args.proposer == DemoProposer::Builtin
+        && condition != Condition::Teleop)
+        .then(|| (scene.clone(), goals.clone(), cfg.clone(), spec.latency));
     let recording = match &args.record {
         Some(path) => Some(crate::record::start(
             path,
-            Header {
-                format: crate::record::LOG_FORMAT.to_owned(),
-                version: crate::record::LOG_VERSION,
-                scene: scene_name,
-                scene_toml: crate::scene_cmd::scene_text(&args.scene)?,
-                config_toml: toml::to_string(&file)?,
-                condition: condition.name().to_owned(),
-                user: args.user.clone(),
-                seed: args.seed,
-                rate_hz,
-                seconds,
-                epoch_unix_ms: cfg.epoch_unix_ms,
-            },
+            header(args, &file, scene_name, condition, &cfg, (rate_hz, seconds))?,
         )?),
         None => None,
     };
@@ -390,22 +461,20 @@ pub(crate) fn execute(args: &DemoArgs) -> Result<Outcome> {
         eprintln!();
     }
     if let Some((log, logger)) = recording {
-        drop(log);
-        let written = logger
-            .join()
-            .map_err(|_| anyhow::anyhow!("the logger panicked"))??;
-        if live {
-            let path = args.record.as_deref().unwrap_or(Path::new(""));
-            eprintln!("recorded {written} entries to {}", path.display());
-        }
+        finish_recording(log, logger, args.record.as_deref(), live)?;
     }
     if chosen_library.is_none() {
         tidy_temporary_library(&library_path, summary.skills_learnt, live);
     }
+    let baseline = match compare {
+        Some(c) => Some(compare_after(args, c, condition, &pace, live)?),
+        None => None,
+    };
     Ok(Outcome {
         condition,
         summary,
         real_time_priority,
+        baseline,
     })
 }
 
@@ -417,6 +486,9 @@ fn print_summary(args: &DemoArgs, outcome: &Outcome) -> Result<()> {
         j["condition"] = serde_json::json!(outcome.condition.name());
         j["seed"] = serde_json::json!(args.seed);
         j["real_time_priority"] = serde_json::json!(outcome.real_time_priority);
+        if let Some(b) = &outcome.baseline {
+            j["baseline"] = serde_json::to_value(b)?;
+        }
         println!("{j}");
         return Ok(());
     }
@@ -455,5 +527,22 @@ fn print_summary(args: &DemoArgs, outcome: &Outcome) -> Result<()> {
             " (normal scheduling: SCHED_FIFO needs CAP_SYS_NICE)"
         }
     );
+    if let Some(b) = &outcome.baseline {
+        let n = b.seeds.1 - b.seeds.0 + 1;
+        println!(
+            "{n} simulated operators (seeds {}–{}), virtual time: human control {:.1} s with \
+             assistance vs {:.1} s without ({:+.0} %), total {:.1} s vs {:.1} s, success {}/{n} \
+             vs {}/{n}",
+            b.seeds.0,
+            b.seeds.1,
+            b.with.control_time_s,
+            b.without.control_time_s,
+            -b.control_time_saved * 100.0,
+            b.with.total_time_s,
+            b.without.total_time_s,
+            b.with.successes,
+            b.without.successes,
+        );
+    }
     Ok(())
 }

@@ -5,6 +5,7 @@
 //! (try, learn, and the library). Later issues add the evaluation and the dashboard. The binary is the only place that
 //! reads clocks, prints and uses `anyhow`; the libraries return typed errors.
 
+mod baseline;
 mod bench;
 mod config;
 mod demo_cmd;

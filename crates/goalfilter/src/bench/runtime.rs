@@ -63,6 +63,7 @@ pub(crate) fn run(args: &RuntimeArgs) -> Result<()> {
         json: true,
         config: None,
         record: None,
+        compare: 0,
     };
     let outcome = execute(&demo)?;
     let s = outcome.summary;
