@@ -9,8 +9,9 @@
 //! smallest push it gives the stick (fine corrections are nudges), closing or opening the gripper
 //! where its plan changes it. It trusts the robot: now and then, and often in the fine phase
 //! near where it is heading, it lets go of the stick and watches; while the arm carries on its
-//! way without it, it keeps watching, until its patience ends. A goal it cannot finish within a
-//! time limit is given up (the trial then fails).
+//! way without it, it keeps watching, until its patience ends. It may drive one axis at a time
+//! (a joystick with mode switching, each switch costing a moment) and stop now and then to
+//! think. A goal it cannot finish within a time limit is given up (the trial then fails).
 //!
 //! Every number here is our assumption, not a measurement of people; the evaluation samples them.
 
@@ -64,6 +65,16 @@ pub struct OperatorConfig {
     /// How it travels between places. Default [`Travel::Direct`]: a person at a joystick heads
     /// for where they want to be rather than up, across and down.
     pub travel: Travel,
+    /// A joystick with mode switching: it moves along one axis at a time (of x, y, z and the
+    /// three rotations, rotations counted at 0.1 m per radian), the one with most to go, and a
+    /// change of axis costs `mode_switch` without input. Default off (free 3-D).
+    pub one_axis: bool,
+    /// What a change of axis costs with `one_axis`. Default 0.3 s.
+    pub mode_switch: Duration,
+    /// How often it stops to think, per second of driving. Default 0 (never).
+    pub pause_rate_per_s: f64,
+    /// How long such a pause lasts. Default 1 s.
+    pub pause: Duration,
     /// Seed of its noise.
     pub seed: u64,
 }
@@ -86,6 +97,10 @@ impl Default for OperatorConfig {
             reaction: Duration::from_millis(200),
             give_up_after: Duration::from_secs(40),
             travel: Travel::Direct,
+            one_axis: false,
+            mode_switch: Duration::from_millis(300),
+            pause_rate_per_s: 0.0,
+            pause: Duration::from_secs(1),
             seed: 1,
         }
     }
@@ -115,6 +130,10 @@ pub struct SimulatedOperator {
     gripper: Gripper,
     watching: Option<(Duration, Duration)>,
     last_poll: Option<Duration>,
+    /// Paused, or switching the joystick's mode, until then.
+    idle_until: Option<Duration>,
+    /// The axis the joystick is in (`one_axis`).
+    mode: Option<usize>,
     /// What it has seen of the hand, oldest first, back to `perception_delay` ago.
     seen: VecDeque<(Duration, Pose)>,
     rng: ChaCha8Rng,
@@ -177,6 +196,8 @@ impl SimulatedOperator {
             gripper: Gripper::Open,
             watching: None,
             last_poll: None,
+            idle_until: None,
+            mode: None,
             seen: VecDeque::with_capacity(256),
             done: Vec::new(),
             given_up: Vec::new(),
@@ -195,6 +216,100 @@ impl SimulatedOperator {
             self.seen.pop_front();
         }
         self.seen.front().map_or(world_from_ee, |(_, p)| *p)
+    }
+
+    /// Paused, or switching the joystick's mode: no input (`Some`), and the time does not count
+    /// as making no progress toward the next waypoint.
+    fn resting(&mut self, now: Duration) -> Option<HumanInput> {
+        let until = self.idle_until?;
+        if now < until {
+            self.last_poll = Some(now);
+            return Some(HumanInput {
+                t: now,
+                twist: Twist::ZERO,
+                gripper: self.gripper,
+            });
+        }
+        self.idle_until = None;
+        if let Some(a) = self.attempt.as_mut() {
+            a.best.1 = now;
+        }
+        None
+    }
+
+    /// Trust: now and then it lets go of the stick; while the arm carries on its way (toward
+    /// `error`, what is left to its next waypoint) without it, it keeps watching; once it sees
+    /// the arm does not, or its patience ends, it takes over again. True while it watches.
+    fn watches(&mut self, now: Duration, dt_s: f64, arm: Twist, error: &Vector3<f64>) -> bool {
+        let arm = arm.linear_m_per_s;
+        let agrees =
+            arm.norm() > 0.005 && arm.dot(error) / (arm.norm() * error.norm()) > self.cfg.trust_cos;
+        if let Some((started, until)) = self.watching {
+            let watched = now.saturating_sub(started);
+            if (watched >= self.cfg.reaction && !agrees) || watched >= self.cfg.patience {
+                self.watching = None;
+                return false;
+            }
+            if now >= until {
+                self.watching = Some((started, now + self.cfg.trust_hold));
+            }
+            return true;
+        }
+        let rate = if error.norm() < self.cfg.fine_radius_m {
+            self.cfg.fine_trust_rate_per_s
+        } else {
+            self.cfg.trust_rate_per_s
+        };
+        let try_now: f64 = self.rng.random();
+        if try_now < rate * dt_s {
+            self.watching = Some((now, now + self.cfg.trust_hold));
+        }
+        false
+    }
+
+    /// Keeps one component of the command (`v`, with its noise): the joystick's current axis
+    /// while it still has a fair share of the way to go (judged on `clean`, the command without
+    /// noise), else the axis with most to go, after the cost of switching to it; `None` while
+    /// switching.
+    fn one_axis(
+        &mut self,
+        now: Duration,
+        clean: Vector3<f64>,
+        v: Vector3<f64>,
+        angular: Vector3<f64>,
+    ) -> Option<(Vector3<f64>, Vector3<f64>)> {
+        const M_PER_RAD: f64 = 0.1;
+        let parts = [
+            clean.x,
+            clean.y,
+            clean.z,
+            angular.x * M_PER_RAD,
+            angular.y * M_PER_RAD,
+            angular.z * M_PER_RAD,
+        ];
+        let most = (0..6).max_by(|&a, &b| parts[a].abs().total_cmp(&parts[b].abs()))?;
+        if parts[most].abs() < 1e-4 {
+            return Some((Vector3::zeros(), Vector3::zeros()));
+        }
+        let keep = self
+            .mode
+            .filter(|&m| parts[m].abs() >= 0.3 * parts[most].abs() && parts[m].abs() > 2e-3);
+        let k = keep.unwrap_or(most);
+        if self.mode != Some(k) {
+            let first = self.mode.is_none();
+            self.mode = Some(k);
+            if !first {
+                self.idle_until = Some(now + self.cfg.mode_switch);
+                return None;
+            }
+        }
+        let (mut lin, mut ang) = (Vector3::zeros(), Vector3::zeros());
+        if k < 3 {
+            lin[k] = v[k];
+        } else {
+            ang[k - 3] = angular[k - 3];
+        }
+        Some((lin, ang))
     }
 
     /// True when every goal was completed.
@@ -264,6 +379,9 @@ impl InputDevice for SimulatedOperator {
     fn poll(&mut self, view: &DeviceView<'_>) -> Option<HumanInput> {
         let now = view.now;
         let ee = self.perceive(now, view.world.world_from_ee());
+        if let Some(still) = self.resting(now) {
+            return Some(still);
+        }
         let (speed, gain, noise_size) =
             (self.cfg.speed_m_per_s, self.cfg.gain_per_s, self.cfg.noise);
         let mut gripper = self.gripper;
@@ -319,42 +437,33 @@ impl InputDevice for SimulatedOperator {
         };
         self.gripper = gripper;
         let size = v.norm();
+        let clean = v;
         let v = v + self.noise() * (noise_size * size / 3f64.sqrt());
-        // Trust: now and then it lets go of the stick; while the arm carries on its way without
-        // it, it keeps watching; once it sees the arm does not, it takes over again.
         let dt_s = self
             .last_poll
             .map_or(0.0, |t| now.saturating_sub(t).as_secs_f64());
         self.last_poll = Some(now);
-        if self.cfg.trusts && size > 1e-3 {
-            let arm = view.arm_twist.linear_m_per_s;
-            let agrees = arm.norm() > 0.005
-                && arm.dot(&error) / (arm.norm() * error.norm()) > self.cfg.trust_cos;
-            if let Some((started, until)) = self.watching {
-                let watched = now.saturating_sub(started);
-                if (watched >= self.cfg.reaction && !agrees) || watched >= self.cfg.patience {
-                    self.watching = None;
-                } else {
-                    if now >= until {
-                        self.watching = Some((started, now + self.cfg.trust_hold));
-                    }
-                    return Some(HumanInput {
-                        t: now,
-                        twist: Twist::ZERO,
-                        gripper,
-                    });
-                }
-            } else {
-                let rate = if error.norm() < self.cfg.fine_radius_m {
-                    self.cfg.fine_trust_rate_per_s
-                } else {
-                    self.cfg.trust_rate_per_s
-                };
-                let try_now: f64 = self.rng.random();
-                if try_now < rate * dt_s {
-                    self.watching = Some((now, now + self.cfg.trust_hold));
-                }
-            }
+        let still = HumanInput {
+            t: now,
+            twist: Twist::ZERO,
+            gripper,
+        };
+        if self.cfg.pause_rate_per_s > 0.0
+            && self.rng.random::<f64>() < self.cfg.pause_rate_per_s * dt_s
+        {
+            self.idle_until = Some(now + self.cfg.pause);
+            return Some(still);
+        }
+        let (v, angular) = if self.cfg.one_axis {
+            let Some(one) = self.one_axis(now, clean, v, angular) else {
+                return Some(still);
+            };
+            one
+        } else {
+            (v, angular)
+        };
+        if self.cfg.trusts && size > 1e-3 && self.watches(now, dt_s, view.arm_twist, &error) {
+            return Some(still);
         }
         Some(HumanInput {
             t: now,

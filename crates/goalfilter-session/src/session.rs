@@ -54,6 +54,10 @@ pub struct SessionConfig {
     /// Ask the transition model at all (off for teleop; set by the condition).
     #[serde(skip)]
     pub transitions: bool,
+    /// Ask again after the first goal set (off for the `ours-static-set` ablation; set by the
+    /// condition).
+    #[serde(skip)]
+    pub repropose: bool,
     /// The safety limits; the workspace is the scene's. In a configuration file, its own
     /// section.
     #[serde(skip)]
@@ -80,6 +84,7 @@ impl Default for SessionConfig {
             learn: true,
             record_period: Duration::from_millis(10),
             transitions: true,
+            repropose: true,
             safety: SafetyLimits::default(),
             epoch_unix_ms: 0,
             seed: 0,
@@ -349,7 +354,8 @@ impl Session {
         let due = self
             .last_request
             .is_none_or(|t| now.saturating_sub(t) >= self.cfg.transition_period);
-        if (self.trigger || due) && !self.transitions.busy() {
+        let again = self.cfg.repropose || self.last_request.is_none();
+        if again && (self.trigger || due) && !self.transitions.busy() {
             let world = self.world();
             let signature = watch::signature(&facts(world));
             let request = TransitionRequest {

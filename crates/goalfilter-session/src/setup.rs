@@ -4,6 +4,7 @@
 use std::time::Duration;
 
 use goalfilter_core::Arbitration;
+use goalfilter_core::transition::Stopping;
 use goalfilter_llm::{BuiltinProposer, TransitionJobs, VirtualTransitions};
 use goalfilter_sim::{Scene, SimConfig, World};
 use goalfilter_skills::{
@@ -14,18 +15,34 @@ use crate::error::SessionError;
 use crate::session::{Session, SessionConfig};
 use crate::skill_jobs::{InlineSkills, SkillJobs, SkillWork};
 
-/// A way of assisting, as the paper's study compares them.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+/// A way of assisting, as the paper's study compares them, or an ablation of ours.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Condition {
     /// The paper's method with its defaults.
     Ours,
     /// No assistance, no inference.
     Teleop,
+    /// Ours with the goal set proposed once, at the start, and never again.
+    OursStaticSet,
+    /// Ours without the Good–Turing stop: every transition counts a fixed number of proposals
+    /// (one batch, K).
+    OursFixedN,
+    /// Ours without the weight cap (a goal's weight may reach 1).
+    OursNoCap,
+    /// Ours with the skill library never updated from the human's corrections.
+    OursNoCorrection,
 }
 
 impl Condition {
     /// Every condition, by name.
-    pub const ALL: [Self; 2] = [Self::Ours, Self::Teleop];
+    pub const ALL: [Self; 6] = [
+        Self::Ours,
+        Self::Teleop,
+        Self::OursStaticSet,
+        Self::OursFixedN,
+        Self::OursNoCap,
+        Self::OursNoCorrection,
+    ];
 
     /// The condition called `name`.
     pub fn from_name(name: &str) -> Option<Self> {
@@ -37,15 +54,30 @@ impl Condition {
         match self {
             Self::Ours => "ours",
             Self::Teleop => "teleop",
+            Self::OursStaticSet => "ours-static-set",
+            Self::OursFixedN => "ours-fixed-n",
+            Self::OursNoCap => "ours-no-cap",
+            Self::OursNoCorrection => "ours-no-correction",
         }
     }
 
-    /// The session settings of this condition.
+    /// The session settings of this condition, from `cfg` (ours).
     pub fn configure(self, mut cfg: SessionConfig) -> SessionConfig {
-        if self == Self::Teleop {
-            cfg.core.arbitration = Arbitration::Teleop;
-            cfg.transitions = false;
-            cfg.learn = false;
+        match self {
+            Self::Ours => {}
+            Self::Teleop => {
+                cfg.core.arbitration = Arbitration::Teleop;
+                cfg.transitions = false;
+                cfg.learn = false;
+            }
+            Self::OursStaticSet => cfg.repropose = false,
+            Self::OursFixedN => {
+                cfg.core.coverage.stopping = Stopping::Fixed {
+                    samples: cfg.core.coverage.samples_per_batch,
+                };
+            }
+            Self::OursNoCap => cfg.core.observation.weight_cap = 1.0,
+            Self::OursNoCorrection => cfg.learn = false,
         }
         cfg
     }

@@ -45,7 +45,8 @@ pub(crate) struct DemoArgs {
     /// in this terminal) or gamepad (you, with a pad; needs the gamepad feature).
     #[arg(long, default_value = "simulated")]
     pub(crate) user: String,
-    /// The condition: ours (the paper's method) or teleop (no assistance).
+    /// The condition: ours (the paper's method), teleop (no assistance), or an ablation of ours:
+    /// ours-static-set, ours-fixed-n, ours-no-cap, ours-no-correction.
     #[arg(long, default_value = "ours")]
     pub(crate) condition: String,
     /// Which transition model.

@@ -47,7 +47,7 @@ fn bad_arguments_are_named() {
     for (args, expect) in [
         (
             &["--condition", "casper"][..],
-            "--condition \"casper\": expected one of ours, teleop",
+            "--condition \"casper\": expected one of ours, teleop, ours-static-set",
         ),
         (&["--user", "keyboard"], "a person drives in real time"),
         (

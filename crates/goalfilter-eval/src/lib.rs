@@ -1,0 +1,40 @@
+//! goalfilter-eval: the paper's user study in simulation — a population of simulated
+//! participants, the conditions it compares (each a configuration of the same session code),
+//! trials in virtual time, and (to come) the protocol, statistics, reports and plots.
+//!
+//! **Main design decision:** a trial is a pure function of its specification. Participant
+//! parameters, the session's seed and the operator's noise all derive from the study seed and
+//! the trial's coordinates (participant, scene, condition, repetition), never from the order in
+//! which trials run, so trials can run in any order, in parallel or in shards, and give the same
+//! rows.
+//!
+//! ## The participant model
+//!
+//! Each participant is a [`goalfilter_session::SimulatedOperator`] with sampled parameters (see
+//! [`ParticipantModel`] for the ranges). It follows its scenario's task list and carries each
+//! goal out its own way — the simulator's scripted motions, travelled straight, compressed to
+//! waypoints — never with the robot's skill code. It is
+//! - a *noisy pilot* (Reddy et al. 2018; Schaff & Walter 2020): direction noise proportional to
+//!   its speed, of a sampled size (precision);
+//! - a *laggy pilot* (same sources): it acts on what it saw a sampled reaction time ago;
+//! - of a sampled speed, with a smallest push it gives the stick, and pauses at a sampled rate;
+//! - of a joystick style: free 3-D, or one axis at a time with a mode-switching cost;
+//! - trusting to a sampled degree: it lets go of the stick now and then (often in the fine phase of
+//!   a motion) and watches while the arm carries on its way, until its patience ends or the arm
+//!   goes wrong (the behaviour the paper's control-time measure rewards).
+//!
+//! Its commands are a noisy, delayed version of the direction to its next waypoint, which is
+//! what the Boltzmann-rational user of Javdani et al. (2018) approximates with a soft-max over
+//! actions by their cost-to-go; we do not sample actions from that distribution.
+//!
+//! Experience is modelled only through the ranges (an expert is faster, more precise and
+//! quicker to react); goal switching mid-task is not modelled yet.
+
+#![cfg_attr(
+    not(test),
+    deny(clippy::unwrap_used, clippy::expect_used, clippy::panic)
+)]
+
+pub mod population;
+
+pub use population::{Participant, ParticipantModel, population};
