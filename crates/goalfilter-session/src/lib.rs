@@ -21,7 +21,7 @@ pub mod skill_jobs;
 pub use device::{DeviceView, InputDevice, ScriptedInputs};
 pub use error::SessionError;
 pub use operator::{OperatorConfig, SimulatedOperator};
-pub use run::{CountingClock, Pacer, Summary, run};
+pub use run::{CountingClock, Pacer, Summary, run, run_virtual};
 pub use session::{Session, SessionConfig, SessionStats, StepReport};
 pub mod setup;
 pub use setup::{Condition, session, skill_work, virtual_session};

@@ -176,6 +176,27 @@ pub fn run(
     })
 }
 
+/// [`run`] in virtual time on the [`CountingClock`], with nothing watching the steps: what the
+/// tests, the demo's comparison and the evaluation do.
+///
+/// # Errors
+/// As [`Session::step`].
+pub fn run_virtual(
+    session: &mut Session,
+    device: &mut dyn InputDevice,
+    period: Duration,
+    limit: Duration,
+) -> Result<Summary, SessionError> {
+    run(
+        session,
+        device,
+        period,
+        limit,
+        &mut CountingClock::default(),
+        &mut |_, _| {},
+    )
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

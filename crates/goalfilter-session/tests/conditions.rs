@@ -5,7 +5,7 @@ use std::time::Duration;
 
 use goalfilter_core::transition::Stopping;
 use goalfilter_session::{
-    Condition, CountingClock, OperatorConfig, SessionConfig, SimulatedOperator, virtual_session,
+    Condition, OperatorConfig, SessionConfig, SimulatedOperator, virtual_session,
 };
 use goalfilter_sim::{builtin_scenario, builtin_scene};
 use goalfilter_skills::{SkillLibrary, load_starter_skills};
@@ -55,13 +55,11 @@ fn the_static_set_is_proposed_once() {
         .unwrap();
         let goals = builtin_scenario("kitchen").unwrap().tasks[0].goals.clone();
         let mut operator = SimulatedOperator::new(goals, OperatorConfig::default());
-        goalfilter_session::run(
+        goalfilter_session::run_virtual(
             &mut session,
             &mut operator,
             Duration::from_millis(10),
             Duration::from_secs(30),
-            &mut CountingClock::default(),
-            &mut |_, _| {},
         )
         .unwrap()
     };

@@ -5,8 +5,7 @@
 use std::time::Duration;
 
 use goalfilter_session::{
-    Condition, CountingClock, OperatorConfig, SessionConfig, SimulatedOperator, Summary,
-    virtual_session,
+    Condition, OperatorConfig, SessionConfig, SimulatedOperator, Summary, virtual_session,
 };
 use goalfilter_sim::{builtin_scenario, builtin_scene};
 use goalfilter_skills::{SkillLibrary, load_starter_skills};
@@ -39,13 +38,11 @@ fn trial(condition: Condition, seed: u64) -> Summary {
             ..OperatorConfig::default()
         },
     );
-    let summary = goalfilter_session::run(
+    let summary = goalfilter_session::run_virtual(
         &mut session,
         &mut operator,
         Duration::from_millis(10),
         Duration::from_mins(10),
-        &mut CountingClock::default(),
-        &mut |_, _| {},
     )
     .unwrap();
     eprintln!("{}: {summary:?}", condition.name());

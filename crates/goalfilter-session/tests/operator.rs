@@ -7,8 +7,8 @@ use std::time::Duration;
 
 use goalfilter_core::HumanInput;
 use goalfilter_session::{
-    Condition, CountingClock, DeviceView, InputDevice, OperatorConfig, SessionConfig,
-    SimulatedOperator, Summary, virtual_session,
+    Condition, DeviceView, InputDevice, OperatorConfig, SessionConfig, SimulatedOperator, Summary,
+    virtual_session,
 };
 use goalfilter_sim::{builtin_scenario, builtin_scene};
 use goalfilter_skills::SkillLibrary;
@@ -51,13 +51,11 @@ fn teleop(cfg: OperatorConfig) -> (Summary, Vec<HumanInput>) {
     .unwrap();
     let goals = builtin_scenario("kitchen").unwrap().tasks[0].goals.clone();
     let mut device = Watched(SimulatedOperator::new(goals, cfg), Vec::new());
-    let summary = goalfilter_session::run(
+    let summary = goalfilter_session::run_virtual(
         &mut session,
         &mut device,
         Duration::from_millis(10),
         Duration::from_mins(2),
-        &mut CountingClock::default(),
-        &mut |_, _| {},
     )
     .unwrap();
     (summary, device.1)

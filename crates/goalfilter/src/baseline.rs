@@ -8,8 +8,7 @@ use std::time::Duration;
 use anyhow::Result;
 use goalfilter_core::Goal;
 use goalfilter_session::{
-    Condition, CountingClock, OperatorConfig, SessionConfig, SimulatedOperator, Summary,
-    virtual_session,
+    Condition, OperatorConfig, SessionConfig, SimulatedOperator, Summary, virtual_session,
 };
 use goalfilter_sim::Scene;
 use goalfilter_skills::{SkillLibrary, load_starter_skills};
@@ -62,13 +61,11 @@ fn run_one(t: &Trial<'_>, condition: Condition, seed: u64) -> Result<Summary> {
             ..OperatorConfig::default()
         },
     );
-    Ok(goalfilter_session::run(
+    Ok(goalfilter_session::run_virtual(
         &mut session,
         &mut operator,
         t.period,
         t.limit,
-        &mut CountingClock::default(),
-        &mut |_, _| {},
     )?)
 }
 
