@@ -166,12 +166,12 @@ impl Arbitration {
     }
 
     /// Decides this tick's blend. `committed` is the rule's memory (used by
-    /// [`Arbitration::FullAutonomy`]); the controller clears it when the goal set changes.
+    /// [`Arbitration::FullAutonomy`]); the controller resets it when the goal set changes.
     /// `cos_of` gives the current alignment of any particle.
     pub fn decide(
         &self,
         input: &ArbitrationInput,
-        committed: &mut Option<ParticleIndex>,
+        committed: &mut Commitment,
         cos_of: impl Fn(ParticleIndex) -> Option<f64>,
     ) -> Blend {
         let selected = |alpha: f64| Blend {
@@ -210,11 +210,14 @@ impl Arbitration {
                 commit_confidence,
                 override_cos,
             } => {
-                if let Some(k) = *committed {
+                if *committed == Commitment::Overridden {
+                    return Blend::default();
+                }
+                if let Commitment::To(k) = *committed {
                     let overridden =
                         input.human_active && cos_of(k).is_none_or(|c| c < override_cos);
                     if overridden {
-                        *committed = None;
+                        *committed = Commitment::Overridden;
                         return Blend::default();
                     }
                     return Blend {
@@ -224,7 +227,7 @@ impl Arbitration {
                 }
                 match input.selected {
                     Some(k) if input.selected_weight > commit_confidence => {
-                        *committed = Some(k);
+                        *committed = Commitment::To(k);
                         Blend {
                             assisted: Some(k),
                             alpha: 1.0,
@@ -235,6 +238,20 @@ impl Arbitration {
             }
         }
     }
+}
+
+/// The memory of [`Arbitration::FullAutonomy`]: whether the robot has committed to a goal, and
+/// whether the human has overridden that commitment (the robot then does not commit again until
+/// the goal set changes: it waits for a new inference, as CASPER does).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Commitment {
+    /// Not committed.
+    #[default]
+    Free,
+    /// Driving this particle's skill alone.
+    To(ParticleIndex),
+    /// The human overrode the commitment; no new one under this goal set.
+    Overridden,
 }
 
 /// `α·a_R + (1−α)·a_H`.
@@ -258,7 +275,7 @@ mod tests {
     #[test]
     fn the_papers_rule_helps_a_little_above_point_eight() {
         let rule = Arbitration::default();
-        let mut memory = None;
+        let mut memory = Commitment::Free;
         let low = rule.decide(&input(0.8, Some(1.0)), &mut memory, |_| None);
         assert_eq!(low.alpha, 0.0);
         assert_eq!(low.assisted, None);
@@ -274,7 +291,7 @@ mod tests {
 
     #[test]
     fn ramp_and_sigmoid_follow_their_formulas() {
-        let mut memory = None;
+        let mut memory = Commitment::Free;
         let ramp = Arbitration::LinearRamp {
             confidence_low: 0.4,
             confidence_high: 0.8,
@@ -307,7 +324,7 @@ mod tests {
             commit_confidence: 0.8,
             override_cos: 0.0,
         };
-        let mut memory = None;
+        let mut memory = Commitment::Free;
         assert_eq!(
             rule.decide(&input(0.7, Some(1.0)), &mut memory, |_| Some(1.0))
                 .alpha,
@@ -326,7 +343,11 @@ mod tests {
         assert_eq!(rule.decide(&idle, &mut memory, |_| Some(-1.0)).alpha, 1.0);
         let against = rule.decide(&input(0.9, Some(-0.2)), &mut memory, |_| Some(-0.2));
         assert_eq!(against.alpha, 0.0);
-        assert_eq!(memory, None);
+        assert_eq!(memory, Commitment::Overridden);
+        // However confident the goal is afterwards, the robot waits for a new goal set.
+        let again = rule.decide(&input(0.99, Some(1.0)), &mut memory, |_| Some(1.0));
+        assert_eq!(again.alpha, 0.0);
+        assert_eq!(memory, Commitment::Overridden);
     }
 
     #[test]

@@ -8,7 +8,7 @@
 
 use std::time::Duration;
 
-use crate::arbitration::{ArbitrationInput, Blend, blend};
+use crate::arbitration::{ArbitrationInput, Blend, Commitment, blend};
 use crate::belief::{Belief, ParticleIndex};
 use crate::config::Config;
 use crate::error::{Error, Result};
@@ -62,7 +62,9 @@ pub struct Controller {
     a_r: Vec<Twist>,
     cos: Vec<Option<f64>>,
     alignment: Alignment,
-    committed: Option<ParticleIndex>,
+    committed: Commitment,
+    /// Assistance held back (α = 0) by the caller, e.g. while a new goal set is inferred.
+    suspended: bool,
     last_input_t: Option<Duration>,
     smoothed: Twist,
 }
@@ -86,7 +88,8 @@ impl Controller {
             a_r: Vec::new(),
             cos: Vec::new(),
             alignment: Alignment::Unknown,
-            committed: None,
+            committed: Commitment::Free,
+            suspended: false,
             last_input_t: None,
             smoothed: Twist::ZERO,
         })
@@ -150,7 +153,13 @@ impl Controller {
         self.cos = vec![None; merged.len()];
         self.belief = merged;
         self.alignment = Alignment::Unknown;
-        self.committed = None;
+        self.committed = Commitment::Free;
+    }
+
+    /// Holds assistance back (α = 0, the human's input passes unchanged) while `suspended`;
+    /// the belief keeps updating. A baseline that gives no help while it infers uses it.
+    pub fn suspend_assistance(&mut self, suspended: bool) {
+        self.suspended = suspended;
     }
 
     /// Gives a particle a plan (`None`: the straight line). Allocates nothing beyond the plan.
@@ -245,12 +254,15 @@ impl Controller {
             human_active: active,
         };
         let cos = &self.cos;
-        let Blend { assisted, alpha } =
+        let Blend { assisted, alpha } = if self.suspended {
+            Blend::default()
+        } else {
             self.cfg
                 .arbitration
                 .decide(&arbitration_input, &mut self.committed, |k| {
                     cos.get(k.0).copied().flatten()
-                });
+                })
+        };
         let twist = match assisted.and_then(|k| self.a_r.get(k.0)) {
             Some(a_r) => blend(alpha, a_r, &input.twist),
             None => input.twist,

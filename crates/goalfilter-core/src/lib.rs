@@ -82,7 +82,7 @@ pub mod state;
 pub mod transition;
 pub mod workload;
 
-pub use arbitration::{Arbitration, Blend};
+pub use arbitration::{Arbitration, Blend, Commitment};
 pub use belief::{Belief, ParticleIndex};
 pub use compress::{CompressionConfig, TrajectorySample, compress};
 pub use config::Config;

@@ -35,6 +35,22 @@
     deny(clippy::unwrap_used, clippy::expect_used, clippy::panic)
 )]
 
+pub mod error;
+pub mod output;
+pub mod plots;
 pub mod population;
+pub mod report;
+pub mod runner;
+pub mod stats;
+pub mod study;
+pub mod summary;
+pub mod trial;
 
+pub use error::{EvalError, Result};
+pub use output::{merge, read_run, write_report, write_run};
 pub use population::{Participant, ParticipantModel, population};
+pub use report::StudyInfo;
+pub use runner::{StudyRun, run_study, trial_count};
+pub use study::{Chain, Shard, StudyConfig, StudyScene, builtin_scenes, chains, load_scenes};
+pub use summary::SummaryRow;
+pub use trial::{BeliefSample, TrialRow, run_chain};

@@ -22,7 +22,7 @@ pub use device::{DeviceView, InputDevice, ScriptedInputs};
 pub use error::SessionError;
 pub use operator::{OperatorConfig, SimulatedOperator};
 pub use run::{CountingClock, Pacer, Summary, run, run_virtual};
-pub use session::{Session, SessionConfig, SessionStats, StepReport};
+pub use session::{GoalSource, Session, SessionConfig, SessionStats, StepReport, Turns};
 pub mod setup;
 pub use setup::{Condition, session, skill_work, virtual_session};
 pub use skill_jobs::{

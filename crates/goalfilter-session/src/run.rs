@@ -103,7 +103,8 @@ impl Pacer for CountingClock {
 }
 
 /// Steps `session` every `period` until `device` is finished or `limit` passes. `pacer` says
-/// when a step is due and measures what it cost; `on_step` sees every step (status line, log).
+/// when a step is due and measures what it cost; `on_step` sees every step and the session after
+/// it (status line, log, a belief trace).
 ///
 /// # Errors
 /// As [`Session::step`].
@@ -113,7 +114,7 @@ pub fn run(
     period: Duration,
     limit: Duration,
     pacer: &mut dyn Pacer,
-    on_step: &mut dyn FnMut(Duration, &StepReport),
+    on_step: &mut dyn FnMut(Duration, &StepReport, &Session),
 ) -> Result<Summary, SessionError> {
     let mut now = Duration::ZERO;
     let mut arm = Twist::ZERO;
@@ -135,6 +136,7 @@ pub fn run(
         });
         let started = pacer.elapsed();
         poll_max = poll_max.max(started.saturating_sub(polled));
+        session.tell(device.true_goal(), now);
         let report = session.step(now, input)?;
         let cost = pacer.elapsed().saturating_sub(started);
         costs_ns.push(u64::try_from(cost.as_nanos()).unwrap_or(u64::MAX));
@@ -143,9 +145,9 @@ pub fn run(
             && let (Some(truth), Some((map, _))) = (device.true_goal(), &report.map)
         {
             judged += 1;
-            right += u64::from(truth == map);
+            right += u64::from(session.predicts(truth, map));
         }
-        on_step(now, &report);
+        on_step(now, &report, session);
         now += period;
     }
     while session.settle()? > 0 && pacer.linger() {}
@@ -193,7 +195,7 @@ pub fn run_virtual(
         period,
         limit,
         &mut CountingClock::default(),
-        &mut |_, _| {},
+        &mut |_, _, _| {},
     )
 }
 

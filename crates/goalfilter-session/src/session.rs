@@ -19,6 +19,34 @@ use crate::skill_jobs::{LearnRequest, PlanRequest, SkillAnswer, SkillJobs};
 
 mod watch;
 
+/// Where a session's goal set comes from.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub enum GoalSource {
+    /// The transition model proposes it (the paper's method).
+    #[default]
+    Proposed,
+    /// A fixed set installed at the first step and never changed (the classical
+    /// predict-and-blend setting). A prediction counts as right when the MAP goal's object is
+    /// the one the true goal's motion heads for.
+    Fixed(goalfilter_core::Belief),
+    /// The person tells the robot their goal (as SAPS's users did, verbally): the set is that
+    /// one goal, installed whenever the person names a new one ([`Session::tell`]).
+    Told,
+}
+
+/// How inference and assistance take turns.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub enum Turns {
+    /// Both at once (the paper's method): assistance goes on while a new goal set is inferred,
+    /// and goal sets are asked for on the schedule whatever the robot is doing.
+    #[default]
+    Together,
+    /// One after the other (the CASPER baseline): no assistance while a transition is in
+    /// flight, and no scheduled transition while the robot assists (events — a completion, a
+    /// rejection, a change in the scene — still ask).
+    OneAtATime,
+}
+
 /// Everything a session needs besides its parts.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -58,6 +86,12 @@ pub struct SessionConfig {
     /// condition).
     #[serde(skip)]
     pub repropose: bool,
+    /// Where the goal set comes from (set by the condition).
+    #[serde(skip)]
+    pub goals: GoalSource,
+    /// How inference and assistance take turns (set by the condition).
+    #[serde(skip)]
+    pub turns: Turns,
     /// The safety limits; the workspace is the scene's. In a configuration file, its own
     /// section.
     #[serde(skip)]
@@ -85,6 +119,8 @@ impl Default for SessionConfig {
             record_period: Duration::from_millis(10),
             transitions: true,
             repropose: true,
+            goals: GoalSource::Proposed,
+            turns: Turns::Together,
             safety: SafetyLimits::default(),
             epoch_unix_ms: 0,
             seed: 0,
@@ -208,6 +244,8 @@ pub struct Session {
     last_step: Option<Duration>,
     last_input: Option<HumanInput>,
     last_request: Option<Duration>,
+    /// The last step blended assistance in.
+    assisting: bool,
     trigger: bool,
     none_aligned_since: Option<Duration>,
     none_aligned_reported: bool,
@@ -257,6 +295,7 @@ impl Session {
             last_step: None,
             last_input: None,
             last_request: None,
+            assisting: false,
             trigger: true,
             none_aligned_since: None,
             none_aligned_reported: false,
@@ -329,31 +368,65 @@ impl Session {
         Ok(())
     }
 
+    /// Installs `prior` (merged by the configured policy) as the goal set and asks for plans.
+    fn install(&mut self, prior: &goalfilter_core::Belief, now: Duration) {
+        let merged = self.cfg.core.merge.merge(self.controller.belief(), prior);
+        self.controller.set_goal_set(&merged);
+        self.marks = merged
+            .goals()
+            .iter()
+            .map(|g| GoalMarks {
+                done: evaluate(self.world(), g) == Truth::Holds,
+                ..GoalMarks::default()
+            })
+            .collect();
+        self.replan(now);
+    }
+
+    /// The person names their goal (`None`: they have none now). With [`GoalSource::Told`] a
+    /// new goal becomes the whole goal set; otherwise the session does not listen.
+    pub fn tell(&mut self, goal: Option<&goalfilter_core::Goal>, now: Duration) {
+        if self.cfg.goals != GoalSource::Told {
+            return;
+        }
+        let Some(goal) = goal else { return };
+        if self.controller.belief().goals() == std::slice::from_ref(goal) {
+            return;
+        }
+        if let Ok(prior) = goalfilter_core::Belief::uniform([goal.clone()]) {
+            self.install(&prior, now);
+        }
+    }
+
+    /// True when `map` counts as a right prediction of the person's `truth`: the same goal, or
+    /// under a [`GoalSource::Fixed`] set of objects, a goal heading for the same object.
+    pub fn predicts(&self, truth: &goalfilter_core::Goal, map: &goalfilter_core::Goal) -> bool {
+        match self.cfg.goals {
+            GoalSource::Fixed(_) => map.object == *goalfilter_skills::anchor_of(truth),
+            GoalSource::Proposed | GoalSource::Told => truth == map,
+        }
+    }
+
     fn transitions_step(&mut self, now: Duration) {
-        if !self.cfg.transitions {
+        if let GoalSource::Fixed(set) = &self.cfg.goals {
+            if self.controller.belief().is_empty() {
+                let set = set.clone();
+                self.install(&set, now);
+            }
+            return;
+        }
+        if !self.cfg.transitions || self.cfg.goals == GoalSource::Told {
             return;
         }
         if let Some(answer) = self.transitions.poll(now) {
             self.stats.transitions.1 += 1;
-            let merged = self
-                .cfg
-                .core
-                .merge
-                .merge(self.controller.belief(), &answer.outcome.set.prior);
-            self.controller.set_goal_set(&merged);
-            self.marks = merged
-                .goals()
-                .iter()
-                .map(|g| GoalMarks {
-                    done: evaluate(self.world(), g) == Truth::Holds,
-                    ..GoalMarks::default()
-                })
-                .collect();
-            self.replan(now);
+            self.install(&answer.outcome.set.prior, now);
         }
-        let due = self
-            .last_request
-            .is_none_or(|t| now.saturating_sub(t) >= self.cfg.transition_period);
+        let periodic = self.cfg.turns == Turns::Together || !self.assisting;
+        let due = periodic
+            && self
+                .last_request
+                .is_none_or(|t| now.saturating_sub(t) >= self.cfg.transition_period);
         let again = self.cfg.repropose || self.last_request.is_none();
         if again && (self.trigger || due) && !self.transitions.busy() {
             let world = self.world();
@@ -403,7 +476,10 @@ impl Session {
             gripper: self.world().gripper(),
         });
         self.robot.inner.perceive(&mut self.perceived);
+        self.controller
+            .suspend_assistance(self.cfg.turns == Turns::OneAtATime && self.transitions.busy());
         let command = self.controller.tick(&human, &self.perceived);
+        self.assisting = command.alpha > 0.0;
         self.robot.freshness = Freshness {
             input_age: now.saturating_sub(human.t),
             state_age: Duration::ZERO,

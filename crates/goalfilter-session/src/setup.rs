@@ -12,16 +12,29 @@ use goalfilter_skills::{
 };
 
 use crate::error::SessionError;
-use crate::session::{Session, SessionConfig};
+use crate::session::{GoalSource, Session, SessionConfig, Turns};
 use crate::skill_jobs::{InlineSkills, SkillJobs, SkillWork};
 
-/// A way of assisting, as the paper's study compares them, or an ablation of ours.
+/// A way of assisting, as the paper's study compares them, or an ablation of ours. Each is a
+/// configuration of the same session code ([`Condition::configure`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Condition {
     /// The paper's method with its defaults.
     Ours,
     /// No assistance, no inference.
     Teleop,
+    /// Predict-and-blend over a fixed goal set of every object with straight-line assistance
+    /// (Dragan & Srinivasa 2013; Javdani et al. 2018): the paper's method with the set fixed
+    /// (its "special case"), goals `reach(OBJECT)`, no skills.
+    Static,
+    /// Our re-implementation of CASPER's scheme as the paper describes it (not the authors'
+    /// code): the same parallel proposals, a fixed number of them (the vote), commit to the
+    /// hypothesis once it passes 0.8 and drive its skill alone (α = 1) until the human
+    /// overrides; no assistance while it infers, no re-inference while it drives, no learning.
+    Casper,
+    /// The true goal is told (as SAPS's users said theirs), the same skills, and SAPS-style
+    /// blending by agreement (α = 0.5·sigmoid(10·(cos − 0.5))): an upper bound on inference.
+    Oracle,
     /// Ours with the goal set proposed once, at the start, and never again.
     OursStaticSet,
     /// Ours without the Good–Turing stop: every transition counts a fixed number of proposals
@@ -35,9 +48,12 @@ pub enum Condition {
 
 impl Condition {
     /// Every condition, by name.
-    pub const ALL: [Self; 6] = [
+    pub const ALL: [Self; 9] = [
         Self::Ours,
         Self::Teleop,
+        Self::Static,
+        Self::Casper,
+        Self::Oracle,
         Self::OursStaticSet,
         Self::OursFixedN,
         Self::OursNoCap,
@@ -54,6 +70,9 @@ impl Condition {
         match self {
             Self::Ours => "ours",
             Self::Teleop => "teleop",
+            Self::Static => "static",
+            Self::Casper => "casper",
+            Self::Oracle => "oracle",
             Self::OursStaticSet => "ours-static-set",
             Self::OursFixedN => "ours-fixed-n",
             Self::OursNoCap => "ours-no-cap",
@@ -61,14 +80,50 @@ impl Condition {
         }
     }
 
-    /// The session settings of this condition, from `cfg` (ours).
-    pub fn configure(self, mut cfg: SessionConfig) -> SessionConfig {
+    /// True for the conditions that infer a goal (whose goal accuracy means something).
+    pub fn infers(self) -> bool {
+        !matches!(self, Self::Teleop | Self::Oracle)
+    }
+
+    /// The session settings of this condition on `scene`, from `cfg` (ours).
+    pub fn configure(self, mut cfg: SessionConfig, scene: &Scene) -> SessionConfig {
         match self {
             Self::Ours => {}
             Self::Teleop => {
                 cfg.core.arbitration = Arbitration::Teleop;
                 cfg.transitions = false;
                 cfg.learn = false;
+            }
+            Self::Static => {
+                let every_object = scene
+                    .objects
+                    .iter()
+                    .map(|o| goalfilter_core::Goal::new("reach", o.id.as_str()));
+                if let Ok(set) = goalfilter_core::Belief::uniform(every_object) {
+                    cfg.goals = GoalSource::Fixed(set);
+                }
+                cfg.transitions = false;
+                cfg.learn = false;
+            }
+            Self::Casper => {
+                cfg.core.arbitration = Arbitration::FullAutonomy {
+                    commit_confidence: 0.8,
+                    override_cos: 0.0,
+                };
+                cfg.core.coverage.stopping = Stopping::Fixed {
+                    samples: cfg.core.coverage.samples_per_batch,
+                };
+                cfg.turns = Turns::OneAtATime;
+                cfg.learn = false;
+            }
+            Self::Oracle => {
+                cfg.core.arbitration = Arbitration::CosineSigmoid {
+                    steepness: 10.0,
+                    midpoint_cos: 0.5,
+                    max_alpha: 0.5,
+                };
+                cfg.goals = GoalSource::Told;
+                cfg.transitions = false;
             }
             Self::OursStaticSet => cfg.repropose = false,
             Self::OursFixedN => {
@@ -108,9 +163,10 @@ pub fn session(
     transitions: Box<dyn TransitionJobs>,
     skills: Box<dyn SkillJobs>,
 ) -> Result<Session, SessionError> {
+    let cfg = condition.configure(cfg, &scene);
     Session::new(
         World::new(scene, SimConfig::default()),
-        condition.configure(cfg),
+        cfg,
         transitions,
         skills,
     )

@@ -12,9 +12,10 @@ use goalfilter_skills::{SkillLibrary, load_starter_skills};
 
 #[test]
 fn each_ablation_changes_one_thing() {
-    let ours = Condition::Ours.configure(SessionConfig::default());
+    let kitchen = builtin_scene("kitchen").unwrap();
+    let ours = Condition::Ours.configure(SessionConfig::default(), &kitchen);
     assert_eq!(ours, SessionConfig::default());
-    let fixed = Condition::OursFixedN.configure(SessionConfig::default());
+    let fixed = Condition::OursFixedN.configure(SessionConfig::default(), &kitchen);
     assert_eq!(
         fixed.core.coverage.stopping,
         Stopping::Fixed { samples: 20 }
@@ -29,11 +30,11 @@ fn each_ablation_changes_one_thing() {
         },
         ours
     );
-    let no_cap = Condition::OursNoCap.configure(SessionConfig::default());
+    let no_cap = Condition::OursNoCap.configure(SessionConfig::default(), &kitchen);
     assert_eq!(no_cap.core.observation.weight_cap, 1.0);
-    let no_correction = Condition::OursNoCorrection.configure(SessionConfig::default());
+    let no_correction = Condition::OursNoCorrection.configure(SessionConfig::default(), &kitchen);
     assert!(!no_correction.learn && no_correction.transitions);
-    let static_set = Condition::OursStaticSet.configure(SessionConfig::default());
+    let static_set = Condition::OursStaticSet.configure(SessionConfig::default(), &kitchen);
     assert!(!static_set.repropose && static_set.transitions && static_set.learn);
     for c in Condition::ALL {
         assert_eq!(Condition::from_name(c.name()), Some(c));

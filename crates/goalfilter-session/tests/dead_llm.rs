@@ -49,7 +49,7 @@ fn a_dead_llm_server_leaves_the_human_in_control_to_the_end() {
         Duration::from_millis(10),
         Duration::from_secs(90),
         &mut CountingClock::default(),
-        &mut |_, report| assert_eq!(report.alpha, 0.0),
+        &mut |_, report, _| assert_eq!(report.alpha, 0.0),
     )
     .unwrap();
     assert!(summary.success, "{summary:?}");

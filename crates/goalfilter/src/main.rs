@@ -9,6 +9,7 @@ mod baseline;
 mod bench;
 mod config;
 mod demo_cmd;
+mod eval_cmd;
 mod gamepad;
 mod keyboard;
 mod learn_cmd;
@@ -66,6 +67,10 @@ enum Command {
     /// The configuration file: print the complete default, or check files.
     #[command(subcommand)]
     Config(config::ConfigCommand),
+    /// The paper's user study in simulation: simulated participants do every scene's tasks
+    /// under each condition; writes trials.csv, summary.json, statistics.json, report.md and
+    /// plots into --out. `eval merge` combines shards.
+    Eval(eval_cmd::EvalArgs),
 }
 
 fn main() -> ExitCode {
@@ -88,5 +93,6 @@ fn run(cli: &Cli) -> Result<()> {
         Command::Skills(s) => skills_cmd::run(s),
         Command::Config(c) => config::run(c),
         Command::Replay(r) => replay_cmd::run(r),
+        Command::Eval(e) => eval_cmd::run(e),
     }
 }

@@ -426,7 +426,7 @@ pub(crate) fn run(args: &ReplayArgs) -> Result<()> {
         period,
         limit,
         &mut InstantPacer::new(period, false),
-        &mut |now, report| {
+        &mut |now, report, _| {
             replayed.push((ns(now), report.sent.twist, report.sent.gripper));
         },
     )?;

@@ -141,7 +141,7 @@ pub(crate) fn run_on_control_thread(
                 pace.period,
                 pace.limit,
                 &mut pacer,
-                &mut |now, report: &StepReport| {
+                &mut |now, report: &StepReport, _: &Session| {
                     done += report.completed.len();
                     if let Some(log) = &log {
                         log.send(Entry::Command {

@@ -46,8 +46,8 @@ fn a_fast_demo_reports_the_studys_figures_for_both_conditions() {
 fn bad_arguments_are_named() {
     for (args, expect) in [
         (
-            &["--condition", "casper"][..],
-            "--condition \"casper\": expected one of ours, teleop, ours-static-set",
+            &["--condition", "saps"][..],
+            "--condition \"saps\": expected one of ours, teleop, static, casper, oracle",
         ),
         (&["--user", "keyboard"], "a person drives in real time"),
         (

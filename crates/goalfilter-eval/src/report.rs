@@ -1,0 +1,310 @@
+//! `report.md`: tables like the paper's with significance marks, the ANOVAs and post-hoc
+//! tests, the learning curve out of distribution, plain words on where `ours` does not come
+//! out ahead, and the exact command and seed that produced it.
+
+use std::fmt::Write as _;
+
+use serde::{Deserialize, Serialize};
+
+use crate::summary::{GroupAnalysis, METRICS, MetricAnalysis, SummaryRow};
+
+/// What a study was: written to `study.json` beside the results, compared by `eval merge`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct StudyInfo {
+    /// The command line that produced it.
+    pub command: String,
+    /// goalfilter's version.
+    pub version: String,
+    /// The study's seed.
+    pub seed: u64,
+    /// Participants.
+    pub participants: usize,
+    /// Conditions, in the study's order.
+    pub conditions: Vec<String>,
+    /// Scenes: name, out of distribution, repetitions.
+    pub scenes: Vec<(String, bool, usize)>,
+    /// Trial limit, s.
+    pub trial_limit_s: f64,
+    /// Control period, s.
+    pub period_s: f64,
+    /// Simulated transition latency, s.
+    pub transition_latency_s: f64,
+    /// This output's shard (`1/1` for a whole study or a merge).
+    pub shard: String,
+}
+
+fn cell(v: Option<(f64, f64)>, metric: &str) -> String {
+    match v {
+        None => "–".to_owned(),
+        Some((m, se)) if metric.ends_with("_s") => format!("{m:.1} ± {se:.1}"),
+        Some((m, se)) => format!("{m:.2} ± {se:.2}"),
+    }
+}
+
+fn plain(v: f64, metric: &str) -> String {
+    if metric.ends_with("_s") {
+        format!("{v:.1} s")
+    } else {
+        format!("{v:.2}")
+    }
+}
+
+fn p_text(p: f64) -> String {
+    if p < 0.001 {
+        "p < .001".to_owned()
+    } else {
+        format!("p = {p:.3}")
+    }
+}
+
+fn label_of(metric: &str) -> &'static str {
+    METRICS
+        .iter()
+        .find(|m| m.name == metric)
+        .map_or("?", |m| m.label)
+}
+
+/// Whether `condition` differs significantly from `ours` on `m`.
+fn differs_from_ours(m: &MetricAnalysis, condition: &str) -> bool {
+    m.comparisons.iter().any(|c| {
+        c.significant
+            && ((c.a == "ours" && c.b == condition) || (c.b == "ours" && c.a == condition))
+    })
+}
+
+fn group_table(out: &mut String, g: &GroupAnalysis, conditions: &[String]) {
+    let n = g.metrics.first().map_or(0, |m| m.participants);
+    let _ = writeln!(
+        out,
+        "Participant means ± standard error (n = {n}). `*`: differs from `ours` \
+         (Bonferroni-corrected paired t-test on participant means, p < .05).\n"
+    );
+    out.push_str("| condition |");
+    for m in &METRICS {
+        let _ = write!(out, " {} |", m.label);
+    }
+    out.push_str("\n|---|");
+    out.push_str(&"---|".repeat(METRICS.len()));
+    out.push('\n');
+    for (k, c) in conditions.iter().enumerate() {
+        let _ = write!(out, "| {c} |");
+        for m in &g.metrics {
+            let mark = if c != "ours" && differs_from_ours(m, c) {
+                " *"
+            } else {
+                ""
+            };
+            let v = m.by_condition.get(k).and_then(|(_, v)| *v);
+            let _ = write!(out, " {}{mark} |", cell(v, &m.metric));
+        }
+        out.push('\n');
+    }
+    out.push('\n');
+    for m in &g.metrics {
+        if let Some(a) = m.anova {
+            let _ = writeln!(
+                out,
+                "- {}: repeated-measures ANOVA F({}, {}) = {:.2}, {}",
+                label_of(&m.metric),
+                a.df_conditions,
+                a.df_error,
+                a.f,
+                p_text(a.p)
+            );
+        }
+    }
+    out.push('\n');
+    let significant: Vec<String> = g
+        .metrics
+        .iter()
+        .flat_map(|m| {
+            m.comparisons.iter().filter(|c| c.significant).map(|c| {
+                format!(
+                    "| {} | {} – {} | {:+.2} | {:.2} | {} |",
+                    label_of(&m.metric),
+                    c.a,
+                    c.b,
+                    c.test.mean_difference,
+                    c.test.t,
+                    p_text(c.p_bonferroni)
+                )
+            })
+        })
+        .collect();
+    if significant.is_empty() {
+        out.push_str("No post-hoc comparison is significant after Bonferroni's correction.\n\n");
+    } else {
+        out.push_str(
+            "Significant post-hoc comparisons (Bonferroni-corrected; every pair of conditions \
+             that has the measure):\n\n| measure | pair | mean difference | t | p |\n|---|---|---|---|---|\n",
+        );
+        for line in significant {
+            out.push_str(&line);
+            out.push('\n');
+        }
+        out.push('\n');
+    }
+}
+
+/// Plain words: every measure on which some condition's mean is better than `ours`'s.
+fn not_ahead(out: &mut String, analysis: &[GroupAnalysis]) {
+    let mut lines = Vec::new();
+    for g in analysis {
+        for (m, metric) in g.metrics.iter().zip(&METRICS) {
+            let ours = m
+                .by_condition
+                .iter()
+                .find(|(c, _)| c == "ours")
+                .and_then(|(_, v)| *v);
+            let Some((ours, _)) = ours else { continue };
+            for (c, v) in &m.by_condition {
+                let Some((theirs, _)) = v else { continue };
+                let better = if metric.higher_is_better {
+                    *theirs > ours
+                } else {
+                    *theirs < ours
+                };
+                if c != "ours" && better {
+                    let how = if differs_from_ours(m, c) {
+                        "significant"
+                    } else {
+                        "not significant"
+                    };
+                    lines.push(format!(
+                        "- {}, {}: `{c}` {} vs `ours` {} ({how})",
+                        g.group.name,
+                        metric.label,
+                        plain(*theirs, metric.name),
+                        plain(ours, metric.name),
+                    ));
+                }
+            }
+        }
+    }
+    if lines.is_empty() {
+        out.push_str("`ours` has the best mean on every measure in every group.\n\n");
+    } else {
+        out.push_str(&lines.join("\n"));
+        out.push_str("\n\n");
+    }
+}
+
+fn learning_curve(out: &mut String, rows: &[SummaryRow], scene: &str, conditions: &[String]) {
+    let reps = rows
+        .iter()
+        .filter(|r| r.scene == scene)
+        .map(|r| r.repetition)
+        .max()
+        .unwrap_or(1);
+    let _ = writeln!(
+        out,
+        "Learning over repetitions (mean over trials; total time / control time, success):\n"
+    );
+    out.push_str("| condition |");
+    for r in 1..=reps {
+        let _ = write!(out, " repetition {r} |");
+    }
+    out.push_str("\n|---|");
+    out.push_str(&"---|".repeat(reps));
+    out.push('\n');
+    for c in conditions {
+        let _ = write!(out, "| {c} |");
+        for r in 1..=reps {
+            match rows
+                .iter()
+                .find(|s| s.scene == scene && s.repetition == r && s.condition == *c)
+            {
+                Some(s) => {
+                    let _ = write!(
+                        out,
+                        " {:.1} / {:.1} s, {:.0} % |",
+                        s.total_time_s,
+                        s.control_time_s,
+                        100.0 * s.success_rate
+                    );
+                }
+                None => out.push_str(" – |"),
+            }
+        }
+        out.push('\n');
+    }
+    out.push('\n');
+}
+
+/// The report.
+pub fn report(
+    info: &StudyInfo,
+    rows: &[SummaryRow],
+    analysis: &[GroupAnalysis],
+    trials: usize,
+    plots: &[&str],
+) -> String {
+    let mut out = String::new();
+    let _ = writeln!(out, "# goalfilter: the simulated user study\n");
+    let _ = writeln!(
+        out,
+        "Produced by `{}` (goalfilter {}, seed {}): {} simulated participants, {} trials, \
+         conditions {}, a task not done within {} s is a failure, control at {} Hz, transitions \
+         answered after {} s of virtual time.\n",
+        info.command,
+        info.version,
+        info.seed,
+        info.participants,
+        trials,
+        info.conditions.join(", "),
+        info.trial_limit_s,
+        (1.0 / info.period_s).round(),
+        info.transition_latency_s
+    );
+    out.push_str(
+        "> The participants are simulated (the model is documented in the `goalfilter-eval` \
+         crate). `casper` is our re-implementation of CASPER's scheme as the paper describes it, \
+         not the authors' code. `oracle` is told the true goal, as SAPS's users told theirs, and \
+         blends by agreement in SAPS's manner; it runs our skills, not SAPS's VLA. `static` is \
+         predict-and-blend over every object with straight-line assistance.\n\n",
+    );
+    for g in analysis {
+        if g.group.ood {
+            let _ = writeln!(out, "## Out of distribution: {}\n", g.group.name);
+        } else {
+            let _ = writeln!(out, "## In distribution: {}\n", g.group.scenes.join(", "));
+        }
+        group_table(&mut out, g, &info.conditions);
+        if g.group.ood {
+            learning_curve(&mut out, rows, &g.group.name, &info.conditions);
+        }
+    }
+    out.push_str("## Where `ours` does not come out ahead\n\n");
+    not_ahead(&mut out, analysis);
+    if !plots.is_empty() {
+        out.push_str("## Plots\n\n");
+        for p in plots {
+            let _ = writeln!(out, "![{p}]({p}.svg)\n");
+        }
+    }
+    out.push_str("## Per scene and repetition\n\nMeans ± standard error over trials.\n\n");
+    out.push_str(
+        "| scene | rep | condition | trials | success | total time (s) | control time (s) | goal accuracy | assist/inference |\n|---|---|---|---|---|---|---|---|---|\n",
+    );
+    for r in rows {
+        let opt = |m: Option<f64>, se: Option<f64>| cell(m.zip(se), "");
+        let _ = writeln!(
+            out,
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            r.scene,
+            r.repetition,
+            r.condition,
+            r.trials,
+            cell(Some((r.success_rate, r.success_rate_se)), ""),
+            cell(Some((r.total_time_s, r.total_time_s_se)), "_s"),
+            cell(Some((r.control_time_s, r.control_time_s_se)), "_s"),
+            opt(r.goal_accuracy, r.goal_accuracy_se),
+            opt(r.assist_inference_ratio, r.assist_inference_ratio_se),
+        );
+    }
+    out.push_str(
+        "\n`trials.csv` has every trial with the participant's parameters; `summary.json` the \
+         table above; `statistics.json` the ANOVAs and every comparison.\n",
+    );
+    out
+}
