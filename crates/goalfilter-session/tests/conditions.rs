@@ -69,3 +69,85 @@ fn the_static_set_is_proposed_once() {
     let ours = run(Condition::Ours);
     assert!(ours.transitions > 3, "{ours:?}");
 }
+
+/// Runs `condition` on the kitchen's first task with the default operator, watching each step.
+fn watch(
+    condition: Condition,
+    on_step: &mut dyn FnMut(&goalfilter_session::StepReport, &goalfilter_session::Session),
+) -> goalfilter_session::Summary {
+    let mut library = SkillLibrary::in_memory().unwrap();
+    load_starter_skills(&mut library, 0).unwrap();
+    let mut session = virtual_session(
+        builtin_scene("kitchen").unwrap(),
+        condition,
+        SessionConfig::default(),
+        library,
+        Duration::from_secs(2),
+    )
+    .unwrap();
+    let goals = builtin_scenario("kitchen").unwrap().tasks[0].goals.clone();
+    let mut operator = SimulatedOperator::new(goals, OperatorConfig::default());
+    goalfilter_session::run(
+        &mut session,
+        &mut operator,
+        Duration::from_millis(10),
+        Duration::from_secs(90),
+        &mut goalfilter_session::CountingClock::default(),
+        &mut |_, report, session| on_step(report, session),
+    )
+    .unwrap()
+}
+
+#[test]
+fn casper_gives_no_help_while_it_infers_and_drives_alone_once_committed() {
+    let (mut inferring_steps, mut alone_steps) = (0, 0);
+    let summary = watch(Condition::Casper, &mut |report, _| {
+        if report.inferring {
+            inferring_steps += 1;
+            assert_eq!(report.alpha, 0.0, "help while inferring");
+        }
+        if report.alpha == 1.0 {
+            alone_steps += 1;
+        }
+        assert!(
+            report.alpha == 0.0 || report.alpha == 1.0,
+            "α {}",
+            report.alpha
+        );
+    });
+    assert!(inferring_steps > 100, "{summary:?}");
+    assert!(alone_steps > 100, "never committed: {summary:?}");
+    assert_eq!(summary.skills_learnt, 0, "casper does not learn");
+}
+
+#[test]
+fn the_oracle_is_told_the_true_goal_and_static_keeps_every_object() {
+    let mut sets = Vec::new();
+    let summary = watch(Condition::Oracle, &mut |_, session| {
+        let goals = session.controller().belief().goals().to_vec();
+        assert!(goals.len() <= 1, "{goals:?}");
+        if goals.first() != sets.last() {
+            sets.extend(goals);
+        }
+    });
+    let truth = builtin_scenario("kitchen").unwrap().tasks[0].goals.clone();
+    assert_eq!(sets, truth, "{summary:?}");
+    assert_eq!(summary.goal_accuracy, Some(1.0), "told, it is always right");
+
+    let objects = builtin_scene("kitchen").unwrap().objects.len();
+    let summary = watch(Condition::Static, &mut |_, session| {
+        let goals = session.controller().belief().goals();
+        assert!(goals.is_empty() || goals.len() == objects);
+        assert!(
+            goals
+                .iter()
+                .all(|g| g.action.as_str() == "reach" && g.target.is_none())
+        );
+    });
+    assert_eq!(summary.transitions, 0);
+    assert!(summary.assisted_time_s > 0.0, "{summary:?}");
+    assert!(
+        summary.goal_accuracy.is_some_and(|a| a > 0.0),
+        "{summary:?}"
+    );
+}
