@@ -27,6 +27,11 @@ pub struct ParticipantModel {
     pub fine_trust_rate_per_s: RangeInclusive<f64>,
     /// How long they watch at most while the arm carries on (patience). Default 1–3 s.
     pub patience_s: RangeInclusive<f64>,
+    /// How often they change their mind mid-goal (start on the next goal, then go back), per
+    /// second of driving. Default 0–0.03 (about one change in 30 s of driving at most).
+    pub switch_rate_per_s: RangeInclusive<f64>,
+    /// How long they follow the other goal before going back. Default 1–3 s.
+    pub switch_for_s: RangeInclusive<f64>,
 }
 
 impl Default for ParticipantModel {
@@ -39,6 +44,8 @@ impl Default for ParticipantModel {
             one_axis_share: 0.25,
             fine_trust_rate_per_s: 0.5..=4.0,
             patience_s: 1.0..=3.0,
+            switch_rate_per_s: 0.0..=0.03,
+            switch_for_s: 1.0..=3.0,
         }
     }
 }
@@ -91,6 +98,8 @@ pub fn population(n: usize, study_seed: u64, model: &ParticipantModel) -> Vec<Pa
                 one_axis: rng.random::<f64>() < model.one_axis_share,
                 fine_trust_rate_per_s: draw(&mut rng, &model.fine_trust_rate_per_s),
                 patience: secs(&mut rng, &model.patience_s),
+                switch_rate_per_s: draw(&mut rng, &model.switch_rate_per_s),
+                switch_for: secs(&mut rng, &model.switch_for_s),
                 seed,
                 ..OperatorConfig::default()
             };
@@ -125,6 +134,8 @@ mod tests {
             assert!(m.noise.contains(&o.noise));
             assert!(m.reaction_s.contains(&o.perception_delay.as_secs_f64()));
             assert!(m.patience_s.contains(&o.patience.as_secs_f64()));
+            assert!(m.switch_rate_per_s.contains(&o.switch_rate_per_s));
+            assert!(m.switch_for_s.contains(&o.switch_for.as_secs_f64()));
         }
         let one_axis = people.iter().filter(|p| p.operator.one_axis).count();
         assert!(

@@ -41,6 +41,10 @@ pub struct TrialRow {
     pub fine_trust_rate_per_s: f64,
     /// Watches at most this long, s.
     pub patience_s: f64,
+    /// Changes its mind this often, per second of driving.
+    pub switch_rate_per_s: f64,
+    /// Follows the other goal this long, s.
+    pub switch_for_s: f64,
     /// The condition's name.
     pub condition: String,
     /// Where the participant met the condition in its order (0-based).
@@ -62,6 +66,8 @@ pub struct TrialRow {
     pub goals: usize,
     /// Goals the participant got done.
     pub goals_done: usize,
+    /// Times the participant changed its mind in this trial.
+    pub switches: usize,
     /// Every goal done within the limit.
     pub success: bool,
     /// Until done or the limit, s.
@@ -325,6 +331,8 @@ fn run_trial(
         one_axis: p.one_axis,
         fine_trust_rate_per_s: p.fine_trust_rate_per_s,
         patience_s: p.patience.as_secs_f64(),
+        switch_rate_per_s: p.switch_rate_per_s,
+        switch_for_s: p.switch_for.as_secs_f64(),
         condition: condition.name().to_owned(),
         order: spec.chain.order,
         scene: spec.scene.name().to_owned(),
@@ -335,6 +343,7 @@ fn run_trial(
         trial_seed: seed,
         goals: task.goals.len(),
         goals_done: summary.goals_completed,
+        switches: operator.switches,
         success: summary.success,
         total_time_s: summary.total_time_s,
         control_time_s: summary.control_time_s,

@@ -75,6 +75,12 @@ pub struct OperatorConfig {
     pub pause_rate_per_s: f64,
     /// How long such a pause lasts. Default 1 s.
     pub pause: Duration,
+    /// How often it changes its mind mid-goal, per second of driving: it starts on the task's
+    /// next goal instead, heads that way for `switch_for`, then thinks better of it and goes
+    /// back to the goal at hand. Default 0 (never).
+    pub switch_rate_per_s: f64,
+    /// How long it follows the other goal before it changes its mind back. Default 2 s.
+    pub switch_for: Duration,
     /// Seed of its noise.
     pub seed: u64,
 }
@@ -101,6 +107,8 @@ impl Default for OperatorConfig {
             mode_switch: Duration::from_millis(300),
             pause_rate_per_s: 0.0,
             pause: Duration::from_secs(1),
+            switch_rate_per_s: 0.0,
+            switch_for: Duration::from_secs(2),
             seed: 1,
         }
     }
@@ -120,6 +128,13 @@ struct Attempt {
     retried: bool,
 }
 
+/// A change of mind: the goal it left for a while, and when it goes back to it.
+#[derive(Debug, Clone)]
+struct Detour {
+    left: Attempt,
+    until: Duration,
+}
+
 /// The simulated operator.
 #[derive(Debug, Clone)]
 pub struct SimulatedOperator {
@@ -134,6 +149,10 @@ pub struct SimulatedOperator {
     idle_until: Option<Duration>,
     /// The axis the joystick is in (`one_axis`).
     mode: Option<usize>,
+    /// Following another goal for a while (`switch_rate_per_s`).
+    detour: Option<Detour>,
+    /// Changes of mind so far.
+    pub switches: usize,
     /// What it has seen of the hand, oldest first, back to `perception_delay` ago.
     seen: VecDeque<(Duration, Pose)>,
     rng: ChaCha8Rng,
@@ -198,6 +217,8 @@ impl SimulatedOperator {
             last_poll: None,
             idle_until: None,
             mode: None,
+            detour: None,
+            switches: 0,
             seen: VecDeque::with_capacity(256),
             done: Vec::new(),
             given_up: Vec::new(),
@@ -314,7 +335,10 @@ impl SimulatedOperator {
 
     /// True when every goal was completed.
     pub fn succeeded(&self) -> bool {
-        self.todo.is_empty() && self.attempt.is_none() && self.given_up.is_empty()
+        self.todo.is_empty()
+            && self.attempt.is_none()
+            && self.detour.is_none()
+            && self.given_up.is_empty()
     }
 
     fn noise(&mut self) -> Vector3<f64> {
@@ -327,8 +351,71 @@ impl SimulatedOperator {
         Vector3::new(normal(), normal(), normal())
     }
 
+    /// Now and then (`switch_rate_per_s`) it starts on the task's next goal instead of the one
+    /// at hand: it follows its own way there up to the first grasp or release (it changes its
+    /// mind back before it acts).
+    fn maybe_switch(&mut self, world: &World, now: Duration, dt_s: f64) {
+        if self.cfg.switch_rate_per_s <= 0.0 || self.detour.is_some() || self.attempt.is_none() {
+            return;
+        }
+        if self.rng.random::<f64>() >= self.cfg.switch_rate_per_s * dt_s {
+            return;
+        }
+        let Some(next) = self.todo.front().cloned() else {
+            return;
+        };
+        let Some(mut waypoints) = own_way(world, &next, self.cfg.travel) else {
+            return;
+        };
+        let holding = self.gripper;
+        if let Some(first_grip) = waypoints
+            .iter()
+            .position(|(w, _)| w.gripper.is_some_and(|g| g != holding))
+        {
+            waypoints.truncate(first_grip);
+        }
+        if waypoints.is_empty() {
+            return;
+        }
+        let other = Attempt {
+            goal: next,
+            waypoints,
+            next: 0,
+            started: now,
+            best: (f64::INFINITY, now),
+            arrived: None,
+            retried: true,
+        };
+        if let Some(left) = self.attempt.replace(other) {
+            self.detour = Some(Detour {
+                left,
+                until: now + self.cfg.switch_for,
+            });
+            self.switches += 1;
+        }
+    }
+
+    /// Back to the goal it left, by its own way from where the hand is now.
+    fn end_detour(&mut self, world: &World, now: Duration) {
+        let Some(detour) = self.detour.take_if(|d| now >= d.until) else {
+            return;
+        };
+        let mut left = detour.left;
+        if let Some(waypoints) = own_way(world, &left.goal, self.cfg.travel) {
+            left.waypoints = waypoints;
+            left.next = 0;
+        }
+        left.best = (f64::INFINITY, now);
+        left.arrived = None;
+        self.attempt = Some(left);
+    }
+
     /// The current attempt, starting the next goal when needed.
     fn attempt(&mut self, world: &World, now: Duration) -> Option<&mut Attempt> {
+        self.end_detour(world, now);
+        if self.detour.is_some() {
+            return self.attempt.as_mut();
+        }
         loop {
             if let Some(a) = &self.attempt {
                 let finished = a.next >= a.waypoints.len();
@@ -443,6 +530,7 @@ impl InputDevice for SimulatedOperator {
             .last_poll
             .map_or(0.0, |t| now.saturating_sub(t).as_secs_f64());
         self.last_poll = Some(now);
+        self.maybe_switch(view.world, now, dt_s);
         let still = HumanInput {
             t: now,
             twist: Twist::ZERO,
@@ -476,7 +564,7 @@ impl InputDevice for SimulatedOperator {
     }
 
     fn finished(&self) -> bool {
-        self.todo.is_empty() && self.attempt.is_none()
+        self.todo.is_empty() && self.attempt.is_none() && self.detour.is_none()
     }
 
     fn succeeded(&self) -> Option<bool> {

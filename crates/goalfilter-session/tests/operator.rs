@@ -1,11 +1,12 @@
-//! The simulated operator's styles: one axis at a time (a joystick with mode switching) and
-//! pauses. Pausing, it still gets the kitchen's first task done, more slowly; one axis at a
-//! time it gets the first goals done but not yet the whole task (the door's arc, driven one
-//! axis at a time, is slow enough that it gives a goal up: open in issue 7).
+//! The simulated operator's styles: one axis at a time (a joystick with mode switching),
+//! pauses, and changes of mind. Pausing or changing its mind, it still gets the kitchen's
+//! first task done, more slowly; one axis at a time it gets the first goals done but not the
+//! whole task (the door's arc, driven one axis at a time, is slow enough that it gives a goal
+//! up).
 
 use std::time::Duration;
 
-use goalfilter_core::HumanInput;
+use goalfilter_core::{Goal, HumanInput};
 use goalfilter_session::{
     Condition, DeviceView, InputDevice, OperatorConfig, SessionConfig, SimulatedOperator, Summary,
     virtual_session,
@@ -13,8 +14,8 @@ use goalfilter_session::{
 use goalfilter_sim::{builtin_scenario, builtin_scene};
 use goalfilter_skills::SkillLibrary;
 
-/// Wraps the operator to keep every input it gives.
-struct Watched(SimulatedOperator, Vec<HumanInput>);
+/// Wraps the operator to keep every input it gives and the goals it pursued, in turn.
+struct Watched(SimulatedOperator, Vec<HumanInput>, Vec<Goal>);
 
 impl InputDevice for Watched {
     fn name(&self) -> &'static str {
@@ -24,6 +25,11 @@ impl InputDevice for Watched {
     fn poll(&mut self, view: &DeviceView<'_>) -> Option<HumanInput> {
         let input = self.0.poll(view);
         self.1.extend(input);
+        if let Some(g) = self.0.true_goal()
+            && self.2.last() != Some(g)
+        {
+            self.2.push(g.clone());
+        }
         input
     }
 
@@ -41,6 +47,11 @@ impl InputDevice for Watched {
 }
 
 fn teleop(cfg: OperatorConfig) -> (Summary, Vec<HumanInput>) {
+    let (summary, inputs, _) = pursue(cfg);
+    (summary, inputs)
+}
+
+fn pursue(cfg: OperatorConfig) -> (Summary, Vec<HumanInput>, Vec<Goal>) {
     let mut session = virtual_session(
         builtin_scene("kitchen").unwrap(),
         Condition::Teleop,
@@ -50,7 +61,7 @@ fn teleop(cfg: OperatorConfig) -> (Summary, Vec<HumanInput>) {
     )
     .unwrap();
     let goals = builtin_scenario("kitchen").unwrap().tasks[0].goals.clone();
-    let mut device = Watched(SimulatedOperator::new(goals, cfg), Vec::new());
+    let mut device = Watched(SimulatedOperator::new(goals, cfg), Vec::new(), Vec::new());
     let summary = goalfilter_session::run_virtual(
         &mut session,
         &mut device,
@@ -58,7 +69,7 @@ fn teleop(cfg: OperatorConfig) -> (Summary, Vec<HumanInput>) {
         Duration::from_mins(2),
     )
     .unwrap();
-    (summary, device.1)
+    (summary, device.1, device.2)
 }
 
 #[test]
@@ -93,4 +104,38 @@ fn pauses_add_time_without_input() {
     assert!(pausing.success, "{pausing:?}");
     let idle = |s: &Summary| s.total_time_s - s.control_time_s;
     assert!(idle(&pausing) > idle(&calm) + 2.0, "{pausing:?}\n{calm:?}");
+}
+
+#[test]
+fn changing_its_mind_it_heads_for_the_next_goal_goes_back_and_still_finishes() {
+    let (calm, _, calm_goals) = pursue(OperatorConfig::default());
+    let (fickle, _, goals) = pursue(OperatorConfig {
+        switch_rate_per_s: 0.1,
+        ..OperatorConfig::default()
+    });
+    let task = builtin_scenario("kitchen").unwrap().tasks[0].goals.clone();
+    assert_eq!(
+        calm_goals, task,
+        "without changes of mind, the task in order"
+    );
+    assert!(fickle.success, "{fickle:?} {goals:?}");
+    assert!(
+        goals.len() > task.len(),
+        "never changed its mind: {goals:?}"
+    );
+    // Every change of mind is to the next goal and back: the goals pursued, with each
+    // detour removed, are the task in order.
+    let mut kept: Vec<Goal> = Vec::new();
+    for g in goals {
+        if kept.len() >= 2 && kept[kept.len() - 2] == g {
+            kept.pop();
+        } else {
+            kept.push(g);
+        }
+    }
+    assert_eq!(kept, task);
+    assert!(
+        fickle.total_time_s > calm.total_time_s,
+        "{fickle:?}\n{calm:?}"
+    );
 }
