@@ -261,7 +261,10 @@ pub fn report(
          crate). `casper` is our re-implementation of CASPER's scheme as the paper describes it, \
          not the authors' code. `oracle` is told the true goal, as SAPS's users told theirs, and \
          blends by agreement in SAPS's manner; it runs our skills, not SAPS's VLA. `static` is \
-         predict-and-blend over every object with straight-line assistance.\n\n",
+         predict-and-blend over every object with straight-line assistance; its goal accuracy counts \
+         the MAP object being the one the true goal heads for, a looser test than the others' \
+         (the MAP goal being the true goal). Participants do not learn or tire, so the Latin \
+         square's order of conditions changes nothing here.\n\n",
     );
     for g in analysis {
         if g.group.ood {

@@ -35,6 +35,9 @@ pub struct TransitionRequest {
     pub now: Duration,
     /// Seed of the transition.
     pub seed: u64,
+    /// How the proposals are sampled and when to stop: the asking session's (so a condition
+    /// that changes it, such as a fixed number of samples, is what the job runs).
+    pub coverage: CoverageConfig,
 }
 
 /// A finished transition.
@@ -74,11 +77,7 @@ pub trait TransitionJobs {
     fn busy(&self) -> bool;
 }
 
-fn run(
-    proposer: &mut dyn GoalProposer,
-    request: &TransitionRequest,
-    cfg: &CoverageConfig,
-) -> TransitionOutcome {
+fn run(proposer: &mut dyn GoalProposer, request: &TransitionRequest) -> TransitionOutcome {
     let context = ProposalContext {
         description: &request.description,
         facts: &request.facts,
@@ -91,7 +90,7 @@ fn run(
     run_transition(
         proposer,
         &context,
-        cfg,
+        &request.coverage,
         &SceneCanonicaliser::new(&request.facts),
     )
 }
@@ -109,7 +108,7 @@ pub struct ThreadedTransitions {
 
 impl ThreadedTransitions {
     /// Starts the worker that owns `proposer`.
-    pub fn new(mut proposer: Box<dyn GoalProposer + Send>, cfg: CoverageConfig) -> Self {
+    pub fn new(mut proposer: Box<dyn GoalProposer + Send>) -> Self {
         let (request_tx, request_rx) = sync_channel::<(u64, TransitionRequest)>(1);
         let (answer_tx, answer_rx) = sync_channel::<TransitionAnswer>(1);
         let spawned = std::thread::Builder::new()
@@ -117,7 +116,7 @@ impl ThreadedTransitions {
             .spawn(move || {
                 while let Ok((id, request)) = request_rx.recv() {
                     let start = Instant::now();
-                    let outcome = run(proposer.as_mut(), &request, &cfg);
+                    let outcome = run(proposer.as_mut(), &request);
                     let answer = TransitionAnswer {
                         id,
                         outcome,
@@ -177,7 +176,6 @@ impl TransitionJobs for ThreadedTransitions {
 /// Transitions in virtual time: computed at once, released after `latency` of virtual time.
 pub struct VirtualTransitions {
     proposer: Box<dyn GoalProposer>,
-    cfg: CoverageConfig,
     /// Simulated latency of one transition. Our assumption, 2 s, is not a measurement of any
     /// particular model: time `goalfilter propose --proposer llm` against your server and set it.
     pub latency: Duration,
@@ -197,10 +195,9 @@ impl std::fmt::Debug for VirtualTransitions {
 
 impl VirtualTransitions {
     /// Transitions of `proposer`, each released `latency` after it was requested.
-    pub fn new(proposer: Box<dyn GoalProposer>, cfg: CoverageConfig, latency: Duration) -> Self {
+    pub fn new(proposer: Box<dyn GoalProposer>, latency: Duration) -> Self {
         Self {
             proposer,
-            cfg,
             latency,
             next_id: 1,
             pending: None,
@@ -215,7 +212,7 @@ impl TransitionJobs for VirtualTransitions {
         }
         let id = self.next_id;
         self.next_id += 1;
-        let outcome = run(self.proposer.as_mut(), &request, &self.cfg);
+        let outcome = run(self.proposer.as_mut(), &request);
         let answer = TransitionAnswer {
             id,
             outcome,
@@ -268,16 +265,14 @@ mod tests {
             none_aligned: false,
             now,
             seed: 4,
+            coverage: CoverageConfig::default(),
         }
     }
 
     #[test]
     fn a_virtual_answer_arrives_after_its_latency_and_one_job_runs_at_a_time() {
-        let mut jobs = VirtualTransitions::new(
-            Box::new(BuiltinProposer::default()),
-            CoverageConfig::default(),
-            Duration::from_secs(2),
-        );
+        let mut jobs =
+            VirtualTransitions::new(Box::new(BuiltinProposer::default()), Duration::from_secs(2));
         let t0 = Duration::from_secs(10);
         assert_eq!(jobs.request(request(t0)), Ok(1));
         assert_eq!(jobs.request(request(t0)), Err(Refused::Busy));
@@ -298,10 +293,7 @@ mod tests {
 
     #[test]
     fn a_threaded_job_answers_without_blocking_the_caller() {
-        let mut jobs = ThreadedTransitions::new(
-            Box::new(BuiltinProposer::default()),
-            CoverageConfig::default(),
-        );
+        let mut jobs = ThreadedTransitions::new(Box::new(BuiltinProposer::default()));
         let id = jobs.request(request(Duration::ZERO)).unwrap();
         assert!(jobs.busy());
         assert_eq!(jobs.request(request(Duration::ZERO)), Err(Refused::Busy));

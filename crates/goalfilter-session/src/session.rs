@@ -439,6 +439,7 @@ impl Session {
                 none_aligned: self.none_aligned_reported,
                 now,
                 seed: self.cfg.seed ^ self.stats.transitions.0,
+                coverage: self.cfg.core.coverage.clone(),
             };
             if self.transitions.request(request).is_ok() {
                 self.stats.transitions.0 += 1;

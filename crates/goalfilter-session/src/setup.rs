@@ -184,11 +184,7 @@ pub fn virtual_session(
     library: SkillLibrary,
     latency: Duration,
 ) -> Result<Session, SessionError> {
-    let transitions = VirtualTransitions::new(
-        Box::new(BuiltinProposer::default()),
-        cfg.core.coverage.clone(),
-        latency,
-    );
+    let transitions = VirtualTransitions::new(Box::new(BuiltinProposer::default()), latency);
     let skills = InlineSkills::new(skill_work(library)?);
     session(
         scene,

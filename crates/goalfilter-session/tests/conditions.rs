@@ -151,3 +151,67 @@ fn the_oracle_is_told_the_true_goal_and_static_keeps_every_object() {
         "{summary:?}"
     );
 }
+
+/// Transition jobs that note how many proposals each answered transition processed.
+struct Noting(
+    goalfilter_llm::VirtualTransitions,
+    std::rc::Rc<std::cell::RefCell<Vec<usize>>>,
+);
+
+impl goalfilter_llm::TransitionJobs for Noting {
+    fn request(
+        &mut self,
+        request: goalfilter_llm::TransitionRequest,
+    ) -> Result<u64, goalfilter_llm::Refused> {
+        self.0.request(request)
+    }
+
+    fn poll(&mut self, now: Duration) -> Option<goalfilter_llm::TransitionAnswer> {
+        let answer = self.0.poll(now)?;
+        let set = &answer.outcome.set;
+        self.1.borrow_mut().push(set.counted + set.refusals.len());
+        Some(answer)
+    }
+
+    fn busy(&self) -> bool {
+        self.0.busy()
+    }
+}
+
+#[test]
+fn the_fixed_n_ablation_runs_a_fixed_number_of_proposals_and_ours_runs_to_coverage() {
+    let processed = |condition| {
+        let noted = std::rc::Rc::new(std::cell::RefCell::new(Vec::new()));
+        let transitions = goalfilter_llm::VirtualTransitions::new(
+            Box::new(goalfilter_llm::BuiltinProposer::default()),
+            Duration::from_secs(2),
+        );
+        let mut library = SkillLibrary::in_memory().unwrap();
+        load_starter_skills(&mut library, 0).unwrap();
+        let skills =
+            goalfilter_session::InlineSkills::new(goalfilter_session::skill_work(library).unwrap());
+        let mut session = goalfilter_session::session(
+            builtin_scene("kitchen").unwrap(),
+            condition,
+            SessionConfig::default(),
+            Box::new(Noting(transitions, noted.clone())),
+            Box::new(skills),
+        )
+        .unwrap();
+        let goals = builtin_scenario("kitchen").unwrap().tasks[0].goals.clone();
+        let mut operator = SimulatedOperator::new(goals, OperatorConfig::default());
+        goalfilter_session::run_virtual(
+            &mut session,
+            &mut operator,
+            Duration::from_millis(10),
+            Duration::from_secs(30),
+        )
+        .unwrap();
+        noted.take()
+    };
+    let fixed = processed(Condition::OursFixedN);
+    assert!(!fixed.is_empty());
+    assert!(fixed.iter().all(|&n| n == 20), "{fixed:?}");
+    let ours = processed(Condition::Ours);
+    assert!(ours.iter().any(|&n| n != 20), "{ours:?}");
+}

@@ -25,11 +25,7 @@ fn a_dead_llm_server_leaves_the_human_in_control_to_the_end() {
     })
     .unwrap();
     let cfg = SessionConfig::default();
-    let transitions = VirtualTransitions::new(
-        Box::new(proposer),
-        cfg.core.coverage.clone(),
-        Duration::from_secs(2),
-    );
+    let transitions = VirtualTransitions::new(Box::new(proposer), Duration::from_secs(2));
     let mut library = SkillLibrary::in_memory().unwrap();
     load_starter_skills(&mut library, 0).unwrap();
     let skills = InlineSkills::new(skill_work(library).unwrap());

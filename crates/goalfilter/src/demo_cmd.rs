@@ -154,28 +154,23 @@ impl TransitionSpec {
         })
     }
 
-    fn jobs(self, cfg: &SessionConfig) -> Result<Box<dyn TransitionJobs>> {
-        let coverage = cfg.core.coverage.clone();
+    fn jobs(self) -> Result<Box<dyn TransitionJobs>> {
         let latency = self.latency;
         Ok(match (self.proposer, self.fast) {
             (DemoProposer::Builtin, true) => Box::new(VirtualTransitions::new(
                 Box::new(BuiltinProposer::default()),
-                coverage,
                 latency,
             )),
-            (DemoProposer::Builtin, false) => Box::new(ThreadedTransitions::new(
-                Box::new(BuiltinProposer::default()),
-                coverage,
-            )),
+            (DemoProposer::Builtin, false) => Box::new(ThreadedTransitions::new(Box::new(
+                BuiltinProposer::default(),
+            ))),
             (DemoProposer::Llm, true) => Box::new(VirtualTransitions::new(
                 Box::new(LlmProposer::new(self.llm)?),
-                coverage,
                 latency,
             )),
-            (DemoProposer::Llm, false) => Box::new(ThreadedTransitions::new(
-                Box::new(LlmProposer::new(self.llm)?),
-                coverage,
-            )),
+            (DemoProposer::Llm, false) => Box::new(ThreadedTransitions::new(Box::new(
+                LlmProposer::new(self.llm)?,
+            ))),
         })
     }
 }
@@ -432,7 +427,7 @@ pub(crate) fn execute(args: &DemoArgs) -> Result<Outcome> {
     };
     let log = recording.as_ref().map(|(log, _)| log.clone());
     let make = move || -> Result<crate::runtime::Parts> {
-        let transitions = spec.jobs(&cfg)?;
+        let transitions = spec.jobs()?;
         let skills: Box<dyn SkillJobs> = if fast {
             Box::new(InlineSkills::new(skill_work(library)?))
         } else {
