@@ -33,6 +33,32 @@ pub struct StudyInfo {
     pub shard: String,
 }
 
+impl StudyInfo {
+    /// The description of `cfg` on `scenes`, shard `shard`, produced by `command`.
+    pub fn of(
+        cfg: &crate::study::StudyConfig,
+        scenes: &[crate::study::StudyScene],
+        shard: crate::study::Shard,
+        command: String,
+    ) -> Self {
+        Self {
+            command,
+            version: env!("CARGO_PKG_VERSION").to_owned(),
+            seed: cfg.seed,
+            participants: cfg.participants,
+            conditions: cfg.conditions.iter().map(|c| c.name().to_owned()).collect(),
+            scenes: scenes
+                .iter()
+                .map(|s| (s.name().to_owned(), s.ood(), s.repetitions))
+                .collect(),
+            trial_limit_s: cfg.trial_limit.as_secs_f64(),
+            period_s: cfg.period.as_secs_f64(),
+            transition_latency_s: cfg.transition_latency.as_secs_f64(),
+            shard: shard.to_string(),
+        }
+    }
+}
+
 fn cell(v: Option<(f64, f64)>, metric: &str) -> String {
     match v {
         None => "–".to_owned(),
@@ -189,13 +215,12 @@ fn not_ahead(out: &mut String, analysis: &[GroupAnalysis]) {
     }
 }
 
-fn learning_curve(out: &mut String, rows: &[SummaryRow], scene: &str, conditions: &[String]) {
-    let reps = rows
-        .iter()
-        .filter(|r| r.scene == scene)
-        .map(|r| r.repetition)
-        .max()
-        .unwrap_or(1);
+fn learning_curve(
+    out: &mut String,
+    rows: &[SummaryRow],
+    (scene, reps): (&str, usize),
+    conditions: &[String],
+) {
     let _ = writeln!(
         out,
         "Learning over repetitions (mean over trials; total time / control time, success):\n"
@@ -274,7 +299,12 @@ pub fn report(
         }
         group_table(&mut out, g, &info.conditions);
         if g.group.ood {
-            learning_curve(&mut out, rows, &g.group.name, &info.conditions);
+            let reps = info
+                .scenes
+                .iter()
+                .find(|s| s.0 == g.group.name)
+                .map_or(1, |s| s.2);
+            learning_curve(&mut out, rows, (&g.group.name, reps), &info.conditions);
         }
     }
     out.push_str("## Where `ours` does not come out ahead\n\n");

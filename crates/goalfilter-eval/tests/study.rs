@@ -54,21 +54,7 @@ fn small_study(conditions: Vec<Condition>) -> StudyConfig {
 }
 
 fn info(cfg: &StudyConfig, scenes: &[goalfilter_eval::StudyScene], shard: Shard) -> StudyInfo {
-    StudyInfo {
-        command: "goalfilter eval (test)".to_owned(),
-        version: "test".to_owned(),
-        seed: cfg.seed,
-        participants: cfg.participants,
-        conditions: cfg.conditions.iter().map(|c| c.name().to_owned()).collect(),
-        scenes: scenes
-            .iter()
-            .map(|s| (s.name().to_owned(), s.ood(), s.repetitions))
-            .collect(),
-        trial_limit_s: cfg.trial_limit.as_secs_f64(),
-        period_s: cfg.period.as_secs_f64(),
-        transition_latency_s: cfg.transition_latency.as_secs_f64(),
-        shard: shard.to_string(),
-    }
+    StudyInfo::of(cfg, scenes, shard, "goalfilter eval (test)".to_owned())
 }
 
 #[test]

@@ -4,9 +4,7 @@
 use std::time::Duration;
 
 use goalfilter_core::transition::Stopping;
-use goalfilter_session::{
-    Condition, OperatorConfig, SessionConfig, SimulatedOperator, virtual_session,
-};
+use goalfilter_session::{Condition, OperatorConfig, SessionConfig, SimulatedOperator};
 use goalfilter_sim::{builtin_scenario, builtin_scene};
 use goalfilter_skills::{SkillLibrary, load_starter_skills};
 
@@ -41,61 +39,73 @@ fn each_ablation_changes_one_thing() {
     }
 }
 
-#[test]
-fn the_static_set_is_proposed_once() {
-    let run = |condition| {
-        let mut library = SkillLibrary::in_memory().unwrap();
-        load_starter_skills(&mut library, 0).unwrap();
-        let mut session = virtual_session(
-            builtin_scene("kitchen").unwrap(),
-            condition,
-            SessionConfig::default(),
-            library,
-            Duration::from_secs(2),
-        )
-        .unwrap();
-        let goals = builtin_scenario("kitchen").unwrap().tasks[0].goals.clone();
-        let mut operator = SimulatedOperator::new(goals, OperatorConfig::default());
-        goalfilter_session::run_virtual(
-            &mut session,
-            &mut operator,
-            Duration::from_millis(10),
-            Duration::from_secs(30),
-        )
-        .unwrap()
-    };
-    let once = run(Condition::OursStaticSet);
-    assert_eq!(once.transitions, 1, "{once:?}");
-    let ours = run(Condition::Ours);
-    assert!(ours.transitions > 3, "{ours:?}");
-}
-
-/// Runs `condition` on the kitchen's first task with the default operator, watching each step.
-fn watch(
+/// A session of `condition` in the kitchen with the starter skills and `transitions` (by
+/// default the built-in proposer answering after 2 s).
+fn kitchen(
     condition: Condition,
-    on_step: &mut dyn FnMut(&goalfilter_session::StepReport, &goalfilter_session::Session),
-) -> goalfilter_session::Summary {
+    transitions: Option<Box<dyn goalfilter_llm::TransitionJobs>>,
+) -> goalfilter_session::Session {
     let mut library = SkillLibrary::in_memory().unwrap();
     load_starter_skills(&mut library, 0).unwrap();
-    let mut session = virtual_session(
+    let transitions = transitions.unwrap_or_else(|| {
+        Box::new(goalfilter_llm::VirtualTransitions::new(
+            Box::new(goalfilter_llm::BuiltinProposer::default()),
+            Duration::from_secs(2),
+        ))
+    });
+    let skills =
+        goalfilter_session::InlineSkills::new(goalfilter_session::skill_work(library).unwrap());
+    goalfilter_session::session(
         builtin_scene("kitchen").unwrap(),
         condition,
         SessionConfig::default(),
-        library,
-        Duration::from_secs(2),
+        transitions,
+        Box::new(skills),
     )
-    .unwrap();
+    .unwrap()
+}
+
+/// The default operator does the kitchen's first task in `session` for at most `limit`;
+/// `on_step` sees every step.
+fn drive(
+    mut session: goalfilter_session::Session,
+    limit: Duration,
+    on_step: &mut dyn FnMut(&goalfilter_session::StepReport, &goalfilter_session::Session),
+) -> goalfilter_session::Summary {
     let goals = builtin_scenario("kitchen").unwrap().tasks[0].goals.clone();
     let mut operator = SimulatedOperator::new(goals, OperatorConfig::default());
     goalfilter_session::run(
         &mut session,
         &mut operator,
         Duration::from_millis(10),
-        Duration::from_secs(90),
+        limit,
         &mut goalfilter_session::CountingClock::default(),
         &mut |_, report, session| on_step(report, session),
     )
     .unwrap()
+}
+
+/// [`drive`] for 90 s in a [`kitchen`] session of `condition`.
+fn watch(
+    condition: Condition,
+    on_step: &mut dyn FnMut(&goalfilter_session::StepReport, &goalfilter_session::Session),
+) -> goalfilter_session::Summary {
+    drive(kitchen(condition, None), Duration::from_secs(90), on_step)
+}
+
+#[test]
+fn the_static_set_is_proposed_once() {
+    let run = |condition| {
+        drive(
+            kitchen(condition, None),
+            Duration::from_secs(30),
+            &mut |_, _| {},
+        )
+    };
+    let once = run(Condition::OursStaticSet);
+    assert_eq!(once.transitions, 1, "{once:?}");
+    let ours = run(Condition::Ours);
+    assert!(ours.transitions > 3, "{ours:?}");
 }
 
 #[test]
@@ -186,27 +196,11 @@ fn the_fixed_n_ablation_runs_a_fixed_number_of_proposals_and_ours_runs_to_covera
             Box::new(goalfilter_llm::BuiltinProposer::default()),
             Duration::from_secs(2),
         );
-        let mut library = SkillLibrary::in_memory().unwrap();
-        load_starter_skills(&mut library, 0).unwrap();
-        let skills =
-            goalfilter_session::InlineSkills::new(goalfilter_session::skill_work(library).unwrap());
-        let mut session = goalfilter_session::session(
-            builtin_scene("kitchen").unwrap(),
+        let session = kitchen(
             condition,
-            SessionConfig::default(),
-            Box::new(Noting(transitions, noted.clone())),
-            Box::new(skills),
-        )
-        .unwrap();
-        let goals = builtin_scenario("kitchen").unwrap().tasks[0].goals.clone();
-        let mut operator = SimulatedOperator::new(goals, OperatorConfig::default());
-        goalfilter_session::run_virtual(
-            &mut session,
-            &mut operator,
-            Duration::from_millis(10),
-            Duration::from_secs(30),
-        )
-        .unwrap();
+            Some(Box::new(Noting(transitions, noted.clone()))),
+        );
+        drive(session, Duration::from_secs(30), &mut |_, _| {});
         noted.take()
     };
     let fixed = processed(Condition::OursFixedN);

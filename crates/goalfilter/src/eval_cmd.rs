@@ -5,8 +5,8 @@ use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
 use goalfilter_eval::{
-    Shard, StudyConfig, StudyInfo, StudyScene, SummaryRow, builtin_scenes, load_scenes, merge,
-    run_study, trial_count, write_report, write_run,
+    Shard, StudyConfig, StudyInfo, SummaryRow, builtin_scenes, load_scenes, merge, run_study,
+    trial_count, write_report, write_run,
 };
 use goalfilter_session::Condition;
 use indicatif::{ProgressBar, ProgressStyle};
@@ -60,7 +60,7 @@ struct RunArgs {
     /// The study's seed: the same seed gives the same trials.csv, sharded or not.
     #[arg(long, default_value_t = 1)]
     seed: u64,
-    /// Conditions, comma-separated, or `all` (the five below and the ablations ours-static-set,
+    /// Conditions, comma-separated, or `all` (the default five and the ablations ours-static-set,
     /// ours-fixed-n, ours-no-cap, ours-no-correction).
     #[arg(long, default_value = "teleop,static,casper,oracle,ours")]
     conditions: String,
@@ -108,24 +108,6 @@ fn command_line() -> String {
         .join(" ")
 }
 
-fn info_of(cfg: &StudyConfig, scenes: &[StudyScene], shard: Shard) -> StudyInfo {
-    StudyInfo {
-        command: command_line(),
-        version: env!("CARGO_PKG_VERSION").to_owned(),
-        seed: cfg.seed,
-        participants: cfg.participants,
-        conditions: cfg.conditions.iter().map(|c| c.name().to_owned()).collect(),
-        scenes: scenes
-            .iter()
-            .map(|s| (s.name().to_owned(), s.ood(), s.repetitions))
-            .collect(),
-        trial_limit_s: cfg.trial_limit.as_secs_f64(),
-        period_s: cfg.period.as_secs_f64(),
-        transition_latency_s: cfg.transition_latency.as_secs_f64(),
-        shard: shard.to_string(),
-    }
-}
-
 pub(crate) fn run(args: &EvalArgs) -> Result<()> {
     match &args.command {
         Some(EvalCommand::Merge(m)) => run_merge(m),
@@ -166,7 +148,7 @@ fn run_study_cmd(args: &RunArgs) -> Result<()> {
     let result = pool.install(|| run_study(&cfg, &scenes, shard, &|n| bar.inc(n as u64)))?;
     bar.finish_and_clear();
     let elapsed = started.elapsed().as_secs_f64();
-    let info = info_of(&cfg, &scenes, shard);
+    let info = StudyInfo::of(&cfg, &scenes, shard, command_line());
     write_run(out, &info, &result.rows, &result.belief)?;
     if shard.count > 1 {
         eprintln!(
