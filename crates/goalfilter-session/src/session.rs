@@ -143,6 +143,8 @@ pub struct StepReport {
     pub inferring: bool,
     /// The human's input this step was not idle.
     pub human_active: bool,
+    /// The human's input this step (the newest sample; zero before the first).
+    pub human: Twist,
     /// Goals completed this step.
     pub completed: Vec<Goal>,
 }
@@ -518,6 +520,7 @@ impl Session {
             goal_set_size: self.controller.belief().len(),
             inferring: self.transitions.busy(),
             human_active: active,
+            human: human.twist,
             completed,
         })
     }

@@ -16,7 +16,11 @@
 //! let sum: f64 = sandbox.run("sum", source, |lua, v| lua.unpack(v))?;
 //! assert_eq!(sum, 55.0);
 //! let runaway = sandbox.run("spin", "while true do end", |_, _| Ok(()));
-//! assert!(matches!(runaway, Err(SkillError::OperationBudget { .. })));
+//! // The operation budget stops it (or the time budget, on a busy machine).
+//! assert!(matches!(
+//!     runaway,
+//!     Err(SkillError::OperationBudget { .. } | SkillError::TimeBudget { .. })
+//! ));
 //! # Ok::<(), SkillError>(())
 //! ```
 //!

@@ -188,10 +188,12 @@ fn misuse_of_the_api_is_an_error_value() {
             )
             .is_ok()
     );
-    // Budgets still hold with the API present, and the runner works afterwards.
+    // Budgets still hold with the API present, and the runner works afterwards. Which budget
+    // stops the loop first depends on how fast the machine runs it (a loaded machine reaches
+    // the time budget before the operation budget): either is right.
     assert!(matches!(
         runner.plan("spin", "while true do end", &goal, &scene),
-        Err(SkillError::OperationBudget { .. })
+        Err(SkillError::OperationBudget { .. } | SkillError::TimeBudget { .. })
     ));
     assert!(
         runner

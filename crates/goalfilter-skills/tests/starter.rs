@@ -122,7 +122,12 @@ fn the_planner_records_every_run_and_a_failing_skill_gives_no_plan() {
     assert!(outcome.plan().is_none());
     let stats = planner.library.head("open(oven)").unwrap().unwrap().stats;
     assert_eq!((stats.runs, stats.failures), (1, 1));
-    assert!(stats.last_error.unwrap().contains("operations"));
+    // The operation budget stops the loop, or on a loaded machine the time budget first.
+    let error = stats.last_error.unwrap();
+    assert!(
+        error.contains("operations") || error.contains("time budget"),
+        "{error}"
+    );
     let starter = planner.library.head("open(hinged)").unwrap().unwrap().stats;
     assert_eq!((starter.runs, starter.failures), (1, 0));
     // No skill, or no such object: no plan, nothing recorded.

@@ -93,6 +93,10 @@ pub(crate) struct DemoArgs {
     /// the simulated operator and the built-in proposer).
     #[arg(long, default_value_t = 8)]
     pub(crate) compare: u64,
+    /// Serve a live dashboard at this address (default 127.0.0.1:8080, loopback only) and
+    /// print its URL; the page is read-only.
+    #[arg(long, num_args = 0..=1, default_missing_value = crate::dashboard::DEFAULT_ADDR, value_name = "ADDR")]
+    pub(crate) dashboard: Option<std::net::SocketAddr>,
 }
 
 fn scenario_for(scene_arg: &str, scene: &goalfilter_sim::Scene) -> Result<Scenario> {
@@ -212,6 +216,9 @@ fn check(args: &DemoArgs, file: &FileConfig) -> Result<(Condition, f64, f64)> {
         ),
         "simulated" | "keyboard" | "gamepad" => {}
         other => bail!("--user {other:?}: expected simulated, keyboard or gamepad"),
+    }
+    if args.dashboard.is_some() && args.fast {
+        bail!("--dashboard shows a live session: drop --fast");
     }
     let condition = Condition::from_name(&args.condition).with_context(|| {
         format!(
@@ -447,7 +454,15 @@ pub(crate) fn execute(args: &DemoArgs) -> Result<Outcome> {
         status_every: Duration::from_millis(100),
     };
     let live = !args.json;
-    let (summary, real_time_priority) = run_on_control_thread(make, pace, |s| {
+    let publisher = match args.dashboard {
+        Some(addr) => {
+            let (dashboard, publisher) = crate::dashboard::start(addr, Duration::from_millis(50))?;
+            eprintln!("dashboard: {}", dashboard.url);
+            Some(publisher)
+        }
+        None => None,
+    };
+    let (summary, real_time_priority) = run_on_control_thread(make, pace, publisher, |s| {
         if live && !fast {
             eprint!("\r{}", status(s));
             let _ = std::io::stderr().flush();

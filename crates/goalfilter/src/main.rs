@@ -8,6 +8,7 @@
 mod baseline;
 mod bench;
 mod config;
+mod dashboard;
 mod demo_cmd;
 mod eval_cmd;
 mod gamepad;

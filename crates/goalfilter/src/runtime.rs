@@ -11,6 +11,8 @@ use anyhow::{Context, Result, anyhow};
 use goalfilter_core::Goal;
 use goalfilter_session::{InputDevice, Pacer, Session, StepReport, Summary};
 
+use crate::dashboard::Snapshot;
+
 use crate::record::{Entry, Log, ns};
 
 /// Real time on `Instant` (or, virtual, never waiting).
@@ -124,6 +126,7 @@ pub(crate) type Parts = (Session, Box<dyn InputDevice>, Option<Log>);
 pub(crate) fn run_on_control_thread(
     make: impl FnOnce() -> Result<Parts> + Send + 'static,
     pace: Pace,
+    mut dashboard: Option<crate::dashboard::Publisher>,
     mut on_status: impl FnMut(&Status),
 ) -> Result<(Summary, bool)> {
     let (status_tx, status_rx) = sync_channel::<Status>(8);
@@ -141,8 +144,14 @@ pub(crate) fn run_on_control_thread(
                 pace.period,
                 pace.limit,
                 &mut pacer,
-                &mut |now, report: &StepReport, _: &Session| {
+                &mut |now, report: &StepReport, session: &Session| {
                     done += report.completed.len();
+                    if let Some(p) = dashboard.as_mut()
+                        && p.due(now)
+                    {
+                        let period_s = pace.period.as_secs_f64();
+                        p.send(now, Snapshot::of(now, report, session, period_s));
+                    }
                     if let Some(log) = &log {
                         log.send(Entry::Command {
                             t_ns: ns(now),

@@ -64,6 +64,7 @@ pub(crate) fn run(args: &RuntimeArgs) -> Result<()> {
         config: None,
         record: None,
         compare: 0,
+        dashboard: None,
     };
     let outcome = execute(&demo)?;
     let s = outcome.summary;

@@ -1,0 +1,260 @@
+//! The dashboard's web side: one page at `/` and a WebSocket at `/ws` that pushes snapshots, on
+//! plain threads over `std::net` and `tungstenite` (no async runtime, as elsewhere in the
+//! binary).
+//!
+//! The control thread only ever `try_send`s a snapshot into a bounded channel ([`Publisher`]);
+//! a broadcaster thread turns each into JSON once and offers it to every client's own bounded
+//! queue, dropping it for a client that is behind. The page is read-only: what a browser sends
+//! is read and ignored.
+
+use std::io::{Read, Write};
+use std::net::{SocketAddr, TcpListener, TcpStream};
+use std::sync::mpsc::{Receiver, SyncSender, TrySendError, sync_channel};
+use std::sync::{Arc, Mutex};
+use std::time::Duration;
+
+use anyhow::{Context, Result};
+use tungstenite::Message;
+
+use super::snapshot::Snapshot;
+
+/// The page, with its script and styles inline (no network, no build step).
+const PAGE: &str = include_str!("page.html");
+
+/// Snapshots waiting for the broadcaster; the control thread drops one when it is full.
+const SNAPSHOT_QUEUE: usize = 4;
+/// Messages waiting for one browser; a slow browser loses the oldest moments, not the session.
+const CLIENT_QUEUE: usize = 16;
+
+/// The control thread's end: hands over a snapshot at most every `every` of session time.
+#[derive(Debug)]
+pub(crate) struct Publisher {
+    tx: SyncSender<Snapshot>,
+    every: Duration,
+    last: Option<Duration>,
+    /// Snapshots dropped because the broadcaster was behind.
+    pub dropped: u64,
+}
+
+impl Publisher {
+    /// True when a snapshot is due at `now` (then build one and [`Publisher::send`] it).
+    pub(crate) fn due(&self, now: Duration) -> bool {
+        self.last
+            .is_none_or(|t| now.saturating_sub(t) >= self.every)
+    }
+
+    /// Offers `snapshot` without waiting.
+    pub(crate) fn send(&mut self, now: Duration, snapshot: Snapshot) {
+        self.last = Some(now);
+        if let Err(TrySendError::Full(_)) = self.tx.try_send(snapshot) {
+            self.dropped += 1;
+        }
+    }
+}
+
+type Clients = Arc<Mutex<Vec<SyncSender<Arc<str>>>>>;
+
+/// A running dashboard.
+#[derive(Debug)]
+pub(crate) struct Dashboard {
+    /// Where a browser finds it.
+    pub url: String,
+}
+
+/// Starts the dashboard on `addr`; snapshots go out at most every `every` of session time.
+///
+/// # Errors
+/// When the address cannot be bound (in use, not ours), named in the message.
+pub(crate) fn start(addr: SocketAddr, every: Duration) -> Result<(Dashboard, Publisher)> {
+    let listener = TcpListener::bind(addr)
+        .with_context(|| format!("--dashboard {addr}: cannot listen there"))?;
+    let bound = listener.local_addr()?;
+    let clients: Clients = Arc::default();
+    let (tx, rx) = sync_channel::<Snapshot>(SNAPSHOT_QUEUE);
+    let for_broadcast = Arc::clone(&clients);
+    std::thread::Builder::new()
+        .name("goalfilter-dashboard".to_owned())
+        .spawn(move || broadcast(&rx, &for_broadcast))?;
+    std::thread::Builder::new()
+        .name("goalfilter-http".to_owned())
+        .spawn(move || {
+            for stream in listener.incoming().flatten() {
+                let clients = Arc::clone(&clients);
+                // One thread per connection: a page load or a socket, a handful at a time.
+                let _ = std::thread::Builder::new()
+                    .name("goalfilter-http-conn".to_owned())
+                    .spawn(move || serve(stream, &clients));
+            }
+        })?;
+    let url = format!("http://{bound}/");
+    Ok((
+        Dashboard { url },
+        Publisher {
+            tx,
+            every,
+            last: None,
+            dropped: 0,
+        },
+    ))
+}
+
+/// Turns snapshots into JSON once and offers them to every client; ends when the session does.
+fn broadcast(rx: &Receiver<Snapshot>, clients: &Clients) {
+    while let Ok(snapshot) = rx.recv() {
+        let text: Arc<str> = snapshot.to_json().into();
+        let Ok(mut list) = clients.lock() else { return };
+        list.retain(|c| match c.try_send(Arc::clone(&text)) {
+            Ok(()) | Err(TrySendError::Full(_)) => true,
+            Err(TrySendError::Disconnected(_)) => false,
+        });
+    }
+    // The session is over: closing the queues ends the client threads.
+    if let Ok(mut list) = clients.lock() {
+        list.clear();
+    }
+}
+
+/// What a request asks for, from its head.
+#[derive(Debug, PartialEq, Eq)]
+enum Wanted {
+    Page,
+    Socket,
+    NotFound,
+}
+
+fn wanted(head: &str) -> Wanted {
+    let path = head
+        .lines()
+        .next()
+        .and_then(|l| l.split_whitespace().nth(1))
+        .unwrap_or("");
+    let upgrade = head.lines().any(|l| {
+        let l = l.to_ascii_lowercase();
+        l.starts_with("upgrade:") && l.contains("websocket")
+    });
+    match (path, upgrade) {
+        ("/ws", true) => Wanted::Socket,
+        ("/" | "/index.html", false) => Wanted::Page,
+        _ => Wanted::NotFound,
+    }
+}
+
+fn serve(stream: TcpStream, clients: &Clients) {
+    let _ = stream.set_read_timeout(Some(Duration::from_secs(5)));
+    let mut head = [0u8; 2048];
+    let Ok(n) = stream.peek(&mut head) else {
+        return;
+    };
+    let head = String::from_utf8_lossy(&head[..n]).into_owned();
+    match wanted(&head) {
+        Wanted::Socket => socket(stream, clients),
+        Wanted::Page => respond(stream, "200 OK", "text/html; charset=utf-8", PAGE),
+        Wanted::NotFound => respond(stream, "404 Not Found", "text/plain", "not found\n"),
+    }
+}
+
+fn respond(mut stream: TcpStream, status: &str, kind: &str, body: &str) {
+    // Read the request (we answer the same thing whatever its headers say).
+    let mut request = [0u8; 4096];
+    let _ = stream.read(&mut request);
+    let reply = format!(
+        "HTTP/1.1 {status}\r\nContent-Type: {kind}\r\nContent-Length: {}\r\nCache-Control: no-store\r\nConnection: close\r\n\r\n{body}",
+        body.len()
+    );
+    let _ = stream.write_all(reply.as_bytes());
+}
+
+fn socket(stream: TcpStream, clients: &Clients) {
+    let Ok(mut ws) = tungstenite::accept(stream) else {
+        return;
+    };
+    let _ = ws.get_mut().set_read_timeout(None);
+    let (tx, rx) = sync_channel::<Arc<str>>(CLIENT_QUEUE);
+    match clients.lock() {
+        Ok(mut list) => list.push(tx),
+        Err(_) => return,
+    }
+    while let Ok(text) = rx.recv() {
+        if ws.send(Message::text(text.as_ref())).is_err() {
+            return;
+        }
+    }
+    let _ = ws.close(None);
+    let _ = ws.flush();
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_page_is_served_and_a_socket_receives_the_published_snapshots() {
+        let any_port: SocketAddr = "127.0.0.1:0".parse().unwrap();
+        let (dashboard, mut publisher) = start(any_port, Duration::from_millis(50)).unwrap();
+        let addr = dashboard
+            .url
+            .trim_start_matches("http://")
+            .trim_end_matches('/')
+            .to_owned();
+        let mut page = TcpStream::connect(&addr).unwrap();
+        page.write_all(b"GET / HTTP/1.1\r\nHost: x\r\n\r\n")
+            .unwrap();
+        let mut body = String::new();
+        page.read_to_string(&mut body).unwrap();
+        assert!(body.starts_with("HTTP/1.1 200 OK"), "{body}");
+        assert!(body.contains("<title>goalfilter dashboard</title>"));
+
+        let stream = TcpStream::connect(&addr).unwrap();
+        let (mut ws, _) = tungstenite::client(format!("ws://{addr}/ws"), stream).unwrap();
+        // The socket registers on its own thread: publish until a snapshot comes through.
+        let mut now = Duration::ZERO;
+        let text = loop {
+            now += Duration::from_millis(100);
+            assert!(publisher.due(now));
+            publisher.send(now, Snapshot::sample(now.as_secs_f64()));
+            assert!(
+                !publisher.due(now + Duration::from_millis(10)),
+                "at most every 50 ms"
+            );
+            ws.get_mut()
+                .set_read_timeout(Some(Duration::from_millis(100)))
+                .unwrap();
+            if let Ok(Message::Text(text)) = ws.read() {
+                break text;
+            }
+            assert!(now < Duration::from_secs(20), "no snapshot arrived");
+        };
+        let json: serde_json::Value = serde_json::from_str(text.as_str()).unwrap();
+        assert_eq!(json["goals"][0]["goal"], "open(oven)");
+        assert_eq!(json["map"], 0);
+        // The session ends: the socket is closed.
+        drop(publisher);
+        ws.get_mut()
+            .set_read_timeout(Some(Duration::from_secs(5)))
+            .unwrap();
+        let ended = loop {
+            match ws.read() {
+                Ok(Message::Close(_)) | Err(_) => break true,
+                Ok(_) => {}
+            }
+        };
+        assert!(ended);
+    }
+
+    #[test]
+    fn requests_are_told_apart_by_path_and_upgrade() {
+        let get = |path: &str, upgrade: bool| {
+            let extra = if upgrade {
+                "Upgrade: websocket\r\n"
+            } else {
+                ""
+            };
+            format!("GET {path} HTTP/1.1\r\nHost: x\r\n{extra}\r\n")
+        };
+        assert_eq!(wanted(&get("/", false)), Wanted::Page);
+        assert_eq!(wanted(&get("/ws", true)), Wanted::Socket);
+        assert_eq!(wanted(&get("/ws", false)), Wanted::NotFound);
+        assert_eq!(wanted(&get("/../etc/passwd", false)), Wanted::NotFound);
+        assert_eq!(wanted(""), Wanted::NotFound);
+    }
+}

@@ -1,0 +1,375 @@
+//! What the dashboard shows of one moment of a session, as the JSON the page reads: the
+//! scene's objects and joints, the hand, the goal set with its weights and the MAP goal's plan,
+//! α, the transition job, the recent history and the human's input.
+
+use goalfilter_core::{Frame, HistoryEvent, ParticleIndex};
+use goalfilter_session::{Session, StepReport};
+use goalfilter_sim::World;
+use serde::Serialize;
+
+/// Events of the history a snapshot carries at most (the newest).
+const HISTORY: usize = 12;
+
+/// One object as drawn: where it is, how big, and its joint's state.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub(crate) struct ObjectView {
+    pub id: String,
+    /// World position of its centre.
+    pub position_m: [f64; 3],
+    /// Full extent along the object's own axes.
+    pub size_m: [f64; 3],
+    /// Rotation about the world's z axis, radians (the top view turns the box by it).
+    pub yaw_rad: f64,
+    /// Fraction of the joint's range it is open (doors, drawers).
+    pub open: Option<f64>,
+    /// In the gripper.
+    pub held: bool,
+}
+
+/// One goal of the set.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub(crate) struct GoalView {
+    pub goal: String,
+    pub weight: f64,
+}
+
+/// One event of the history.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub(crate) struct EventView {
+    pub t_s: f64,
+    /// `completed`, `rejected` or `none aligned`.
+    pub kind: &'static str,
+    pub goal: Option<String>,
+}
+
+/// A moment of a session.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub(crate) struct Snapshot {
+    /// Session time.
+    pub t_s: f64,
+    pub scene: String,
+    /// The workspace's corners (min, max).
+    pub workspace_m: [[f64; 3]; 2],
+    pub objects: Vec<ObjectView>,
+    /// The end effector.
+    pub ee_m: [f64; 3],
+    pub gripper_closed: bool,
+    pub goals: Vec<GoalView>,
+    /// Index of the MAP goal in `goals`.
+    pub map: Option<usize>,
+    /// The weight above which the robot helps.
+    pub confident_weight: f64,
+    /// The MAP goal's remaining waypoints, in the world frame.
+    pub plan_m: Vec<[f64; 3]>,
+    pub alpha: f64,
+    pub inferring: bool,
+    /// Transitions requested and answered (a new answer is a new goal set).
+    pub transitions: [u64; 2],
+    pub history: Vec<EventView>,
+    /// The human's input this step.
+    pub human_m_per_s: [f64; 3],
+    pub human_active: bool,
+    /// The command sent to the robot.
+    pub sent_m_per_s: [f64; 3],
+    pub steps: u64,
+    pub control_time_s: f64,
+    pub assisted_time_s: f64,
+}
+
+fn xyz(v: &nalgebra::Vector3<f64>) -> [f64; 3] {
+    [v.x, v.y, v.z]
+}
+
+fn objects(world: &World) -> Vec<ObjectView> {
+    let held = match world.held() {
+        goalfilter_sim::Held::Object { index, .. } => Some(index),
+        _ => None,
+    };
+    world
+        .scene()
+        .objects
+        .iter()
+        .zip(world.objects())
+        .enumerate()
+        .map(|(k, (o, now))| {
+            let (_, _, yaw) = now.world_from_object.orientation.euler_angles();
+            ObjectView {
+                id: o.id.as_str().to_owned(),
+                position_m: xyz(&now.world_from_object.position_m),
+                size_m: xyz(&o.size_m),
+                yaw_rad: yaw,
+                open: o.joint.as_ref().map(|j| j.fraction_open(now.joint_value)),
+                held: held == Some(k),
+            }
+        })
+        .collect()
+}
+
+/// The MAP goal's waypoints from the one it is heading for, in the world frame.
+fn plan(session: &Session, map: Option<ParticleIndex>) -> Vec<[f64; 3]> {
+    let Some(tracker) = map.and_then(|i| session.controller().tracker(i)) else {
+        return Vec::new();
+    };
+    let Some(plan) = tracker.plan() else {
+        return Vec::new();
+    };
+    let world = session.world();
+    plan.waypoints()
+        .iter()
+        .skip(tracker.current_waypoint())
+        .filter_map(|w| match &w.frame {
+            Frame::World => Some(xyz(&w.position_m)),
+            Frame::Object(id) => {
+                let k = world.scene().index_of(id)?;
+                let pose = world.objects().get(k)?.world_from_object;
+                Some(xyz(&(pose.position_m + pose.orientation * w.position_m)))
+            }
+        })
+        .collect()
+}
+
+fn history(history: &goalfilter_core::History) -> Vec<EventView> {
+    let mut out: Vec<EventView> = history
+        .events()
+        .rev()
+        .take(HISTORY)
+        .map(|e| {
+            let (kind, goal) = match e {
+                HistoryEvent::Completed { goal, .. } => ("completed", Some(goal.to_string())),
+                HistoryEvent::Rejected { goal, .. } => ("rejected", Some(goal.to_string())),
+                HistoryEvent::NoneAligned { .. } => ("none aligned", None),
+            };
+            EventView {
+                t_s: e.t().as_secs_f64(),
+                kind,
+                goal,
+            }
+        })
+        .collect();
+    out.reverse();
+    out
+}
+
+impl Snapshot {
+    /// The session as it is after the step at `now` that `report` describes.
+    pub(crate) fn of(
+        now: std::time::Duration,
+        report: &StepReport,
+        session: &Session,
+        period_s: f64,
+    ) -> Self {
+        let world = session.world();
+        let belief = session.controller().belief();
+        let map = belief.map().map(|(i, _)| i);
+        let ws = &world.scene().workspace;
+        let stats = &session.stats;
+        Self {
+            t_s: now.as_secs_f64(),
+            scene: world.scene().name.clone(),
+            workspace_m: [xyz(&ws.min_m), xyz(&ws.max_m)],
+            objects: objects(world),
+            ee_m: xyz(&world.world_from_ee().position_m),
+            gripper_closed: world.gripper() == goalfilter_core::Gripper::Closed,
+            goals: belief
+                .iter()
+                .map(|(g, w)| GoalView {
+                    goal: g.to_string(),
+                    weight: w,
+                })
+                .collect(),
+            map: map.map(|i| i.0),
+            confident_weight: session.cfg.confident_weight,
+            plan_m: plan(session, map),
+            alpha: report.alpha,
+            inferring: report.inferring,
+            transitions: [stats.transitions.0, stats.transitions.1],
+            history: history(session.history()),
+            human_m_per_s: xyz(&report.human.linear_m_per_s),
+            human_active: report.human_active,
+            sent_m_per_s: xyz(&report.sent.twist.linear_m_per_s),
+            steps: stats.steps,
+            control_time_s: stats.control_steps as f64 * period_s,
+            assisted_time_s: stats.assisted_steps as f64 * period_s,
+        }
+    }
+
+    /// A small made-up snapshot at `t_s` (two goals), for tests of the web side.
+    #[cfg(test)]
+    pub(crate) fn sample(t_s: f64) -> Self {
+        Self {
+            t_s,
+            scene: "test".to_owned(),
+            workspace_m: [[-1.0, -1.0, 0.0], [1.0, 1.0, 1.0]],
+            objects: Vec::new(),
+            ee_m: [0.0, 0.0, 0.5],
+            gripper_closed: false,
+            goals: vec![
+                GoalView {
+                    goal: "open(oven)".to_owned(),
+                    weight: 0.7,
+                },
+                GoalView {
+                    goal: "pick(mug)".to_owned(),
+                    weight: 0.3,
+                },
+            ],
+            map: Some(0),
+            confident_weight: 0.8,
+            plan_m: Vec::new(),
+            alpha: 0.0,
+            inferring: false,
+            transitions: [1, 1],
+            history: Vec::new(),
+            human_m_per_s: [0.0; 3],
+            human_active: false,
+            sent_m_per_s: [0.0; 3],
+            steps: 1,
+            control_time_s: 0.0,
+            assisted_time_s: 0.0,
+        }
+    }
+
+    /// The snapshot as the JSON text the page receives.
+    pub(crate) fn to_json(&self) -> String {
+        // Every field is a plain number, string, bool or list of them; non-finite numbers
+        // (there should be none) become null.
+        serde_json::to_string(self).unwrap_or_else(|_| "{}".to_owned())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use std::time::Duration;
+
+    use goalfilter_core::{Goal, Gripper, HumanInput, Twist};
+    use goalfilter_session::{Condition, SessionConfig, virtual_session};
+    use goalfilter_sim::builtin_scene;
+    use goalfilter_skills::{SkillLibrary, load_starter_skills};
+
+    use super::*;
+
+    /// A kitchen session after `seconds` of the human pushing toward the oven.
+    fn stepped(seconds: u64) -> (Session, StepReport) {
+        let mut library = SkillLibrary::in_memory().unwrap();
+        load_starter_skills(&mut library, 0).unwrap();
+        let mut session = virtual_session(
+            builtin_scene("kitchen").unwrap(),
+            Condition::Ours,
+            SessionConfig::default(),
+            library,
+            Duration::from_millis(100),
+        )
+        .unwrap();
+        let mut last = None;
+        for k in 0..seconds * 100 {
+            let t = Duration::from_millis(10 * k);
+            let input = HumanInput {
+                t,
+                twist: Twist::linear(0.1, 0.0, 0.0),
+                gripper: Gripper::Open,
+            };
+            last = Some(session.step(t, Some(input)).unwrap());
+        }
+        (session, last.unwrap())
+    }
+
+    #[test]
+    fn a_snapshot_carries_the_scene_the_goal_set_and_the_human() {
+        let (session, report) = stepped(3);
+        let s = Snapshot::of(Duration::from_secs(3), &report, &session, 0.01);
+        assert_eq!(s.scene, "kitchen");
+        assert_eq!(s.objects.len(), session.world().objects().len());
+        let oven = s.objects.iter().find(|o| o.id == "oven").unwrap();
+        assert_eq!(oven.open, Some(0.0), "the oven starts closed");
+        assert!(!s.goals.is_empty(), "a goal set arrived");
+        let total: f64 = s.goals.iter().map(|g| g.weight).sum();
+        assert!((total - 1.0).abs() < 1e-9);
+        let map = s.map.unwrap();
+        let best = s.goals.iter().map(|g| g.weight).fold(0.0, f64::max);
+        assert_eq!(s.goals[map].weight, best, "map is the heaviest goal");
+        assert_eq!(s.human_m_per_s, [0.1, 0.0, 0.0]);
+        assert!(s.human_active);
+        assert_eq!(s.transitions[1], session.stats.transitions.1);
+        assert_eq!(s.confident_weight, 0.8);
+        // The plan, when there is one, is in the world frame: inside the workspace.
+        let [lo, hi] = s.workspace_m;
+        for p in &s.plan_m {
+            for ((v, lo), hi) in p.iter().zip(lo).zip(hi) {
+                assert!(*v >= lo - 0.5 && *v <= hi + 0.5, "{p:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn the_json_names_every_field_the_page_reads() {
+        let (session, report) = stepped(2);
+        let json: serde_json::Value = serde_json::from_str(
+            &Snapshot::of(Duration::from_secs(2), &report, &session, 0.01).to_json(),
+        )
+        .unwrap();
+        for key in [
+            "t_s",
+            "scene",
+            "workspace_m",
+            "objects",
+            "ee_m",
+            "gripper_closed",
+            "goals",
+            "map",
+            "confident_weight",
+            "plan_m",
+            "alpha",
+            "inferring",
+            "transitions",
+            "history",
+            "human_m_per_s",
+            "human_active",
+            "sent_m_per_s",
+            "steps",
+            "control_time_s",
+            "assisted_time_s",
+        ] {
+            assert!(json.get(key).is_some(), "no {key}");
+        }
+        let goal = &json["goals"][0];
+        assert!(goal["goal"].is_string() && goal["weight"].is_number());
+        let object = &json["objects"][0];
+        for key in ["id", "position_m", "size_m", "yaw_rad", "open", "held"] {
+            assert!(object.get(key).is_some(), "object has no {key}");
+        }
+    }
+
+    #[test]
+    fn the_history_keeps_the_newest_events_in_order() {
+        let mut h = goalfilter_core::History::default();
+        for k in 0..20u64 {
+            let t = Duration::from_secs(k);
+            h.push(match k % 3 {
+                0 => HistoryEvent::Completed {
+                    goal: Goal::new("open", "oven"),
+                    t,
+                },
+                1 => HistoryEvent::Rejected {
+                    goal: Goal::new("pick", "mug"),
+                    t,
+                },
+                _ => HistoryEvent::NoneAligned {
+                    t,
+                    duration: Duration::from_secs(1),
+                },
+            });
+        }
+        let events = history(&h);
+        assert_eq!(events.len(), HISTORY);
+        let times: Vec<f64> = events.iter().map(|e| e.t_s).collect();
+        let want: Vec<f64> = (20 - HISTORY as u64..20).map(|k| k as f64).collect();
+        assert_eq!(times, want, "the newest, oldest first");
+        assert_eq!(events.last().unwrap().kind, "rejected");
+        assert_eq!(events.last().unwrap().goal.as_deref(), Some("pick(mug)"));
+        assert!(
+            events
+                .iter()
+                .any(|e| e.kind == "none aligned" && e.goal.is_none())
+        );
+    }
+}
