@@ -31,6 +31,10 @@ pub(crate) struct ReplayArgs {
     /// Print one JSON object.
     #[arg(long)]
     json: bool,
+    /// Afterwards, serve the replayed session on a dashboard at this address (default
+    /// 127.0.0.1:8080, loopback only) with play, pause and a time slider, until interrupted.
+    #[arg(long, num_args = 0..=1, default_missing_value = crate::dashboard::DEFAULT_ADDR, value_name = "ADDR")]
+    dashboard: Option<std::net::SocketAddr>,
 }
 
 /// A recorded step's input.
@@ -420,14 +424,24 @@ pub(crate) fn run(args: &ReplayArgs) -> Result<()> {
     let limit = Duration::from_secs_f64(header.seconds);
     let mut replayed: Vec<(u64, Twist, goalfilter_core::Gripper)> =
         Vec::with_capacity(commands.len());
+    let mut timeline: Vec<crate::dashboard::Snapshot> = Vec::new();
+    let every = Duration::from_millis(50);
     let summary = goalfilter_session::run(
         &mut session,
         &mut device,
         period,
         limit,
         &mut InstantPacer::new(period, false),
-        &mut |now, report, _| {
+        &mut |now, report, session| {
             replayed.push((ns(now), report.sent.twist, report.sent.gripper));
+            let due = timeline
+                .last()
+                .is_none_or(|s| now.as_secs_f64() - s.t_s >= every.as_secs_f64() - 1e-9);
+            if args.dashboard.is_some() && due {
+                let snapshot =
+                    crate::dashboard::Snapshot::of(now, report, session, period.as_secs_f64());
+                timeline.push(snapshot);
+            }
         },
     )?;
     let (identical, largest) = compare(&commands, &replayed);
@@ -450,6 +464,17 @@ pub(crate) fn run(args: &ReplayArgs) -> Result<()> {
             report.commands_identical,
             report.commands_recorded
         );
+    }
+    if let Some(addr) = args.dashboard {
+        let dashboard = crate::dashboard::serve_timeline(addr, &timeline)?;
+        eprintln!(
+            "dashboard: {} ({} moments of the replay; Ctrl-C to quit)",
+            dashboard.url,
+            timeline.len()
+        );
+        loop {
+            std::thread::park();
+        }
     }
     Ok(())
 }

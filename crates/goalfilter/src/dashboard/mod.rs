@@ -4,7 +4,7 @@
 mod server;
 mod snapshot;
 
-pub(crate) use server::{Publisher, start};
+pub(crate) use server::{Publisher, serve_timeline, start};
 pub(crate) use snapshot::Snapshot;
 
 /// Where the dashboard listens unless told otherwise: loopback only.

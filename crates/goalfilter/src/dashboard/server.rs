@@ -54,6 +54,14 @@ impl Publisher {
 
 type Clients = Arc<Mutex<Vec<SyncSender<Arc<str>>>>>;
 
+/// What the connections share: the queues of the live clients, and what every new socket is
+/// sent first (a replay's whole timeline).
+#[derive(Clone)]
+struct Shared {
+    clients: Clients,
+    greeting: Option<Arc<str>>,
+}
+
 /// A running dashboard.
 #[derive(Debug)]
 pub(crate) struct Dashboard {
@@ -61,34 +69,46 @@ pub(crate) struct Dashboard {
     pub url: String,
 }
 
-/// Starts the dashboard on `addr`; snapshots go out at most every `every` of session time.
-///
-/// # Errors
-/// When the address cannot be bound (in use, not ours), named in the message.
-pub(crate) fn start(addr: SocketAddr, every: Duration) -> Result<(Dashboard, Publisher)> {
+/// Listens on `addr` and serves the page and sockets on threads of their own.
+fn listen(addr: SocketAddr, shared: Shared) -> Result<Dashboard> {
     let listener = TcpListener::bind(addr)
         .with_context(|| format!("--dashboard {addr}: cannot listen there"))?;
     let bound = listener.local_addr()?;
-    let clients: Clients = Arc::default();
-    let (tx, rx) = sync_channel::<Snapshot>(SNAPSHOT_QUEUE);
-    let for_broadcast = Arc::clone(&clients);
-    std::thread::Builder::new()
-        .name("goalfilter-dashboard".to_owned())
-        .spawn(move || broadcast(&rx, &for_broadcast))?;
     std::thread::Builder::new()
         .name("goalfilter-http".to_owned())
         .spawn(move || {
             for stream in listener.incoming().flatten() {
-                let clients = Arc::clone(&clients);
+                let shared = shared.clone();
                 // One thread per connection: a page load or a socket, a handful at a time.
                 let _ = std::thread::Builder::new()
                     .name("goalfilter-http-conn".to_owned())
-                    .spawn(move || serve(stream, &clients));
+                    .spawn(move || serve(stream, &shared));
             }
         })?;
-    let url = format!("http://{bound}/");
+    Ok(Dashboard {
+        url: format!("http://{bound}/"),
+    })
+}
+
+/// Starts a live dashboard on `addr`; snapshots go out at most every `every` of session time.
+///
+/// # Errors
+/// When the address cannot be bound (in use, not ours), named in the message.
+pub(crate) fn start(addr: SocketAddr, every: Duration) -> Result<(Dashboard, Publisher)> {
+    let clients: Clients = Arc::default();
+    let dashboard = listen(
+        addr,
+        Shared {
+            clients: Arc::clone(&clients),
+            greeting: None,
+        },
+    )?;
+    let (tx, rx) = sync_channel::<Snapshot>(SNAPSHOT_QUEUE);
+    std::thread::Builder::new()
+        .name("goalfilter-dashboard".to_owned())
+        .spawn(move || broadcast(&rx, &clients))?;
     Ok((
-        Dashboard { url },
+        dashboard,
         Publisher {
             tx,
             every,
@@ -96,6 +116,26 @@ pub(crate) fn start(addr: SocketAddr, every: Duration) -> Result<(Dashboard, Pub
             dropped: 0,
         },
     ))
+}
+
+/// Serves a recorded session on `addr`: every socket is sent the whole `timeline` at once, and
+/// the page plays it with play, pause and a time slider.
+///
+/// # Errors
+/// As [`start`].
+pub(crate) fn serve_timeline(addr: SocketAddr, timeline: &[Snapshot]) -> Result<Dashboard> {
+    #[derive(serde::Serialize)]
+    struct Timeline<'a> {
+        timeline: &'a [Snapshot],
+    }
+    let text = serde_json::to_string(&Timeline { timeline })?;
+    listen(
+        addr,
+        Shared {
+            clients: Arc::default(),
+            greeting: Some(text.into()),
+        },
+    )
 }
 
 /// Turns snapshots into JSON once and offers them to every client; ends when the session does.
@@ -139,7 +179,7 @@ fn wanted(head: &str) -> Wanted {
     }
 }
 
-fn serve(stream: TcpStream, clients: &Clients) {
+fn serve(stream: TcpStream, shared: &Shared) {
     let _ = stream.set_read_timeout(Some(Duration::from_secs(5)));
     let mut head = [0u8; 2048];
     let Ok(n) = stream.peek(&mut head) else {
@@ -147,7 +187,7 @@ fn serve(stream: TcpStream, clients: &Clients) {
     };
     let head = String::from_utf8_lossy(&head[..n]).into_owned();
     match wanted(&head) {
-        Wanted::Socket => socket(stream, clients),
+        Wanted::Socket => socket(stream, shared),
         Wanted::Page => respond(stream, "200 OK", "text/html; charset=utf-8", PAGE),
         Wanted::NotFound => respond(stream, "404 Not Found", "text/plain", "not found\n"),
     }
@@ -164,13 +204,22 @@ fn respond(mut stream: TcpStream, status: &str, kind: &str, body: &str) {
     let _ = stream.write_all(reply.as_bytes());
 }
 
-fn socket(stream: TcpStream, clients: &Clients) {
+fn socket(stream: TcpStream, shared: &Shared) {
     let Ok(mut ws) = tungstenite::accept(stream) else {
         return;
     };
     let _ = ws.get_mut().set_read_timeout(None);
+    if let Some(greeting) = &shared.greeting {
+        if ws.send(Message::text(greeting.as_ref())).is_err() {
+            return;
+        }
+        // A replay's socket stays open (the page knows it has everything) until the browser
+        // goes away.
+        while ws.read().is_ok() {}
+        return;
+    }
     let (tx, rx) = sync_channel::<Arc<str>>(CLIENT_QUEUE);
-    match clients.lock() {
+    match shared.clients.lock() {
         Ok(mut list) => list.push(tx),
         Err(_) => return,
     }
@@ -239,6 +288,36 @@ mod tests {
             }
         };
         assert!(ended);
+    }
+
+    #[test]
+    fn a_replay_sends_every_socket_the_whole_timeline() {
+        let timeline: Vec<Snapshot> = (0..3).map(|k| Snapshot::sample(f64::from(k))).collect();
+        let any_port: SocketAddr = "127.0.0.1:0".parse().unwrap();
+        let dashboard = serve_timeline(any_port, &timeline).unwrap();
+        let addr = dashboard
+            .url
+            .trim_start_matches("http://")
+            .trim_end_matches('/')
+            .to_owned();
+        for _ in 0..2 {
+            let stream = TcpStream::connect(&addr).unwrap();
+            stream
+                .set_read_timeout(Some(Duration::from_secs(10)))
+                .unwrap();
+            let (mut ws, _) = tungstenite::client(format!("ws://{addr}/ws"), stream).unwrap();
+            let Message::Text(text) = ws.read().unwrap() else {
+                panic!("expected the timeline as text");
+            };
+            let json: serde_json::Value = serde_json::from_str(text.as_str()).unwrap();
+            let times: Vec<f64> = json["timeline"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|s| s["t_s"].as_f64().unwrap())
+                .collect();
+            assert_eq!(times, [0.0, 1.0, 2.0]);
+        }
     }
 
     #[test]
