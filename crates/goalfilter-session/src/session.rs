@@ -174,6 +174,8 @@ pub struct SessionStats {
     pub skill_jobs_refused: u64,
     /// Times the scene's discrete state changed (each asked for a new goal set).
     pub scene_changes: u64,
+    /// How long the last answered transition took (wall time, or the simulated latency).
+    pub last_transition_latency: Duration,
 }
 
 /// The episode since the last completion: what a recorder needs once it is known which goal
@@ -422,6 +424,7 @@ impl Session {
         }
         if let Some(answer) = self.transitions.poll(now) {
             self.stats.transitions.1 += 1;
+            self.stats.last_transition_latency = answer.latency;
             self.install(&answer.outcome.set.prior, now);
         }
         let periodic = self.cfg.turns == Turns::Together || !self.assisting;

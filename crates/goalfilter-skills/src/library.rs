@@ -214,12 +214,15 @@ impl SkillLibrary {
             .and_then(|()| lib.conn.pragma_update(None, "foreign_keys", "ON"))
             .and_then(|()| lib.conn.busy_timeout(std::time::Duration::from_secs(5)))
             .map_err(|e| lib.err(format!("cannot configure: {e}")))?;
+        // The tables, the application id and the schema version go in one transaction: a
+        // process killed while creating the library leaves an empty file, which the next open
+        // creates again, never tables without the id (which no open would accept).
         lib.conn
-            .execute_batch(SCHEMA)
-            .and_then(|()| {
-                lib.conn
-                    .pragma_update(None, "application_id", APPLICATION_ID)
-            })
+            .execute_batch(&format!(
+                "BEGIN IMMEDIATE; {SCHEMA} PRAGMA application_id = {APPLICATION_ID}; \
+                 INSERT OR IGNORE INTO meta (key, value) VALUES ('schema_version', '{SCHEMA_VERSION}'); \
+                 COMMIT;"
+            ))
             .map_err(|e| lib.err(format!("cannot create the tables: {e}")))?;
         let stored: Option<String> = lib
             .conn
@@ -231,15 +234,8 @@ impl SkillLibrary {
             .optional()
             .map_err(|e| lib.err(e))?;
         match stored {
-            None => {
-                lib.conn
-                    .execute(
-                        "INSERT INTO meta (key, value) VALUES ('schema_version', ?1)",
-                        [SCHEMA_VERSION.to_string()],
-                    )
-                    .map_err(|e| lib.err(e))?;
-            }
             Some(v) if v == SCHEMA_VERSION.to_string() => {}
+            None => return Err(lib.err("no schema version recorded")),
             Some(v) => {
                 return Err(lib.err(format!(
                     "schema version {v}; this goalfilter reads version {SCHEMA_VERSION}"

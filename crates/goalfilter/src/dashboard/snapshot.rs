@@ -65,6 +65,8 @@ pub(crate) struct Snapshot {
     pub inferring: bool,
     /// Transitions requested and answered (a new answer is a new goal set).
     pub transitions: [u64; 2],
+    /// How long the last answered transition took, seconds.
+    pub transition_latency_s: f64,
     pub history: Vec<EventView>,
     /// The human's input this step.
     pub human_m_per_s: [f64; 3],
@@ -183,6 +185,7 @@ impl Snapshot {
             alpha: report.alpha,
             inferring: report.inferring,
             transitions: [stats.transitions.0, stats.transitions.1],
+            transition_latency_s: stats.last_transition_latency.as_secs_f64(),
             history: history(session.history()),
             human_m_per_s: xyz(&report.human.linear_m_per_s),
             human_active: report.human_active,
@@ -219,6 +222,7 @@ impl Snapshot {
             alpha: 0.0,
             inferring: false,
             transitions: [1, 1],
+            transition_latency_s: 2.0,
             history: Vec::new(),
             human_m_per_s: [0.0; 3],
             human_active: false,
