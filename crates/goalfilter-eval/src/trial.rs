@@ -155,13 +155,20 @@ fn fnv1a(text: &str) -> u64 {
 /// A temporary library file for an out-of-distribution chain, removed when dropped.
 struct TempLibrary(PathBuf);
 
-impl Drop for TempLibrary {
-    fn drop(&mut self) {
+impl TempLibrary {
+    /// Removes the file and its journal companions, if there are any.
+    fn remove(&self) {
         for suffix in ["", "-wal", "-shm", "-journal"] {
             let mut p = self.0.clone().into_os_string();
             p.push(suffix);
             let _ = std::fs::remove_file(p);
         }
+    }
+}
+
+impl Drop for TempLibrary {
+    fn drop(&mut self) {
+        self.remove();
     }
 }
 
@@ -225,8 +232,9 @@ pub fn run_chain(
             scene.name()
         )))
     });
+    // A file left by a run that was killed starts no chain with its skills.
     if let Some(t) = &carried {
-        drop(TempLibrary(t.0.clone()));
+        t.remove();
     }
     let mut rows = Vec::with_capacity(order.len() * scene.repetitions);
     for repetition in 1..=scene.repetitions {

@@ -45,8 +45,9 @@ pub(crate) struct DemoArgs {
     /// in this terminal) or gamepad (you, with a pad; needs the gamepad feature).
     #[arg(long, default_value = "simulated")]
     pub(crate) user: String,
-    /// The condition: ours (the paper's method), teleop (no assistance), or an ablation of ours:
-    /// ours-static-set, ours-fixed-n, ours-no-cap, ours-no-correction.
+    /// The condition: ours (the paper's method), teleop (no assistance), a baseline of the study
+    /// (static, casper, oracle), or an ablation of ours: ours-static-set, ours-fixed-n,
+    /// ours-no-cap, ours-no-correction.
     #[arg(long, default_value = "ours")]
     pub(crate) condition: String,
     /// Which transition model.
@@ -456,7 +457,8 @@ pub(crate) fn execute(args: &DemoArgs) -> Result<Outcome> {
     let live = !args.json;
     let publisher = match args.dashboard {
         Some(addr) => {
-            let (dashboard, publisher) = crate::dashboard::start(addr, Duration::from_millis(50))?;
+            let (dashboard, publisher) =
+                crate::dashboard::start(addr, crate::dashboard::SNAPSHOT_EVERY)?;
             eprintln!("dashboard: {}", dashboard.url);
             Some(publisher)
         }

@@ -425,7 +425,7 @@ pub(crate) fn run(args: &ReplayArgs) -> Result<()> {
     let mut replayed: Vec<(u64, Twist, goalfilter_core::Gripper)> =
         Vec::with_capacity(commands.len());
     let mut timeline: Vec<crate::dashboard::Snapshot> = Vec::new();
-    let every = Duration::from_millis(50);
+    let mut cadence = crate::dashboard::Cadence::new(crate::dashboard::SNAPSHOT_EVERY);
     let summary = goalfilter_session::run(
         &mut session,
         &mut device,
@@ -434,13 +434,11 @@ pub(crate) fn run(args: &ReplayArgs) -> Result<()> {
         &mut InstantPacer::new(period, false),
         &mut |now, report, session| {
             replayed.push((ns(now), report.sent.twist, report.sent.gripper));
-            let due = timeline
-                .last()
-                .is_none_or(|s| now.as_secs_f64() - s.t_s >= every.as_secs_f64() - 1e-9);
-            if args.dashboard.is_some() && due {
-                let snapshot =
-                    crate::dashboard::Snapshot::of(now, report, session, period.as_secs_f64());
-                timeline.push(snapshot);
+            if args.dashboard.is_some() && cadence.due(now) {
+                let period_s = period.as_secs_f64();
+                timeline.push(crate::dashboard::Snapshot::of(
+                    now, report, session, period_s,
+                ));
             }
         },
     )?;

@@ -146,11 +146,9 @@ pub(crate) fn run_on_control_thread(
                 &mut pacer,
                 &mut |now, report: &StepReport, session: &Session| {
                     done += report.completed.len();
-                    if let Some(p) = dashboard.as_mut()
-                        && p.due(now)
-                    {
+                    if let Some(p) = dashboard.as_mut() {
                         let period_s = pace.period.as_secs_f64();
-                        p.send(now, Snapshot::of(now, report, session, period_s));
+                        p.offer(now, || Snapshot::of(now, report, session, period_s));
                     }
                     if let Some(log) = &log {
                         log.send(Entry::Command {

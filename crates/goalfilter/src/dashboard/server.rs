@@ -16,6 +16,7 @@ use std::time::Duration;
 use anyhow::{Context, Result};
 use tungstenite::Message;
 
+use super::Cadence;
 use super::snapshot::Snapshot;
 
 /// The page, with its script and styles inline (no network, no build step).
@@ -30,24 +31,15 @@ const CLIENT_QUEUE: usize = 16;
 #[derive(Debug)]
 pub(crate) struct Publisher {
     tx: SyncSender<Snapshot>,
-    every: Duration,
-    last: Option<Duration>,
-    /// Snapshots dropped because the broadcaster was behind.
-    pub dropped: u64,
+    cadence: Cadence,
 }
 
 impl Publisher {
-    /// True when a snapshot is due at `now` (then build one and [`Publisher::send`] it).
-    pub(crate) fn due(&self, now: Duration) -> bool {
-        self.last
-            .is_none_or(|t| now.saturating_sub(t) >= self.every)
-    }
-
-    /// Offers `snapshot` without waiting.
-    pub(crate) fn send(&mut self, now: Duration, snapshot: Snapshot) {
-        self.last = Some(now);
-        if let Err(TrySendError::Full(_)) = self.tx.try_send(snapshot) {
-            self.dropped += 1;
+    /// When a snapshot is due at `now`, builds it with `make` and offers it without waiting (a
+    /// full queue drops it: the broadcaster is behind, not the session).
+    pub(crate) fn offer(&mut self, now: Duration, make: impl FnOnce() -> Snapshot) {
+        if self.cadence.due(now) {
+            let _ = self.tx.try_send(make());
         }
     }
 }
@@ -111,9 +103,7 @@ pub(crate) fn start(addr: SocketAddr, every: Duration) -> Result<(Dashboard, Pub
         dashboard,
         Publisher {
             tx,
-            every,
-            last: None,
-            dropped: 0,
+            cadence: Cadence::new(every),
         },
     ))
 }
@@ -257,14 +247,15 @@ mod tests {
         let (mut ws, _) = tungstenite::client(format!("ws://{addr}/ws"), stream).unwrap();
         // The socket registers on its own thread: publish until a snapshot comes through.
         let mut now = Duration::ZERO;
+        let mut built = 0;
         let text = loop {
             now += Duration::from_millis(100);
-            assert!(publisher.due(now));
-            publisher.send(now, Snapshot::sample(now.as_secs_f64()));
-            assert!(
-                !publisher.due(now + Duration::from_millis(10)),
-                "at most every 50 ms"
-            );
+            publisher.offer(now, || {
+                built += 1;
+                Snapshot::sample(now.as_secs_f64())
+            });
+            // Not again within 50 ms.
+            publisher.offer(now + Duration::from_millis(10), || unreachable!("too soon"));
             ws.get_mut()
                 .set_read_timeout(Some(Duration::from_millis(100)))
                 .unwrap();
@@ -273,6 +264,7 @@ mod tests {
             }
             assert!(now < Duration::from_secs(20), "no snapshot arrived");
         };
+        assert!(built >= 1);
         let json: serde_json::Value = serde_json::from_str(text.as_str()).unwrap();
         assert_eq!(json["goals"][0]["goal"], "open(oven)");
         assert_eq!(json["map"], 0);
