@@ -1,6 +1,7 @@
 // The dashboard in a real browser: start a live demo with --dashboard, open the page in
 // headless Chromium, and check that the goal bars show the kitchen's goals, that their weights
-// move, and that the MAP goal is marked; save a screenshot.
+// move, that the MAP goal is marked and that the step costs are shown; save a screenshot; then
+// check that when the session is over the page offers it as a replay.
 //
 // Usage: node tests/browser/dashboard.mjs PATH/TO/goalfilter [SCREENSHOT.png]
 import { spawn } from "node:child_process";
@@ -15,9 +16,10 @@ if (!binary) {
   console.error("usage: node dashboard.mjs PATH/TO/goalfilter [SCREENSHOT.png]");
   process.exit(2);
 }
+const SECONDS = 25;
 const port = 18000 + Math.floor(Math.random() * 1000);
 const demo = spawn(binary, [
-  "demo", "--dashboard", `127.0.0.1:${port}`, "--seconds", "40", "--compare", "0", "--json",
+  "demo", "--dashboard", `127.0.0.1:${port}`, "--seconds", `${SECONDS}`, "--compare", "0", "--json",
 ], { stdio: ["ignore", "ignore", "pipe"] });
 let stderr = "";
 demo.stderr.on("data", d => { stderr += d; });
@@ -63,8 +65,27 @@ try {
   if (marked.length !== 1) fail("expected one MAP row, got " + JSON.stringify(last));
   const heaviest = Math.max(...last.map(r => r.weight));
   if (marked[0].weight !== heaviest) fail("the MAP row is not the heaviest: " + JSON.stringify(last));
+  const status = await page.textContent("#status");
+  if (!/step [0-9.]+ µs mean, [0-9.]+ µs max .* deadline misses at 100 Hz/.test(status)) {
+    fail("no step costs in the status: " + status);
+  }
+  // A screenshot with some history on it: 15 s into the session.
+  await page.waitForFunction(() => {
+    const m = document.querySelector("#status").textContent.match(/^t ([0-9.]+) s/);
+    return m && Number(m[1]) >= 15;
+  }, null, { timeout: 30000 });
   await page.screenshot({ path: screenshot });
-  console.log(`dashboard ok: ${last.length} goals, MAP ${marked[0].goal} ${marked[0].weight}; screenshot: ${screenshot}`);
+  // The session ends: the page gets it whole, stops at its end and offers the slider.
+  await page.waitForSelector("#controls:not([hidden])", { timeout: (SECONDS + 30) * 1000 });
+  const end = Number(await page.$eval("#slider", s => s.max));
+  if (!(end > SECONDS - 2 && end <= SECONDS)) fail(`the replay ends at ${end} s, not near ${SECONDS} s`);
+  const rows = await read();
+  if (!rows.length) fail("no goal bars once the session was over");
+  await page.$eval("#slider", s => { s.value = 5; s.dispatchEvent(new Event("input")); });
+  const clock = await page.textContent("#clock");
+  if (!clock.startsWith("5.0 /")) fail("the slider does not move the replay: " + clock);
+  console.log(`dashboard ok: ${last.length} goals, MAP ${marked[0].goal} ${marked[0].weight}; `
+    + `replay of ${end.toFixed(1)} s after the end; screenshot: ${screenshot}`);
 } finally {
   await browser.close();
   demo.kill();

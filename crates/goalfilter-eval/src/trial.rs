@@ -7,8 +7,8 @@ use std::time::Duration;
 
 use goalfilter_core::Goal;
 use goalfilter_session::{
-    Condition, OperatorConfig, Session, SessionConfig, SimulatedOperator, StepReport, run,
-    virtual_session,
+    Condition, OperatorConfig, Session, SessionConfig, SimulatedOperator, StepReport, StepTiming,
+    run, virtual_session,
 };
 use goalfilter_skills::{SkillLibrary, load_starter_skills};
 use serde::{Deserialize, Serialize};
@@ -307,12 +307,12 @@ fn run_trial(
     // between points in the same pixel column across the whole picture.
     let every = (Duration::from_millis(200).as_nanos() / cfg.period.as_nanos().max(1)).max(1);
     let mut step = 0u128;
-    let mut on_step = |now: Duration, report: &StepReport, session: &Session| {
+    let mut on_step = |timing: StepTiming, report: &StepReport, session: &Session| {
         step += 1;
         if let Some(t) = trace.as_deref_mut()
             && step % every == 1
         {
-            push_belief(t, now, report, session);
+            push_belief(t, timing.now, report, session);
         }
     };
     let summary = run(

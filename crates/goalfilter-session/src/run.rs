@@ -47,6 +47,11 @@ pub struct Summary {
     pub tick_p99_us: f64,
     /// Largest step cost.
     pub tick_max_us: f64,
+    /// 99th percentile of what watching a step cost (`run`'s `on_step`: a status line, the
+    /// log, a dashboard snapshot), microseconds. It runs on the control thread after the step.
+    pub watch_p99_us: f64,
+    /// Largest cost of watching a step.
+    pub watch_max_us: f64,
     /// Steps that started after their deadline (real time only).
     pub deadline_misses: u64,
     /// Longest the device took to give its input, microseconds (a simulated operator plans its
@@ -54,6 +59,10 @@ pub struct Summary {
     pub device_poll_max_us: f64,
     /// Steps taken.
     pub steps: u64,
+}
+
+fn nanos(d: Duration) -> u64 {
+    u64::try_from(d.as_nanos()).unwrap_or(u64::MAX)
 }
 
 fn percentile_us(sorted_ns: &[u64], q: f64) -> f64 {
@@ -102,6 +111,17 @@ impl Pacer for CountingClock {
     }
 }
 
+/// When a step ran and what it cost, as `run` hands it to whoever watches the steps.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct StepTiming {
+    /// The step's session time.
+    pub now: Duration,
+    /// What the step cost on the pacer's clock.
+    pub cost: Duration,
+    /// Steps so far, this one included, that started after the next one was due.
+    pub deadline_misses: u64,
+}
+
 /// Steps `session` every `period` until `device` is finished or `limit` passes. `pacer` says
 /// when a step is due and measures what it cost; `on_step` sees every step and the session after
 /// it (status line, log, a belief trace).
@@ -114,16 +134,16 @@ pub fn run(
     period: Duration,
     limit: Duration,
     pacer: &mut dyn Pacer,
-    on_step: &mut dyn FnMut(Duration, &StepReport, &Session),
+    on_step: &mut dyn FnMut(StepTiming, &StepReport, &Session),
 ) -> Result<Summary, SessionError> {
     let mut now = Duration::ZERO;
     let mut arm = Twist::ZERO;
-    // Room for the whole run up front (at most a million steps; more grow the buffer).
-    let mut costs_ns: Vec<u64> = Vec::with_capacity(
-        usize::try_from(limit.as_nanos() / period.as_nanos().max(1))
-            .unwrap_or(0)
-            .min(1 << 20),
-    );
+    // Room for the whole run up front (at most a million steps; more grow the buffers).
+    let steps = usize::try_from(limit.as_nanos() / period.as_nanos().max(1))
+        .unwrap_or(0)
+        .min(1 << 20);
+    let mut costs_ns: Vec<u64> = Vec::with_capacity(steps);
+    let mut watch_ns: Vec<u64> = Vec::with_capacity(steps);
     let (mut judged, mut right, mut misses) = (0u64, 0u64, 0u64);
     let mut poll_max = Duration::ZERO;
     while now < limit && !device.finished() {
@@ -139,7 +159,7 @@ pub fn run(
         session.tell(device.true_goal(), now);
         let report = session.step(now, input)?;
         let cost = pacer.elapsed().saturating_sub(started);
-        costs_ns.push(u64::try_from(cost.as_nanos()).unwrap_or(u64::MAX));
+        costs_ns.push(nanos(cost));
         arm = report.sent.twist;
         if (report.alpha > 0.0 || report.inferring)
             && let (Some(truth), Some((map, _))) = (device.true_goal(), &report.map)
@@ -147,11 +167,22 @@ pub fn run(
             judged += 1;
             right += u64::from(session.predicts(truth, map));
         }
-        on_step(now, &report, session);
+        let watched = pacer.elapsed();
+        on_step(
+            StepTiming {
+                now,
+                cost,
+                deadline_misses: misses,
+            },
+            &report,
+            session,
+        );
+        watch_ns.push(nanos(pacer.elapsed().saturating_sub(watched)));
         now += period;
     }
     while session.settle()? > 0 && pacer.linger() {}
     costs_ns.sort_unstable();
+    watch_ns.sort_unstable();
     let s = &session.stats;
     let period_s = period.as_secs_f64();
     Ok(Summary {
@@ -171,7 +202,9 @@ pub fn run(
         skill_failures: s.skill_failures,
         tick_p50_us: percentile_us(&costs_ns, 0.5),
         tick_p99_us: percentile_us(&costs_ns, 0.99),
-        tick_max_us: costs_ns.last().map_or(0.0, |&n| n as f64 / 1000.0),
+        tick_max_us: percentile_us(&costs_ns, 1.0),
+        watch_p99_us: percentile_us(&watch_ns, 0.99),
+        watch_max_us: percentile_us(&watch_ns, 1.0),
         deadline_misses: misses,
         device_poll_max_us: poll_max.as_secs_f64() * 1e6,
         steps: s.steps,

@@ -95,7 +95,8 @@ pub(crate) struct DemoArgs {
     #[arg(long, default_value_t = 8)]
     pub(crate) compare: u64,
     /// Serve a live dashboard at this address (default 127.0.0.1:8080, loopback only) and
-    /// print its URL; the page is read-only.
+    /// print its URL; the page is read-only. When the session is over the page replays it, and
+    /// the dashboard serves until Ctrl-C.
     #[arg(long, num_args = 0..=1, default_missing_value = crate::dashboard::DEFAULT_ADDR, value_name = "ADDR")]
     pub(crate) dashboard: Option<std::net::SocketAddr>,
 }
@@ -241,7 +242,17 @@ fn check(args: &DemoArgs, file: &FileConfig) -> Result<(Condition, f64, f64)> {
 
 pub(crate) fn run(args: &DemoArgs) -> Result<()> {
     let outcome = execute(args)?;
-    print_summary(args, &outcome)
+    print_summary(args, &outcome)?;
+    if let Some(dashboard) = &outcome.dashboard {
+        eprintln!(
+            "dashboard: the session is over; {} replays it (Ctrl-C to quit)",
+            dashboard.url
+        );
+        loop {
+            std::thread::park();
+        }
+    }
+    Ok(())
 }
 
 /// What a run of the demo gave.
@@ -254,6 +265,8 @@ pub(crate) struct Outcome {
     pub real_time_priority: bool,
     /// The comparison with assistance off, when asked for.
     pub baseline: Option<crate::baseline::Baseline>,
+    /// The dashboard, still serving (the session as a timeline, now that it is over).
+    pub dashboard: Option<crate::dashboard::Dashboard>,
 }
 
 /// The goals of the scenario's first `tasks` tasks (0: all).
@@ -455,14 +468,14 @@ pub(crate) fn execute(args: &DemoArgs) -> Result<Outcome> {
         status_every: Duration::from_millis(100),
     };
     let live = !args.json;
-    let publisher = match args.dashboard {
+    let (dashboard, publisher) = match args.dashboard {
         Some(addr) => {
             let (dashboard, publisher) =
-                crate::dashboard::start(addr, crate::dashboard::SNAPSHOT_EVERY)?;
+                crate::dashboard::start(addr, crate::dashboard::SNAPSHOT_EVERY, pace.period)?;
             eprintln!("dashboard: {}", dashboard.url);
-            Some(publisher)
+            (Some(dashboard), Some(publisher))
         }
-        None => None,
+        None => (None, None),
     };
     let (summary, real_time_priority) = run_on_control_thread(make, pace, publisher, |s| {
         if live && !fast {
@@ -488,6 +501,7 @@ pub(crate) fn execute(args: &DemoArgs) -> Result<Outcome> {
         summary,
         real_time_priority,
         baseline,
+        dashboard,
     })
 }
 

@@ -425,19 +425,22 @@ pub(crate) fn run(args: &ReplayArgs) -> Result<()> {
     let mut replayed: Vec<(u64, Twist, goalfilter_core::Gripper)> =
         Vec::with_capacity(commands.len());
     let mut timeline: Vec<crate::dashboard::Snapshot> = Vec::new();
-    let mut cadence = crate::dashboard::Cadence::new(crate::dashboard::SNAPSHOT_EVERY);
+    let mut sampler = crate::dashboard::Sampler::new(crate::dashboard::SNAPSHOT_EVERY, period);
     let summary = goalfilter_session::run(
         &mut session,
         &mut device,
         period,
         limit,
         &mut InstantPacer::new(period, false),
-        &mut |now, report, session| {
+        &mut |timing, report, session| {
+            let now = timing.now;
             replayed.push((ns(now), report.sent.twist, report.sent.gripper));
-            if args.dashboard.is_some() && cadence.due(now) {
+            if args.dashboard.is_some()
+                && let Some(ticks) = sampler.due(&timing)
+            {
                 let period_s = period.as_secs_f64();
                 timeline.push(crate::dashboard::Snapshot::of(
-                    now, report, session, period_s,
+                    now, report, session, period_s, ticks,
                 ));
             }
         },

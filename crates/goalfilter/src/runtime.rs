@@ -9,7 +9,7 @@ use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result, anyhow};
 use goalfilter_core::Goal;
-use goalfilter_session::{InputDevice, Pacer, Session, StepReport, Summary};
+use goalfilter_session::{InputDevice, Pacer, Session, StepReport, StepTiming, Summary};
 
 use crate::dashboard::Snapshot;
 
@@ -144,11 +144,14 @@ pub(crate) fn run_on_control_thread(
                 pace.period,
                 pace.limit,
                 &mut pacer,
-                &mut |now, report: &StepReport, session: &Session| {
+                &mut |timing: StepTiming, report: &StepReport, session: &Session| {
+                    let now = timing.now;
                     done += report.completed.len();
                     if let Some(p) = dashboard.as_mut() {
                         let period_s = pace.period.as_secs_f64();
-                        p.offer(now, || Snapshot::of(now, report, session, period_s));
+                        p.offer(&timing, |ticks| {
+                            Snapshot::of(now, report, session, period_s, ticks)
+                        });
                     }
                     if let Some(log) = &log {
                         log.send(Entry::Command {

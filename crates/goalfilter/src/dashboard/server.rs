@@ -2,56 +2,88 @@
 //! plain threads over `std::net` and `tungstenite` (no async runtime, as elsewhere in the
 //! binary).
 //!
-//! The control thread only ever `try_send`s a snapshot into a bounded channel ([`Publisher`]);
-//! a broadcaster thread turns each into JSON once and offers it to every client's own bounded
-//! queue, dropping it for a client that is behind. The page is read-only: what a browser sends
-//! is read and ignored.
+//! The control thread only ever puts a snapshot into a latest-value slot ([`Publisher`]),
+//! with a `try_lock` that no other thread ever waits on, so handing over takes no system call
+//! and cannot block; a broadcaster thread looks into the slot every [`POLL`], turns what it
+//! finds into JSON once and offers it to every client's own bounded queue, dropping it for a
+//! client that is behind. It also keeps the JSON of the last
+//! [`KEPT`] snapshots: when the session ends, every open page and every page opened later gets
+//! them as one timeline, to replay. The page is read-only: what a browser sends is read and
+//! ignored.
 
+use std::collections::VecDeque;
 use std::io::{Read, Write};
 use std::net::{SocketAddr, TcpListener, TcpStream};
-use std::sync::mpsc::{Receiver, SyncSender, TrySendError, sync_channel};
-use std::sync::{Arc, Mutex};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc::{SyncSender, TrySendError, sync_channel};
+use std::sync::{Arc, Mutex, OnceLock};
 use std::time::Duration;
 
 use anyhow::{Context, Result};
 use tungstenite::Message;
 
-use super::Cadence;
-use super::snapshot::Snapshot;
+use goalfilter_session::StepTiming;
+
+use super::Sampler;
+use super::snapshot::{Snapshot, TickView};
 
 /// The page, with its script and styles inline (no network, no build step).
 const PAGE: &str = include_str!("page.html");
 
-/// Snapshots waiting for the broadcaster; the control thread drops one when it is full.
-const SNAPSHOT_QUEUE: usize = 4;
+/// How often the broadcaster looks for a new snapshot (a quarter of the 50 ms between them).
+const POLL: Duration = Duration::from_millis(12);
 /// Messages waiting for one browser; a slow browser loses the oldest moments, not the session.
 const CLIENT_QUEUE: usize = 16;
+/// Snapshots of a live session kept for the replay after its end: ten minutes at 20 Hz (a few
+/// kilobytes each); a longer session keeps its last ten minutes.
+const KEPT: usize = 12_000;
+
+/// Where the control thread leaves the newest snapshot for the broadcaster.
+#[derive(Debug, Default)]
+struct Slot {
+    latest: Mutex<Option<Snapshot>>,
+    /// The publisher is gone: the session is over.
+    ended: AtomicBool,
+}
 
 /// The control thread's end: hands over a snapshot at most every `every` of session time.
 #[derive(Debug)]
 pub(crate) struct Publisher {
-    tx: SyncSender<Snapshot>,
-    cadence: Cadence,
+    slot: Arc<Slot>,
+    sampler: Sampler,
 }
 
 impl Publisher {
-    /// When a snapshot is due at `now`, builds it with `make` and offers it without waiting (a
-    /// full queue drops it: the broadcaster is behind, not the session).
-    pub(crate) fn offer(&mut self, now: Duration, make: impl FnOnce() -> Snapshot) {
-        if self.cadence.due(now) {
-            let _ = self.tx.try_send(make());
+    /// Counts the step `timing` describes; when a snapshot is due, builds it with `make` (given
+    /// the step costs since the last one) and leaves it in the slot without waiting. A snapshot
+    /// the broadcaster has not taken yet is replaced; in the rare moment the broadcaster holds
+    /// the slot, the new one is dropped instead.
+    pub(crate) fn offer(&mut self, timing: &StepTiming, make: impl FnOnce(TickView) -> Snapshot) {
+        if let Some(ticks) = self.sampler.due(timing) {
+            let snapshot = make(ticks);
+            if let Ok(mut latest) = self.slot.latest.try_lock() {
+                *latest = Some(snapshot);
+            }
         }
+    }
+}
+
+impl Drop for Publisher {
+    fn drop(&mut self) {
+        self.slot.ended.store(true, Ordering::Release);
     }
 }
 
 type Clients = Arc<Mutex<Vec<SyncSender<Arc<str>>>>>;
 
-/// What the connections share: the queues of the live clients, and what every new socket is
-/// sent first (a replay's whole timeline).
+/// What the connections share: the queues of the live clients, and, once there is one, the
+/// whole timeline every socket is sent (a replay, or a live session that has ended). The
+/// timeline is set while the clients' lock is held, so a socket either registers before it and
+/// is sent it when its queue closes, or finds it.
 #[derive(Clone)]
 struct Shared {
     clients: Clients,
-    greeting: Option<Arc<str>>,
+    timeline: Arc<OnceLock<Arc<str>>>,
 }
 
 /// A running dashboard.
@@ -82,28 +114,31 @@ fn listen(addr: SocketAddr, shared: Shared) -> Result<Dashboard> {
     })
 }
 
-/// Starts a live dashboard on `addr`; snapshots go out at most every `every` of session time.
+/// Starts a live dashboard on `addr` for a run stepped every `period`; snapshots go out at most
+/// every `every` of session time.
 ///
 /// # Errors
 /// When the address cannot be bound (in use, not ours), named in the message.
-pub(crate) fn start(addr: SocketAddr, every: Duration) -> Result<(Dashboard, Publisher)> {
-    let clients: Clients = Arc::default();
-    let dashboard = listen(
-        addr,
-        Shared {
-            clients: Arc::clone(&clients),
-            greeting: None,
-        },
-    )?;
-    let (tx, rx) = sync_channel::<Snapshot>(SNAPSHOT_QUEUE);
+pub(crate) fn start(
+    addr: SocketAddr,
+    every: Duration,
+    period: Duration,
+) -> Result<(Dashboard, Publisher)> {
+    let shared = Shared {
+        clients: Arc::default(),
+        timeline: Arc::default(),
+    };
+    let dashboard = listen(addr, shared.clone())?;
+    let slot = Arc::new(Slot::default());
+    let taken = Arc::clone(&slot);
     std::thread::Builder::new()
         .name("goalfilter-dashboard".to_owned())
-        .spawn(move || broadcast(&rx, &clients))?;
+        .spawn(move || broadcast(&taken, &shared))?;
     Ok((
         dashboard,
         Publisher {
-            tx,
-            cadence: Cadence::new(every),
+            slot,
+            sampler: Sampler::new(every, period),
         },
     ))
 }
@@ -114,32 +149,61 @@ pub(crate) fn start(addr: SocketAddr, every: Duration) -> Result<(Dashboard, Pub
 /// # Errors
 /// As [`start`].
 pub(crate) fn serve_timeline(addr: SocketAddr, timeline: &[Snapshot]) -> Result<Dashboard> {
-    #[derive(serde::Serialize)]
-    struct Timeline<'a> {
-        timeline: &'a [Snapshot],
-    }
-    let text = serde_json::to_string(&Timeline { timeline })?;
-    listen(
-        addr,
-        Shared {
-            clients: Arc::default(),
-            greeting: Some(text.into()),
-        },
-    )
+    let texts: Vec<String> = timeline.iter().map(Snapshot::to_json).collect();
+    let shared = Shared {
+        clients: Arc::default(),
+        timeline: Arc::new(OnceLock::from(timeline_json(texts.iter()))),
+    };
+    listen(addr, shared)
 }
 
-/// Turns snapshots into JSON once and offers them to every client; ends when the session does.
-fn broadcast(rx: &Receiver<Snapshot>, clients: &Clients) {
-    while let Ok(snapshot) = rx.recv() {
+/// `{"timeline": [...]}` from snapshots already in JSON.
+fn timeline_json<S: AsRef<str>>(texts: impl ExactSizeIterator<Item = S>) -> Arc<str> {
+    let mut out = String::from("{\"timeline\":[");
+    for (k, t) in texts.enumerate() {
+        if k > 0 {
+            out.push(',');
+        }
+        out.push_str(t.as_ref());
+    }
+    out.push_str("]}");
+    out.into()
+}
+
+/// Turns snapshots into JSON once and offers them to every client; when the session ends,
+/// hands every socket the kept snapshots as a timeline.
+fn broadcast(slot: &Slot, shared: &Shared) {
+    let mut kept: VecDeque<Arc<str>> = VecDeque::new();
+    loop {
+        // Read "ended" first: a snapshot left just before the end is still in the slot.
+        let ended = slot.ended.load(Ordering::Acquire);
+        // Never wait for the slot: the control thread must never find a waiter to wake.
+        let taken = slot.latest.try_lock().ok().and_then(|mut l| l.take());
+        let Some(snapshot) = taken else {
+            if ended {
+                break;
+            }
+            std::thread::sleep(POLL);
+            continue;
+        };
         let text: Arc<str> = snapshot.to_json().into();
-        let Ok(mut list) = clients.lock() else { return };
+        if kept.len() == KEPT {
+            kept.pop_front();
+        }
+        kept.push_back(Arc::clone(&text));
+        let Ok(mut list) = shared.clients.lock() else {
+            return;
+        };
         list.retain(|c| match c.try_send(Arc::clone(&text)) {
             Ok(()) | Err(TrySendError::Full(_)) => true,
             Err(TrySendError::Disconnected(_)) => false,
         });
     }
-    // The session is over: closing the queues ends the client threads.
-    if let Ok(mut list) = clients.lock() {
+    // The session is over: the timeline, then closing the queues, which sends it to the
+    // open sockets.
+    let timeline = timeline_json(kept.iter());
+    if let Ok(mut list) = shared.clients.lock() {
+        let _ = shared.timeline.set(timeline);
         list.clear();
     }
 }
@@ -199,37 +263,78 @@ fn socket(stream: TcpStream, shared: &Shared) {
         return;
     };
     let _ = ws.get_mut().set_read_timeout(None);
-    if let Some(greeting) = &shared.greeting {
-        if ws.send(Message::text(greeting.as_ref())).is_err() {
+    let rx = {
+        let Ok(mut list) = shared.clients.lock() else {
+            return;
+        };
+        if shared.timeline.get().is_some() {
+            None
+        } else {
+            let (tx, rx) = sync_channel::<Arc<str>>(CLIENT_QUEUE);
+            list.push(tx);
+            Some(rx)
+        }
+    };
+    if let Some(rx) = rx {
+        while let Ok(text) = rx.recv() {
+            if ws.send(Message::text(text.as_ref())).is_err() {
+                return;
+            }
+        }
+    }
+    // The session is over (or was a recording): the whole timeline, and the socket stays open
+    // (the page knows it has everything) until the browser goes away.
+    if let Some(timeline) = shared.timeline.get() {
+        if ws.send(Message::text(timeline.as_ref())).is_err() {
             return;
         }
-        // A replay's socket stays open (the page knows it has everything) until the browser
-        // goes away.
         while ws.read().is_ok() {}
-        return;
+    } else {
+        let _ = ws.close(None);
+        let _ = ws.flush();
     }
-    let (tx, rx) = sync_channel::<Arc<str>>(CLIENT_QUEUE);
-    match shared.clients.lock() {
-        Ok(mut list) => list.push(tx),
-        Err(_) => return,
-    }
-    while let Ok(text) = rx.recv() {
-        if ws.send(Message::text(text.as_ref())).is_err() {
-            return;
-        }
-    }
-    let _ = ws.close(None);
-    let _ = ws.flush();
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
+    fn timing(now: Duration) -> StepTiming {
+        StepTiming {
+            now,
+            cost: Duration::from_micros(20),
+            deadline_misses: 0,
+        }
+    }
+
+    /// Reads text messages until one is the timeline; its snapshots' times.
+    fn timeline_from(ws: &mut tungstenite::WebSocket<TcpStream>) -> Vec<f64> {
+        ws.get_mut()
+            .set_read_timeout(Some(Duration::from_secs(10)))
+            .unwrap();
+        loop {
+            match ws.read() {
+                Ok(Message::Text(text)) => {
+                    let json: serde_json::Value = serde_json::from_str(text.as_str()).unwrap();
+                    if let Some(list) = json["timeline"].as_array() {
+                        return list.iter().map(|s| s["t_s"].as_f64().unwrap()).collect();
+                    }
+                }
+                Ok(_) => {}
+                Err(e) => panic!("the socket ended without a timeline: {e}"),
+            }
+        }
+    }
+
     #[test]
     fn the_page_is_served_and_a_socket_receives_the_published_snapshots() {
         let any_port: SocketAddr = "127.0.0.1:0".parse().unwrap();
-        let (dashboard, mut publisher) = start(any_port, Duration::from_millis(50)).unwrap();
+        let (dashboard, mut publisher) = start(
+            any_port,
+            Duration::from_millis(50),
+            Duration::from_millis(10),
+        )
+        .unwrap();
         let addr = dashboard
             .url
             .trim_start_matches("http://")
@@ -250,12 +355,14 @@ mod tests {
         let mut built = 0;
         let text = loop {
             now += Duration::from_millis(100);
-            publisher.offer(now, || {
+            publisher.offer(&timing(now), |_| {
                 built += 1;
                 Snapshot::sample(now.as_secs_f64())
             });
             // Not again within 50 ms.
-            publisher.offer(now + Duration::from_millis(10), || unreachable!("too soon"));
+            publisher.offer(&timing(now + Duration::from_millis(10)), |_| {
+                unreachable!("too soon")
+            });
             ws.get_mut()
                 .set_read_timeout(Some(Duration::from_millis(100)))
                 .unwrap();
@@ -268,18 +375,15 @@ mod tests {
         let json: serde_json::Value = serde_json::from_str(text.as_str()).unwrap();
         assert_eq!(json["goals"][0]["goal"], "open(oven)");
         assert_eq!(json["map"], 0);
-        // The session ends: the socket is closed.
+        // The session ends: the open socket, and one opened later, get every snapshot built
+        // (the queues are far from full here) as a timeline.
         drop(publisher);
-        ws.get_mut()
-            .set_read_timeout(Some(Duration::from_secs(5)))
-            .unwrap();
-        let ended = loop {
-            match ws.read() {
-                Ok(Message::Close(_)) | Err(_) => break true,
-                Ok(_) => {}
-            }
-        };
-        assert!(ended);
+        let times = timeline_from(&mut ws);
+        assert_eq!(times.len(), built);
+        assert!(times.windows(2).all(|w| w[0] < w[1]), "{times:?}");
+        let stream = TcpStream::connect(&addr).unwrap();
+        let (mut late, _) = tungstenite::client(format!("ws://{addr}/ws"), stream).unwrap();
+        assert_eq!(timeline_from(&mut late), times);
     }
 
     #[test]
@@ -294,21 +398,8 @@ mod tests {
             .to_owned();
         for _ in 0..2 {
             let stream = TcpStream::connect(&addr).unwrap();
-            stream
-                .set_read_timeout(Some(Duration::from_secs(10)))
-                .unwrap();
             let (mut ws, _) = tungstenite::client(format!("ws://{addr}/ws"), stream).unwrap();
-            let Message::Text(text) = ws.read().unwrap() else {
-                panic!("expected the timeline as text");
-            };
-            let json: serde_json::Value = serde_json::from_str(text.as_str()).unwrap();
-            let times: Vec<f64> = json["timeline"]
-                .as_array()
-                .unwrap()
-                .iter()
-                .map(|s| s["t_s"].as_f64().unwrap())
-                .collect();
-            assert_eq!(times, [0.0, 1.0, 2.0]);
+            assert_eq!(timeline_from(&mut ws), [0.0, 1.0, 2.0]);
         }
     }
 

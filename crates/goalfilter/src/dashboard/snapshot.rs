@@ -42,6 +42,37 @@ pub(crate) struct EventView {
     pub goal: Option<String>,
 }
 
+/// The step costs since the previous snapshot, as the page shows them (what the control thread
+/// spent in `Session::step`, on its own clock).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub(crate) struct TickView {
+    pub step_mean_us: f64,
+    pub step_max_us: f64,
+    /// The largest step cost of the whole run so far.
+    pub step_worst_us: f64,
+    /// Steps since the previous snapshot.
+    pub steps_since: u64,
+    /// Steps that started after the next one was due, since the run began.
+    pub deadline_misses: u64,
+    /// The control rate.
+    pub rate_hz: f64,
+}
+
+impl TickView {
+    /// Made-up step costs, for tests.
+    #[cfg(test)]
+    pub(crate) fn sample() -> Self {
+        Self {
+            step_mean_us: 10.0,
+            step_max_us: 20.0,
+            step_worst_us: 30.0,
+            steps_since: 5,
+            deadline_misses: 0,
+            rate_hz: 100.0,
+        }
+    }
+}
+
 /// A moment of a session.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub(crate) struct Snapshot {
@@ -65,8 +96,8 @@ pub(crate) struct Snapshot {
     pub inferring: bool,
     /// Transitions requested and answered (a new answer is a new goal set).
     pub transitions: [u64; 2],
-    /// How long the last answered transition took, seconds.
-    pub transition_latency_s: f64,
+    /// How long the last answered transition took, milliseconds.
+    pub transition_latency_ms: f64,
     pub history: Vec<EventView>,
     /// The human's input this step.
     pub human_m_per_s: [f64; 3],
@@ -76,6 +107,7 @@ pub(crate) struct Snapshot {
     pub steps: u64,
     pub control_time_s: f64,
     pub assisted_time_s: f64,
+    pub ticks: TickView,
 }
 
 fn xyz(v: &nalgebra::Vector3<f64>) -> [f64; 3] {
@@ -159,6 +191,7 @@ impl Snapshot {
         report: &StepReport,
         session: &Session,
         period_s: f64,
+        ticks: TickView,
     ) -> Self {
         let world = session.world();
         let belief = session.controller().belief();
@@ -185,7 +218,7 @@ impl Snapshot {
             alpha: report.alpha,
             inferring: report.inferring,
             transitions: [stats.transitions.0, stats.transitions.1],
-            transition_latency_s: stats.last_transition_latency.as_secs_f64(),
+            transition_latency_ms: stats.last_transition_latency.as_secs_f64() * 1000.0,
             history: history(session.history()),
             human_m_per_s: xyz(&report.human.linear_m_per_s),
             human_active: report.human_active,
@@ -193,6 +226,7 @@ impl Snapshot {
             steps: stats.steps,
             control_time_s: stats.control_steps as f64 * period_s,
             assisted_time_s: stats.assisted_steps as f64 * period_s,
+            ticks,
         }
     }
 
@@ -222,7 +256,7 @@ impl Snapshot {
             alpha: 0.0,
             inferring: false,
             transitions: [1, 1],
-            transition_latency_s: 2.0,
+            transition_latency_ms: 2000.0,
             history: Vec::new(),
             human_m_per_s: [0.0; 3],
             human_active: false,
@@ -230,6 +264,7 @@ impl Snapshot {
             steps: 1,
             control_time_s: 0.0,
             assisted_time_s: 0.0,
+            ticks: TickView::sample(),
         }
     }
 
@@ -280,7 +315,13 @@ mod tests {
     #[test]
     fn a_snapshot_carries_the_scene_the_goal_set_and_the_human() {
         let (session, report) = stepped(3);
-        let s = Snapshot::of(Duration::from_secs(3), &report, &session, 0.01);
+        let s = Snapshot::of(
+            Duration::from_secs(3),
+            &report,
+            &session,
+            0.01,
+            TickView::sample(),
+        );
         assert_eq!(s.scene, "kitchen");
         assert_eq!(s.objects.len(), session.world().objects().len());
         let oven = s.objects.iter().find(|o| o.id == "oven").unwrap();
@@ -308,7 +349,14 @@ mod tests {
     fn the_json_names_every_field_the_page_reads() {
         let (session, report) = stepped(2);
         let json: serde_json::Value = serde_json::from_str(
-            &Snapshot::of(Duration::from_secs(2), &report, &session, 0.01).to_json(),
+            &Snapshot::of(
+                Duration::from_secs(2),
+                &report,
+                &session,
+                0.01,
+                TickView::sample(),
+            )
+            .to_json(),
         )
         .unwrap();
         for key in [
@@ -332,6 +380,8 @@ mod tests {
             "steps",
             "control_time_s",
             "assisted_time_s",
+            "transition_latency_ms",
+            "ticks",
         ] {
             assert!(json.get(key).is_some(), "no {key}");
         }
@@ -340,6 +390,16 @@ mod tests {
         let object = &json["objects"][0];
         for key in ["id", "position_m", "size_m", "yaw_rad", "open", "held"] {
             assert!(object.get(key).is_some(), "object has no {key}");
+        }
+        for key in [
+            "step_mean_us",
+            "step_max_us",
+            "step_worst_us",
+            "steps_since",
+            "deadline_misses",
+            "rate_hz",
+        ] {
+            assert!(json["ticks"][key].is_number(), "ticks has no {key}");
         }
     }
 
