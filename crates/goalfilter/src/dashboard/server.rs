@@ -387,6 +387,19 @@ mod tests {
     }
 
     #[test]
+    fn an_address_in_use_is_named_in_the_error() {
+        let taken = TcpListener::bind("127.0.0.1:0").unwrap();
+        let addr = taken.local_addr().unwrap();
+        let e = start(addr, Duration::from_millis(50), Duration::from_millis(10)).unwrap_err();
+        let message = format!("{e:#}");
+        assert!(
+            message.contains(&format!("--dashboard {addr}")) && message.contains("cannot listen"),
+            "{message}"
+        );
+        assert!(serve_timeline(addr, &[]).is_err());
+    }
+
+    #[test]
     fn a_replay_sends_every_socket_the_whole_timeline() {
         let timeline: Vec<Snapshot> = (0..3).map(|k| Snapshot::sample(f64::from(k))).collect();
         let any_port: SocketAddr = "127.0.0.1:0".parse().unwrap();
