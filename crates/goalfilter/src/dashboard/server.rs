@@ -6,9 +6,9 @@
 //! with a `try_lock` that no other thread ever waits on, so handing over takes no system call
 //! and cannot block; a broadcaster thread looks into the slot every [`POLL`], turns what it
 //! finds into JSON once and offers it to every client's own bounded queue, dropping it for a
-//! client that is behind. It also keeps the JSON of the last
-//! [`KEPT`] snapshots: when the session ends, every open page and every page opened later gets
-//! them as one timeline, to replay. The page is read-only: what a browser sends is read and
+//! client that is behind. It also keeps the JSON of the last [`KEPT`] snapshots: when the
+//! session ends, every open page and every page opened later gets them as one timeline, to
+//! replay. The page is read-only: what a browser sends is read and
 //! ignored.
 
 use std::collections::VecDeque;
@@ -149,16 +149,17 @@ pub(crate) fn start(
 /// # Errors
 /// As [`start`].
 pub(crate) fn serve_timeline(addr: SocketAddr, timeline: &[Snapshot]) -> Result<Dashboard> {
-    let texts: Vec<String> = timeline.iter().map(Snapshot::to_json).collect();
     let shared = Shared {
         clients: Arc::default(),
-        timeline: Arc::new(OnceLock::from(timeline_json(texts.iter()))),
+        timeline: Arc::new(OnceLock::from(timeline_json(
+            timeline.iter().map(Snapshot::to_json),
+        ))),
     };
     listen(addr, shared)
 }
 
 /// `{"timeline": [...]}` from snapshots already in JSON.
-fn timeline_json<S: AsRef<str>>(texts: impl ExactSizeIterator<Item = S>) -> Arc<str> {
+fn timeline_json<S: AsRef<str>>(texts: impl Iterator<Item = S>) -> Arc<str> {
     let mut out = String::from("{\"timeline\":[");
     for (k, t) in texts.enumerate() {
         if k > 0 {
