@@ -1,6 +1,6 @@
 //! The `InputDevice` seam: where the human's timestamped input comes from. Backends: the
-//! simulated operator (here), keyboard and gamepad (in the binary), replay of a log. The fake,
-//! [`ScriptedInputs`], hands out a fixed list of samples by time.
+//! simulated operator (here), keyboard, gamepad and UDP datagrams (in the binary), replay of a
+//! log. The fake, [`ScriptedInputs`], hands out a fixed list of samples by time.
 
 use std::collections::VecDeque;
 use std::time::Duration;

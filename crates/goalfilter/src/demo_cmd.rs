@@ -42,7 +42,10 @@ pub(crate) struct DemoArgs {
     #[arg(long, default_value = "kitchen")]
     pub(crate) scene: String,
     /// Who drives: simulated (the simulated operator doing the scenario's tasks), keyboard (you,
-    /// in this terminal) or gamepad (you, with a pad; needs the gamepad feature).
+    /// in this terminal), gamepad (you, with a pad; needs the gamepad feature), or udp[:ADDR]
+    /// (another program sends one JSON object per datagram to ADDR, default 127.0.0.1:9870:
+    /// {"linear_m_per_s": [x, y, z], "gripper": "open"}, optionally "angular_rad_per_s", "seq"
+    /// and "quit": true).
     #[arg(long, default_value = "simulated")]
     pub(crate) user: String,
     /// The condition: ours (the paper's method), teleop (no assistance), a baseline of the study
@@ -203,7 +206,13 @@ fn status(r: &Status) -> String {
 /// The condition, the rate (Hz) and the time limit (s), after checking the arguments that are
 /// not checked by their types; `file` gives what the flags do not.
 fn check(args: &DemoArgs, file: &FileConfig) -> Result<(Condition, f64, f64)> {
-    match args.user.as_str() {
+    let user = args.user.as_str();
+    let udp = user == "udp" || user.starts_with("udp:");
+    match user {
+        _ if udp && args.fast => bail!("--user udp: a person drives in real time: drop --fast"),
+        _ if udp => {
+            udp_address(user)?;
+        }
         "keyboard" | "gamepad" if args.fast => {
             bail!(
                 "--user {}: a person drives in real time: drop --fast",
@@ -217,7 +226,7 @@ fn check(args: &DemoArgs, file: &FileConfig) -> Result<(Condition, f64, f64)> {
              libudev-dev and pkg-config)"
         ),
         "simulated" | "keyboard" | "gamepad" => {}
-        other => bail!("--user {other:?}: expected simulated, keyboard or gamepad"),
+        other => bail!("--user {other:?}: expected simulated, keyboard, gamepad, udp or udp:ADDR"),
     }
     if args.dashboard.is_some() && args.fast {
         bail!("--dashboard shows a live session: drop --fast");
@@ -350,10 +359,26 @@ fn header(
     })
 }
 
+/// The address of `--user udp[:ADDR]`.
+fn udp_address(user: &str) -> Result<std::net::SocketAddr> {
+    let text = user
+        .strip_prefix("udp:")
+        .unwrap_or(crate::udp_input::DEFAULT_ADDR);
+    text.parse().map_err(|_| {
+        anyhow::anyhow!("--user {user}: expected udp or udp:ADDR with ADDR like 127.0.0.1:9870")
+    })
+}
+
 /// The line that says what is about to run.
 fn banner(args: &DemoArgs, scene: &str, condition: Condition, goals: usize, library: &str) {
     let who = if args.user == "keyboard" {
         "you at the keyboard (w/s x, a/d y, r/f z, space gripper, q or Esc to stop)".to_owned()
+    } else if args.user.starts_with("udp") {
+        format!(
+            "a sender at {} (one JSON datagram per sample: linear_m_per_s, gripper, optional \
+             angular_rad_per_s, seq and quit)",
+            udp_address(&args.user).map_or_else(|_| args.user.clone(), |a| format!("udp://{a}"))
+        )
     } else if args.user == "gamepad" {
         "you at the gamepad (left stick x/y, right stick z and yaw, triggers roll, A gripper, \
          Start to stop)"
@@ -394,6 +419,12 @@ fn device_for(
     if args.user == "keyboard" {
         let (keyboard, terminal) = crate::keyboard::open()?;
         return Ok((Box::new(keyboard), Some(terminal)));
+    }
+    if args.user.starts_with("udp") {
+        return Ok((
+            Box::new(crate::udp_input::UdpInput::open(udp_address(&args.user)?)?),
+            None,
+        ));
     }
     #[cfg(feature = "gamepad")]
     if args.user == "gamepad" {

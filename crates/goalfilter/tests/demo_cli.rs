@@ -1,7 +1,10 @@
 //! `goalfilter demo --fast --json` as CI runs it: the simulated operator finishes the kitchen's
-//! first task in virtual time, in both conditions, and the summary carries the study's fields.
+//! first task in virtual time, in both conditions, and the summary carries the study's fields;
+//! and a live demo driven over UDP by another program.
 
-use std::process::Command;
+use std::net::UdpSocket;
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
 
 fn demo(args: &[&str]) -> serde_json::Value {
     let out = Command::new(env!("CARGO_BIN_EXE_goalfilter"))
@@ -52,13 +55,17 @@ fn bad_arguments_are_named() {
         (&["--user", "keyboard"], "a person drives in real time"),
         (
             &["--user", "joystick"],
-            "--user \"joystick\": expected simulated, keyboard or gamepad",
+            "--user \"joystick\": expected simulated, keyboard, gamepad, udp or udp:ADDR",
         ),
         (
             &["--scene", "moon"],
             "\"moon\" is neither a file nor a built-in scene",
         ),
         (&["--rate-hz", "0"], "--rate-hz 0"),
+        (
+            &["--user", "udp"],
+            "--user udp: a person drives in real time",
+        ),
     ] {
         let out = Command::new(env!("CARGO_BIN_EXE_goalfilter"))
             .args(["demo", "--fast"])
@@ -69,4 +76,60 @@ fn bad_arguments_are_named() {
         let stderr = String::from_utf8_lossy(&out.stderr);
         assert!(stderr.contains(expect), "{args:?}: {stderr}");
     }
+}
+
+#[test]
+fn another_program_drives_the_arm_over_udp_and_ends_the_session() {
+    // A free port: bound, read and released (another process could take it in between).
+    let addr = UdpSocket::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap();
+    let bad = Command::new(env!("CARGO_BIN_EXE_goalfilter"))
+        .args(["demo", "--json", "--user", "udp:nowhere"])
+        .output()
+        .unwrap();
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("--user udp:nowhere: expected"));
+
+    let demo = Command::new(env!("CARGO_BIN_EXE_goalfilter"))
+        .args(["demo", "--json", "--compare", "0", "--seconds", "30"])
+        .args(["--user", &format!("udp:{addr}")])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Push +x at 100 Hz for 5 s (datagrams sent before the demo listens are lost), one broken
+    // datagram among them, then quit until the demo is gone.
+    let sender = UdpSocket::bind("127.0.0.1:0").unwrap();
+    let started = Instant::now();
+    let mut seq = 0u64;
+    while started.elapsed() < Duration::from_secs(5) {
+        seq += 1;
+        let text = if seq == 50 {
+            r#"{"linear_m_per_s": [0.1, 0, 0], "gripper": "ajar"}"#.to_owned()
+        } else {
+            format!(r#"{{"seq": {seq}, "linear_m_per_s": [0.1, 0, 0], "gripper": "open"}}"#)
+        };
+        sender.send_to(text.as_bytes(), addr).unwrap();
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    let mut demo = demo;
+    while demo.try_wait().unwrap().is_none() && started.elapsed() < Duration::from_mins(1) {
+        let quit = br#"{"linear_m_per_s": [0, 0, 0], "gripper": "open", "quit": true}"#;
+        sender.send_to(quit, addr).unwrap();
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    let out = demo.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    let summary: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let total = summary["total_time_s"].as_f64().unwrap();
+    let control = summary["control_time_s"].as_f64().unwrap();
+    assert!(total < 29.0, "quit ended the session: {summary}");
+    assert!(control > 1.0, "the datagrams drove the arm: {summary}");
+    assert!(
+        stderr.contains("unknown variant `ajar`"),
+        "the broken datagram is named: {stderr}"
+    );
 }
