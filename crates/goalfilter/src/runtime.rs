@@ -11,8 +11,6 @@ use anyhow::{Context, Result, anyhow};
 use goalfilter_core::Goal;
 use goalfilter_session::{InputDevice, Pacer, Session, StepReport, StepTiming, Summary};
 
-use crate::dashboard::Snapshot;
-
 use crate::record::{Entry, Log, ns};
 
 /// Real time on `Instant` (or, virtual, never waiting).
@@ -149,8 +147,8 @@ pub(crate) fn run_on_control_thread(
                     done += report.completed.len();
                     if let Some(p) = dashboard.as_mut() {
                         let period_s = pace.period.as_secs_f64();
-                        p.offer(&timing, |ticks| {
-                            Snapshot::of(now, report, session, period_s, ticks)
+                        p.offer(&timing, |snapshot, ticks| {
+                            snapshot.fill(now, report, session, period_s, ticks);
                         });
                     }
                     if let Some(log) = &log {

@@ -38,33 +38,51 @@ const CLIENT_QUEUE: usize = 16;
 /// kilobytes each); a longer session keeps its last ten minutes.
 const KEPT: usize = 12_000;
 
-/// Where the control thread leaves the newest snapshot for the broadcaster.
+/// Where the control thread leaves the newest snapshot for the broadcaster, and where the
+/// broadcaster gives a sent one back to be filled again.
 #[derive(Debug, Default)]
 struct Slot {
     latest: Mutex<Option<Snapshot>>,
+    returned: Mutex<Option<Snapshot>>,
     /// The publisher is gone: the session is over.
     ended: AtomicBool,
 }
 
 /// The control thread's end: hands over a snapshot at most every `every` of session time.
+///
+/// Snapshots go round (filled here, sent by the broadcaster, given back), so once the few in
+/// circulation have grown to the session's sizes, publishing allocates nothing.
 #[derive(Debug)]
 pub(crate) struct Publisher {
     slot: Arc<Slot>,
     sampler: Sampler,
+    /// A snapshot to fill next.
+    spare: Option<Snapshot>,
 }
 
 impl Publisher {
-    /// Counts the step `timing` describes; when a snapshot is due, builds it with `make` (given
+    /// Counts the step `timing` describes; when a snapshot is due, has `fill` write it (given
     /// the step costs since the last one) and leaves it in the slot without waiting. A snapshot
-    /// the broadcaster has not taken yet is replaced; in the rare moment the broadcaster holds
-    /// the slot, the new one is dropped instead.
-    pub(crate) fn offer(&mut self, timing: &StepTiming, make: impl FnOnce(TickView) -> Snapshot) {
-        if let Some(ticks) = self.sampler.due(timing) {
-            let snapshot = make(ticks);
-            if let Ok(mut latest) = self.slot.latest.try_lock() {
-                *latest = Some(snapshot);
-            }
-        }
+    /// the broadcaster has not taken yet is replaced (and filled next time); in the rare moment
+    /// the broadcaster holds the slot, this moment is not sent.
+    pub(crate) fn offer(
+        &mut self,
+        timing: &StepTiming,
+        fill: impl FnOnce(&mut Snapshot, TickView),
+    ) {
+        let Some(ticks) = self.sampler.due(timing) else {
+            return;
+        };
+        let mut snapshot = self
+            .spare
+            .take()
+            .or_else(|| self.slot.returned.try_lock().ok()?.take())
+            .unwrap_or_default();
+        fill(&mut snapshot, ticks);
+        self.spare = match self.slot.latest.try_lock() {
+            Ok(mut latest) => latest.replace(snapshot),
+            Err(_) => Some(snapshot),
+        };
     }
 }
 
@@ -139,6 +157,7 @@ pub(crate) fn start(
         Publisher {
             slot,
             sampler: Sampler::new(every, period),
+            spare: None,
         },
     ))
 }
@@ -188,6 +207,12 @@ fn broadcast(slot: &Slot, shared: &Shared) {
             continue;
         };
         let text: Arc<str> = snapshot.to_json().into();
+        // Back to the control thread to be filled again (dropped here if one is waiting).
+        if let Ok(mut returned) = slot.returned.try_lock()
+            && returned.is_none()
+        {
+            *returned = Some(snapshot);
+        }
         if kept.len() == KEPT {
             kept.pop_front();
         }
@@ -356,12 +381,12 @@ mod tests {
         let mut built = 0;
         let text = loop {
             now += Duration::from_millis(100);
-            publisher.offer(&timing(now), |_| {
+            publisher.offer(&timing(now), |snapshot, _| {
                 built += 1;
-                Snapshot::sample(now.as_secs_f64())
+                *snapshot = Snapshot::sample(now.as_secs_f64());
             });
             // Not again within 50 ms.
-            publisher.offer(&timing(now + Duration::from_millis(10)), |_| {
+            publisher.offer(&timing(now + Duration::from_millis(10)), |_, _| {
                 unreachable!("too soon")
             });
             ws.get_mut()
@@ -385,6 +410,48 @@ mod tests {
         let stream = TcpStream::connect(&addr).unwrap();
         let (mut late, _) = tungstenite::client(format!("ws://{addr}/ws"), stream).unwrap();
         assert_eq!(timeline_from(&mut late), times);
+    }
+
+    #[test]
+    fn publishing_allocates_nothing_once_warm() {
+        use goalfilter_core::alloc_counter::allocations_on_this_thread;
+        let (session, report) = crate::dashboard::snapshot::tests::stepped(3);
+        let any_port: SocketAddr = "127.0.0.1:0".parse().unwrap();
+        let (_dashboard, mut publisher) = start(
+            any_port,
+            Duration::from_millis(50),
+            Duration::from_millis(10),
+        )
+        .unwrap();
+        let mut publish = |k: u64| {
+            let now = Duration::from_millis(50 * k);
+            let before = allocations_on_this_thread();
+            publisher.offer(&timing(now), |snapshot, ticks| {
+                snapshot.fill(now, &report, &session, 0.01, ticks);
+            });
+            let made = allocations_on_this_thread() - before;
+            // Until the broadcaster has sent the snapshot and given it back (or not taken it).
+            for _ in 0..5000 {
+                let back = publisher.spare.is_some()
+                    || publisher
+                        .slot
+                        .returned
+                        .try_lock()
+                        .is_ok_and(|r| r.is_some());
+                if back {
+                    break;
+                }
+                std::thread::sleep(Duration::from_millis(1));
+            }
+            made
+        };
+        let warming: u64 = (0..5).map(&mut publish).sum();
+        assert!(warming > 0, "the first snapshot is made");
+        let warm: Vec<u64> = (5..30).map(&mut publish).collect();
+        assert!(
+            warm.iter().all(|&n| n == 0),
+            "allocations per publish: {warm:?}"
+        );
     }
 
     #[test]

@@ -1,17 +1,23 @@
 //! What the dashboard shows of one moment of a session, as the JSON the page reads: the
 //! scene's objects and joints, the hand, the goal set with its weights and the MAP goal's plan,
 //! α, the transition job, the recent history and the human's input.
+//!
+//! A snapshot is filled in place ([`Snapshot::fill`]): its lists and strings keep their storage
+//! from one moment to the next (elements a shorter list no longer needs wait in a spare list), so
+//! once it has seen the session's sizes, filling it on the control thread allocates nothing.
+
+use std::fmt::Write as _;
 
 use goalfilter_core::{Frame, HistoryEvent, ParticleIndex};
 use goalfilter_session::{Session, StepReport};
 use goalfilter_sim::World;
-use serde::Serialize;
+use serde::{Serialize, Serializer};
 
 /// Events of the history a snapshot carries at most (the newest).
 const HISTORY: usize = 12;
 
 /// One object as drawn: where it is, how big, and its joint's state.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
 pub(crate) struct ObjectView {
     pub id: String,
     /// World position of its centre.
@@ -27,24 +33,34 @@ pub(crate) struct ObjectView {
 }
 
 /// One goal of the set.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
 pub(crate) struct GoalView {
     pub goal: String,
     pub weight: f64,
 }
 
 /// One event of the history.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
 pub(crate) struct EventView {
     pub t_s: f64,
     /// `completed`, `rejected` or `none aligned`.
     pub kind: &'static str,
-    pub goal: Option<String>,
+    /// The goal, empty for `none aligned` (sent as `null`).
+    #[serde(serialize_with = "null_if_empty")]
+    pub goal: String,
+}
+
+fn null_if_empty<S: Serializer>(text: &str, s: S) -> Result<S::Ok, S::Error> {
+    if text.is_empty() {
+        s.serialize_none()
+    } else {
+        s.serialize_str(text)
+    }
 }
 
 /// The step costs since the previous snapshot, as the page shows them (what the control thread
 /// spent in `Session::step`, on its own clock).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
 pub(crate) struct TickView {
     pub step_mean_us: f64,
     pub step_max_us: f64,
@@ -74,7 +90,7 @@ impl TickView {
 }
 
 /// A moment of a session.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
 pub(crate) struct Snapshot {
     /// Session time.
     pub t_s: f64,
@@ -108,80 +124,111 @@ pub(crate) struct Snapshot {
     pub control_time_s: f64,
     pub assisted_time_s: f64,
     pub ticks: TickView,
+    /// Elements the lists above no longer need, kept with their storage.
+    #[serde(skip)]
+    spare: Spare,
+}
+
+/// What a shorter list gave back, for a longer one to take again.
+#[derive(Debug, Clone, Default, PartialEq)]
+struct Spare {
+    objects: Vec<ObjectView>,
+    goals: Vec<GoalView>,
+    history: Vec<EventView>,
+}
+
+/// Makes `list` `n` long, moving what it drops into `spare` and taking what it needs from there
+/// first.
+fn resize_kept<T: Default>(list: &mut Vec<T>, spare: &mut Vec<T>, n: usize) {
+    while list.len() > n {
+        if let Some(x) = list.pop() {
+            spare.push(x);
+        }
+    }
+    while list.len() < n {
+        list.push(spare.pop().unwrap_or_default());
+    }
+}
+
+/// `text` becomes what `value` displays as, in the storage it has.
+fn set_text(text: &mut String, value: impl std::fmt::Display) {
+    text.clear();
+    let _ = write!(text, "{value}");
 }
 
 fn xyz(v: &nalgebra::Vector3<f64>) -> [f64; 3] {
     [v.x, v.y, v.z]
 }
 
-fn objects(world: &World) -> Vec<ObjectView> {
+fn fill_objects(out: &mut Vec<ObjectView>, spare: &mut Vec<ObjectView>, world: &World) {
     let held = match world.held() {
         goalfilter_sim::Held::Object { index, .. } => Some(index),
         _ => None,
     };
-    world
-        .scene()
-        .objects
-        .iter()
-        .zip(world.objects())
-        .enumerate()
-        .map(|(k, (o, now))| {
-            let (_, _, yaw) = now.world_from_object.orientation.euler_angles();
-            ObjectView {
-                id: o.id.as_str().to_owned(),
-                position_m: xyz(&now.world_from_object.position_m),
-                size_m: xyz(&o.size_m),
-                yaw_rad: yaw,
-                open: o.joint.as_ref().map(|j| j.fraction_open(now.joint_value)),
-                held: held == Some(k),
-            }
-        })
-        .collect()
+    let scene = &world.scene().objects;
+    resize_kept(out, spare, scene.len());
+    for (k, ((view, o), now)) in out.iter_mut().zip(scene).zip(world.objects()).enumerate() {
+        let (_, _, yaw) = now.world_from_object.orientation.euler_angles();
+        set_text(&mut view.id, o.id.as_str());
+        view.position_m = xyz(&now.world_from_object.position_m);
+        view.size_m = xyz(&o.size_m);
+        view.yaw_rad = yaw;
+        view.open = o.joint.as_ref().map(|j| j.fraction_open(now.joint_value));
+        view.held = held == Some(k);
+    }
 }
 
 /// The MAP goal's waypoints from the one it is heading for, in the world frame.
-fn plan(session: &Session, map: Option<ParticleIndex>) -> Vec<[f64; 3]> {
+fn fill_plan(out: &mut Vec<[f64; 3]>, session: &Session, map: Option<ParticleIndex>) {
+    out.clear();
     let Some(tracker) = map.and_then(|i| session.controller().tracker(i)) else {
-        return Vec::new();
+        return;
     };
     let Some(plan) = tracker.plan() else {
-        return Vec::new();
+        return;
     };
     let world = session.world();
-    plan.waypoints()
-        .iter()
-        .skip(tracker.current_waypoint())
-        .filter_map(|w| match &w.frame {
-            Frame::World => Some(xyz(&w.position_m)),
-            Frame::Object(id) => {
-                let k = world.scene().index_of(id)?;
-                let pose = world.objects().get(k)?.world_from_object;
-                Some(xyz(&(pose.position_m + pose.orientation * w.position_m)))
-            }
-        })
-        .collect()
+    out.extend(
+        plan.waypoints()
+            .iter()
+            .skip(tracker.current_waypoint())
+            .filter_map(|w| match &w.frame {
+                Frame::World => Some(xyz(&w.position_m)),
+                Frame::Object(id) => {
+                    let k = world.scene().index_of(id)?;
+                    let pose = world.objects().get(k)?.world_from_object;
+                    Some(xyz(&(pose.position_m + pose.orientation * w.position_m)))
+                }
+            }),
+    );
 }
 
-fn history(history: &goalfilter_core::History) -> Vec<EventView> {
-    let mut out: Vec<EventView> = history
-        .events()
-        .rev()
-        .take(HISTORY)
-        .map(|e| {
-            let (kind, goal) = match e {
-                HistoryEvent::Completed { goal, .. } => ("completed", Some(goal.to_string())),
-                HistoryEvent::Rejected { goal, .. } => ("rejected", Some(goal.to_string())),
-                HistoryEvent::NoneAligned { .. } => ("none aligned", None),
-            };
-            EventView {
-                t_s: e.t().as_secs_f64(),
-                kind,
-                goal,
+/// The newest [`HISTORY`] events, oldest first.
+fn fill_history(
+    out: &mut Vec<EventView>,
+    spare: &mut Vec<EventView>,
+    history: &goalfilter_core::History,
+) {
+    let n = history.len().min(HISTORY);
+    resize_kept(out, spare, n);
+    let newest = history.events().rev().take(n);
+    for (view, e) in out.iter_mut().rev().zip(newest) {
+        view.t_s = e.t().as_secs_f64();
+        match e {
+            HistoryEvent::Completed { goal, .. } => {
+                view.kind = "completed";
+                set_text(&mut view.goal, goal);
             }
-        })
-        .collect();
-    out.reverse();
-    out
+            HistoryEvent::Rejected { goal, .. } => {
+                view.kind = "rejected";
+                set_text(&mut view.goal, goal);
+            }
+            HistoryEvent::NoneAligned { .. } => {
+                view.kind = "none aligned";
+                view.goal.clear();
+            }
+        }
+    }
 }
 
 impl Snapshot {
@@ -193,41 +240,58 @@ impl Snapshot {
         period_s: f64,
         ticks: TickView,
     ) -> Self {
+        let mut snapshot = Self::default();
+        snapshot.fill(now, report, session, period_s, ticks);
+        snapshot
+    }
+
+    /// [`Snapshot::of`] into this snapshot's storage.
+    pub(crate) fn fill(
+        &mut self,
+        now: std::time::Duration,
+        report: &StepReport,
+        session: &Session,
+        period_s: f64,
+        ticks: TickView,
+    ) {
         let world = session.world();
         let belief = session.controller().belief();
         let map = belief.map().map(|(i, _)| i);
         let ws = &world.scene().workspace;
         let stats = &session.stats;
-        Self {
-            t_s: now.as_secs_f64(),
-            scene: world.scene().name.clone(),
-            workspace_m: [xyz(&ws.min_m), xyz(&ws.max_m)],
-            objects: objects(world),
-            ee_m: xyz(&world.world_from_ee().position_m),
-            gripper_closed: world.gripper() == goalfilter_core::Gripper::Closed,
-            goals: belief
-                .iter()
-                .map(|(g, w)| GoalView {
-                    goal: g.to_string(),
-                    weight: w,
-                })
-                .collect(),
-            map: map.map(|i| i.0),
-            confident_weight: session.cfg.confident_weight,
-            plan_m: plan(session, map),
-            alpha: report.alpha,
-            inferring: report.inferring,
-            transitions: [stats.transitions.0, stats.transitions.1],
-            transition_latency_ms: stats.last_transition_latency.as_secs_f64() * 1000.0,
-            history: history(session.history()),
-            human_m_per_s: xyz(&report.human.linear_m_per_s),
-            human_active: report.human_active,
-            sent_m_per_s: xyz(&report.sent.twist.linear_m_per_s),
-            steps: stats.steps,
-            control_time_s: stats.control_steps as f64 * period_s,
-            assisted_time_s: stats.assisted_steps as f64 * period_s,
-            ticks,
+        self.t_s = now.as_secs_f64();
+        set_text(&mut self.scene, &world.scene().name);
+        self.workspace_m = [xyz(&ws.min_m), xyz(&ws.max_m)];
+        fill_objects(&mut self.objects, &mut self.spare.objects, world);
+        self.ee_m = xyz(&world.world_from_ee().position_m);
+        self.gripper_closed = world.gripper() == goalfilter_core::Gripper::Closed;
+        resize_kept(&mut self.goals, &mut self.spare.goals, belief.len());
+        for (view, (g, w)) in self.goals.iter_mut().zip(belief.iter()) {
+            set_text(&mut view.goal, g);
+            view.weight = w;
         }
+        self.map = map.map(|i| i.0);
+        self.confident_weight = session.cfg.confident_weight;
+        fill_plan(&mut self.plan_m, session, map);
+        self.alpha = report.alpha;
+        self.inferring = report.inferring;
+        self.transitions = [stats.transitions.0, stats.transitions.1];
+        self.transition_latency_ms = stats.last_transition_latency.as_secs_f64() * 1000.0;
+        fill_history(
+            &mut self.history,
+            &mut self.spare.history,
+            session.history(),
+        );
+        self.human_m_per_s = xyz(&report.human.linear_m_per_s);
+        self.human_active = report.human_active;
+        self.sent_m_per_s = xyz(&report.sent.twist.linear_m_per_s);
+        self.steps = stats.steps;
+        #[allow(clippy::cast_precision_loss)] // step counts far below 2^52
+        {
+            self.control_time_s = stats.control_steps as f64 * period_s;
+            self.assisted_time_s = stats.assisted_steps as f64 * period_s;
+        }
+        self.ticks = ticks;
     }
 
     /// A small made-up snapshot at `t_s` (two goals), for tests of the web side.
@@ -265,6 +329,7 @@ impl Snapshot {
             control_time_s: 0.0,
             assisted_time_s: 0.0,
             ticks: TickView::sample(),
+            spare: Spare::default(),
         }
     }
 
@@ -277,7 +342,7 @@ impl Snapshot {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use std::time::Duration;
 
     use goalfilter_core::{Goal, Gripper, HumanInput, Twist};
@@ -288,7 +353,7 @@ mod tests {
     use super::*;
 
     /// A kitchen session after `seconds` of the human pushing toward the oven.
-    fn stepped(seconds: u64) -> (Session, StepReport) {
+    pub(crate) fn stepped(seconds: u64) -> (Session, StepReport) {
         let mut library = SkillLibrary::in_memory().unwrap();
         load_starter_skills(&mut library, 0).unwrap();
         let mut session = virtual_session(
@@ -423,17 +488,40 @@ mod tests {
                 },
             });
         }
-        let events = history(&h);
+        let (mut events, mut spare) = (Vec::new(), Vec::new());
+        // A short history first: the events it had are reused for the longer one.
+        let mut short = goalfilter_core::History::default();
+        short.push(HistoryEvent::NoneAligned {
+            t: Duration::ZERO,
+            duration: Duration::from_secs(1),
+        });
+        fill_history(&mut events, &mut spare, &short);
+        assert_eq!(events.len(), 1);
+        fill_history(&mut events, &mut spare, &h);
         assert_eq!(events.len(), HISTORY);
         let times: Vec<f64> = events.iter().map(|e| e.t_s).collect();
         let want: Vec<f64> = (20 - HISTORY as u64..20).map(|k| k as f64).collect();
         assert_eq!(times, want, "the newest, oldest first");
         assert_eq!(events.last().unwrap().kind, "rejected");
-        assert_eq!(events.last().unwrap().goal.as_deref(), Some("pick(mug)"));
-        assert!(
-            events
-                .iter()
-                .any(|e| e.kind == "none aligned" && e.goal.is_none())
-        );
+        assert_eq!(events.last().unwrap().goal, "pick(mug)");
+        let none = events.iter().find(|e| e.kind == "none aligned").unwrap();
+        let json = serde_json::to_value(none).unwrap();
+        assert!(json["goal"].is_null(), "no goal is sent as null: {json}");
+        // Shorter again: what it drops waits in the spare list.
+        fill_history(&mut events, &mut spare, &short);
+        assert_eq!(events.len(), 1);
+        assert_eq!(spare.len(), HISTORY - 1);
+    }
+
+    #[test]
+    fn filling_again_gives_what_a_fresh_snapshot_gives() {
+        let (session, report) = stepped(3);
+        let now = Duration::from_secs(3);
+        let fresh = Snapshot::of(now, &report, &session, 0.01, TickView::sample());
+        let mut reused = Snapshot::sample(0.0);
+        for _ in 0..2 {
+            reused.fill(now, &report, &session, 0.01, TickView::sample());
+        }
+        assert_eq!(reused.to_json(), fresh.to_json());
     }
 }
