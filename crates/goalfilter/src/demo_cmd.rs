@@ -207,7 +207,7 @@ fn status(r: &Status) -> String {
 /// not checked by their types; `file` gives what the flags do not.
 fn check(args: &DemoArgs, file: &FileConfig) -> Result<(Condition, f64, f64)> {
     let user = args.user.as_str();
-    let udp = user == "udp" || user.starts_with("udp:");
+    let udp = is_udp(user);
     match user {
         _ if udp && args.fast => bail!("--user udp: a person drives in real time: drop --fast"),
         _ if udp => {
@@ -359,6 +359,11 @@ fn header(
     })
 }
 
+/// `--user udp` or `--user udp:ADDR`.
+fn is_udp(user: &str) -> bool {
+    user == "udp" || user.starts_with("udp:")
+}
+
 /// The address of `--user udp[:ADDR]`.
 fn udp_address(user: &str) -> Result<std::net::SocketAddr> {
     let text = user
@@ -373,7 +378,7 @@ fn udp_address(user: &str) -> Result<std::net::SocketAddr> {
 fn banner(args: &DemoArgs, scene: &str, condition: Condition, goals: usize, library: &str) {
     let who = if args.user == "keyboard" {
         "you at the keyboard (w/s x, a/d y, r/f z, space gripper, q or Esc to stop)".to_owned()
-    } else if args.user.starts_with("udp") {
+    } else if is_udp(&args.user) {
         format!(
             "a sender at {} (one JSON datagram per sample: linear_m_per_s, gripper, optional \
              angular_rad_per_s, seq and quit)",
@@ -420,7 +425,7 @@ fn device_for(
         let (keyboard, terminal) = crate::keyboard::open()?;
         return Ok((Box::new(keyboard), Some(terminal)));
     }
-    if args.user.starts_with("udp") {
+    if is_udp(&args.user) {
         return Ok((
             Box::new(crate::udp_input::UdpInput::open(udp_address(&args.user)?)?),
             None,
