@@ -69,6 +69,9 @@ try {
   if (!/step [0-9.]+ µs mean, [0-9.]+ µs max .* deadline misses at 100 Hz/.test(status)) {
     fail("no step costs in the status: " + status);
   }
+  if (!/last set: \d+ goals of \d+ bins from \d+ proposals .*coverage [0-9.]+/.test(status)) {
+    fail("no account of the last goal set in the status: " + status);
+  }
   // A screenshot with some history on it: 15 s into the session.
   await page.waitForFunction(() => {
     const m = document.querySelector("#status").textContent.match(/^t ([0-9.]+) s/);

@@ -102,5 +102,5 @@ pub use seams::{FakeRobot, FixedScene, Robot, RobotCommand, SceneSource};
 pub use state::{ObjectState, PerceivedState, RobotState};
 pub use transition::{
     Canonicaliser, CoverageConfig, CoverageSampler, IdentityCanonicaliser, MapCanonicaliser,
-    MergePolicy, Proposal, ProposedGoalSet, Stopping,
+    MergePolicy, Proposal, ProposedGoalSet, StopReason, Stopping,
 };

@@ -22,7 +22,9 @@ pub use device::{DeviceView, InputDevice, ScriptedInputs};
 pub use error::SessionError;
 pub use operator::{OperatorConfig, SimulatedOperator};
 pub use run::{CountingClock, Pacer, StepTiming, Summary, run, run_virtual};
-pub use session::{GoalSource, Session, SessionConfig, SessionStats, StepReport, Turns};
+pub use session::{
+    GoalSource, Session, SessionConfig, SessionStats, StepReport, TransitionStats, Turns,
+};
 pub mod setup;
 pub use setup::{Condition, session, skill_work, virtual_session};
 pub use skill_jobs::{

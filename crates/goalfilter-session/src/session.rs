@@ -7,7 +7,7 @@ use std::time::Duration;
 
 use goalfilter_core::{
     Config, Controller, Goal, History, HumanInput, PerceivedState, Robot, RobotCommand,
-    SceneSource, Twist,
+    SceneSource, StopReason, Twist,
 };
 use goalfilter_llm::{TransitionJobs, TransitionRequest};
 use goalfilter_sim::{Truth, World, describe, evaluate, facts};
@@ -174,8 +174,47 @@ pub struct SessionStats {
     pub skill_jobs_refused: u64,
     /// Times the scene's discrete state changed (each asked for a new goal set).
     pub scene_changes: u64,
-    /// How long the last answered transition took (wall time, or the simulated latency).
-    pub last_transition_latency: Duration,
+    /// How the last answered transition went.
+    pub last_transition: TransitionStats,
+}
+
+/// How one answered transition reached its goal set: the paper's parallel samples and
+/// Good–Turing stop, in numbers.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct TransitionStats {
+    /// Wall time (threaded jobs) or the simulated latency (virtual).
+    pub latency: Duration,
+    /// Batches of samples asked of the backend.
+    pub batches: usize,
+    /// Proposals that counted (n of the coverage estimate).
+    pub counted: usize,
+    /// Proposals refused (unparseable, or naming no object of the scene).
+    pub refused: usize,
+    /// Semantic bins, those seen once included.
+    pub bins: usize,
+    /// Goals kept: bins seen more than once.
+    pub goals: usize,
+    /// Good–Turing coverage `1 − f₁/n` when processing stopped.
+    pub coverage: f64,
+    /// Why processing stopped (`None` when the backend failed first).
+    pub stop: Option<StopReason>,
+}
+
+impl TransitionStats {
+    /// The figures of `answer`.
+    fn of(answer: &goalfilter_llm::TransitionAnswer) -> Self {
+        let o = &answer.outcome;
+        Self {
+            latency: answer.latency,
+            batches: o.batches,
+            counted: o.set.counted,
+            refused: o.set.refusals.len(),
+            bins: o.set.bins.len(),
+            goals: o.set.prior.len(),
+            coverage: o.set.coverage,
+            stop: o.error.is_none().then_some(o.set.stop),
+        }
+    }
 }
 
 /// The episode since the last completion: what a recorder needs once it is known which goal
@@ -424,7 +463,7 @@ impl Session {
         }
         if let Some(answer) = self.transitions.poll(now) {
             self.stats.transitions.1 += 1;
-            self.stats.last_transition_latency = answer.latency;
+            self.stats.last_transition = TransitionStats::of(&answer);
             self.install(&answer.outcome.set.prior, now);
         }
         let periodic = self.cfg.turns == Turns::Together || !self.assisting;
