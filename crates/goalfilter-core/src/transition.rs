@@ -204,7 +204,8 @@ pub struct Bin {
 }
 
 /// Why a transition stopped.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
 pub enum StopReason {
     /// Coverage reached its target (or the fixed count was reached).
     Covered,

@@ -179,10 +179,11 @@ pub struct SessionStats {
 }
 
 /// How one answered transition reached its goal set: the paper's parallel samples and
-/// Good–Turing stop, in numbers.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
+/// Good–Turing stop, in numbers (and as the dashboard's JSON).
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize)]
 pub struct TransitionStats {
     /// Wall time (threaded jobs) or the simulated latency (virtual).
+    #[serde(rename = "latency_s", with = "goalfilter_core::serde_secs")]
     pub latency: Duration,
     /// Batches of samples asked of the backend.
     pub batches: usize,
@@ -196,7 +197,7 @@ pub struct TransitionStats {
     pub goals: usize,
     /// Good–Turing coverage `1 − f₁/n` when processing stopped.
     pub coverage: f64,
-    /// Why processing stopped (`None` when the backend failed first).
+    /// Why processing stopped (`None`, sent as `null`, when the backend failed first).
     pub stop: Option<StopReason>,
 }
 

@@ -8,7 +8,7 @@
 
 use std::fmt::Write as _;
 
-use goalfilter_core::{Frame, HistoryEvent, ParticleIndex, StopReason};
+use goalfilter_core::{Frame, HistoryEvent, ParticleIndex};
 use goalfilter_session::{Session, StepReport, TransitionStats};
 use goalfilter_sim::World;
 use serde::{Serialize, Serializer};
@@ -89,44 +89,6 @@ impl TickView {
     }
 }
 
-/// How the last goal set came about (zeros before the first).
-#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
-pub(crate) struct SetView {
-    pub latency_ms: f64,
-    pub batches: usize,
-    /// Proposals that counted (n).
-    pub counted: usize,
-    pub refused: usize,
-    /// Semantic bins, singletons included.
-    pub bins: usize,
-    /// Bins kept as goals (seen more than once).
-    pub goals: usize,
-    /// Good–Turing coverage when it stopped.
-    pub coverage: f64,
-    /// `covered`, `budget`, `exhausted`, or `failed` (the backend's error).
-    pub stop: &'static str,
-}
-
-impl SetView {
-    fn of(t: &TransitionStats) -> Self {
-        Self {
-            latency_ms: t.latency.as_secs_f64() * 1000.0,
-            batches: t.batches,
-            counted: t.counted,
-            refused: t.refused,
-            bins: t.bins,
-            goals: t.goals,
-            coverage: t.coverage,
-            stop: match t.stop {
-                Some(StopReason::Covered) => "covered",
-                Some(StopReason::Budget) => "budget",
-                Some(StopReason::Exhausted) => "exhausted",
-                None => "failed",
-            },
-        }
-    }
-}
-
 /// A moment of a session.
 #[derive(Debug, Clone, Default, PartialEq, Serialize)]
 pub(crate) struct Snapshot {
@@ -150,8 +112,8 @@ pub(crate) struct Snapshot {
     pub inferring: bool,
     /// Transitions requested and answered (a new answer is a new goal set).
     pub transitions: [u64; 2],
-    /// How the last answered transition reached its goal set.
-    pub last_set: SetView,
+    /// How the last answered transition reached its goal set (zeros before the first).
+    pub last_set: TransitionStats,
     pub history: Vec<EventView>,
     /// The human's input this step.
     pub human_m_per_s: [f64; 3],
@@ -314,7 +276,7 @@ impl Snapshot {
         self.alpha = report.alpha;
         self.inferring = report.inferring;
         self.transitions = [stats.transitions.0, stats.transitions.1];
-        self.last_set = SetView::of(&stats.last_transition);
+        self.last_set = stats.last_transition;
         fill_history(
             &mut self.history,
             &mut self.spare.history,
@@ -358,15 +320,15 @@ impl Snapshot {
             alpha: 0.0,
             inferring: false,
             transitions: [1, 1],
-            last_set: SetView {
-                latency_ms: 2000.0,
+            last_set: TransitionStats {
+                latency: std::time::Duration::from_secs(2),
                 batches: 3,
                 counted: 58,
                 refused: 2,
                 bins: 11,
                 goals: 8,
                 coverage: 0.97,
-                stop: "covered",
+                stop: Some(goalfilter_core::StopReason::Covered),
             },
             history: Vec::new(),
             human_m_per_s: [0.0; 3],
@@ -392,7 +354,7 @@ impl Snapshot {
 pub(crate) mod tests {
     use std::time::Duration;
 
-    use goalfilter_core::{Goal, Gripper, HumanInput, Twist};
+    use goalfilter_core::{Goal, Gripper, HumanInput, StopReason, Twist};
     use goalfilter_session::{Condition, SessionConfig, virtual_session};
     use goalfilter_sim::builtin_scene;
     use goalfilter_skills::{SkillLibrary, load_starter_skills};
@@ -451,8 +413,8 @@ pub(crate) mod tests {
         // The first goal set: the Good–Turing stop reached, or the sample budget spent first.
         let set = s.last_set;
         assert!(
-            (set.stop == "covered" && set.coverage >= 0.95)
-                || (set.stop == "budget" && set.coverage < 0.95),
+            (set.stop == Some(StopReason::Covered) && set.coverage >= 0.95)
+                || (set.stop == Some(StopReason::Budget) && set.coverage < 0.95),
             "{set:?}"
         );
         assert!(set.goals >= 1 && set.goals <= set.bins, "{set:?}");
@@ -460,9 +422,10 @@ pub(crate) mod tests {
             set.counted >= 2 * set.goals,
             "each goal was proposed twice or more: {set:?}"
         );
-        assert!(
-            (set.latency_ms - 100.0).abs() < 1e-6,
-            "the virtual latency: {set:?}"
+        assert_eq!(
+            set.latency,
+            Duration::from_millis(100),
+            "the virtual latency"
         );
         // The plan, when there is one, is in the world frame: inside the workspace.
         let [lo, hi] = s.workspace_m;
@@ -530,7 +493,7 @@ pub(crate) mod tests {
             assert!(json["ticks"][key].is_number(), "ticks has no {key}");
         }
         for key in [
-            "latency_ms",
+            "latency_s",
             "batches",
             "counted",
             "refused",
@@ -540,7 +503,11 @@ pub(crate) mod tests {
         ] {
             assert!(json["last_set"][key].is_number(), "last_set has no {key}");
         }
-        assert!(json["last_set"]["stop"].is_string());
+        assert!(
+            ["covered", "budget"].contains(&json["last_set"]["stop"].as_str().unwrap()),
+            "{}",
+            json["last_set"]
+        );
     }
 
     #[test]
