@@ -333,6 +333,17 @@ mod tests {
         }
     }
 
+    /// A live dashboard on a free loopback port: 20 snapshots a second of a 100 Hz run.
+    fn live() -> (Dashboard, Publisher) {
+        let any_port: SocketAddr = "127.0.0.1:0".parse().unwrap();
+        start(
+            any_port,
+            Duration::from_millis(50),
+            Duration::from_millis(10),
+        )
+        .unwrap()
+    }
+
     /// Reads text messages until one is the timeline; its snapshots' times.
     fn timeline_from(ws: &mut tungstenite::WebSocket<TcpStream>) -> Vec<f64> {
         ws.get_mut()
@@ -354,13 +365,7 @@ mod tests {
 
     #[test]
     fn the_page_is_served_and_a_socket_receives_the_published_snapshots() {
-        let any_port: SocketAddr = "127.0.0.1:0".parse().unwrap();
-        let (dashboard, mut publisher) = start(
-            any_port,
-            Duration::from_millis(50),
-            Duration::from_millis(10),
-        )
-        .unwrap();
+        let (dashboard, mut publisher) = live();
         let addr = dashboard
             .url
             .trim_start_matches("http://")
@@ -416,13 +421,7 @@ mod tests {
     fn publishing_allocates_nothing_once_warm() {
         use goalfilter_core::alloc_counter::allocations_on_this_thread;
         let (session, report) = crate::dashboard::snapshot::tests::stepped(3);
-        let any_port: SocketAddr = "127.0.0.1:0".parse().unwrap();
-        let (_dashboard, mut publisher) = start(
-            any_port,
-            Duration::from_millis(50),
-            Duration::from_millis(10),
-        )
-        .unwrap();
+        let (_dashboard, mut publisher) = live();
         let mut publish = |k: u64| {
             let now = Duration::from_millis(50 * k);
             let before = allocations_on_this_thread();
