@@ -9,8 +9,11 @@ use crate::error::{Error, Result};
 use crate::geometry::Twist;
 
 /// A blending rule.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
-#[serde(tag = "rule", rename_all = "snake_case", deny_unknown_fields)]
+///
+/// Read from a table tagged by `rule`; keys left out keep their defaults: `rule` the paper's
+/// `threshold`, and each rule's fields the values [`Arbitration::defaults_of`] gives.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+#[serde(tag = "rule", rename_all = "snake_case")]
 pub enum Arbitration {
     /// α = 0 always: plain teleoperation.
     Teleop,
@@ -60,6 +63,122 @@ impl Default for Arbitration {
             alpha: 0.1,
             confidence: 0.8,
         }
+    }
+}
+
+/// Every key of the `[arbitration]` table, all optional.
+#[derive(serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ArbitrationKeys {
+    rule: Option<String>,
+    alpha: Option<f64>,
+    confidence: Option<f64>,
+    confidence_low: Option<f64>,
+    confidence_high: Option<f64>,
+    max_alpha: Option<f64>,
+    steepness: Option<f64>,
+    midpoint_cos: Option<f64>,
+    commit_confidence: Option<f64>,
+    override_cos: Option<f64>,
+}
+
+const ARBITRATION_KEYS: crate::tagged::VariantKeys = &[
+    ("teleop", &[]),
+    ("threshold", &["alpha", "confidence"]),
+    (
+        "linear_ramp",
+        &["confidence_low", "confidence_high", "max_alpha"],
+    ),
+    (
+        "cosine_sigmoid",
+        &["steepness", "midpoint_cos", "max_alpha"],
+    ),
+    ("full_autonomy", &["commit_confidence", "override_cos"]),
+];
+
+impl<'de> serde::Deserialize<'de> for Arbitration {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
+        let k = ArbitrationKeys::deserialize(d)?;
+        let rule = k.rule.as_deref().unwrap_or("threshold");
+        crate::tagged::check_keys(
+            "arbitration",
+            "rule",
+            rule,
+            ARBITRATION_KEYS,
+            &[
+                ("alpha", k.alpha.is_some()),
+                ("confidence", k.confidence.is_some()),
+                ("confidence_low", k.confidence_low.is_some()),
+                ("confidence_high", k.confidence_high.is_some()),
+                ("max_alpha", k.max_alpha.is_some()),
+                ("steepness", k.steepness.is_some()),
+                ("midpoint_cos", k.midpoint_cos.is_some()),
+                ("commit_confidence", k.commit_confidence.is_some()),
+                ("override_cos", k.override_cos.is_some()),
+            ],
+        )
+        .map_err(serde::de::Error::custom)?;
+        Ok(match Self::defaults_of(rule) {
+            Some(Self::Teleop) | None => Self::Teleop,
+            Some(Self::Threshold { alpha, confidence }) => Self::Threshold {
+                alpha: k.alpha.unwrap_or(alpha),
+                confidence: k.confidence.unwrap_or(confidence),
+            },
+            Some(Self::LinearRamp {
+                confidence_low,
+                confidence_high,
+                max_alpha,
+            }) => Self::LinearRamp {
+                confidence_low: k.confidence_low.unwrap_or(confidence_low),
+                confidence_high: k.confidence_high.unwrap_or(confidence_high),
+                max_alpha: k.max_alpha.unwrap_or(max_alpha),
+            },
+            Some(Self::CosineSigmoid {
+                steepness,
+                midpoint_cos,
+                max_alpha,
+            }) => Self::CosineSigmoid {
+                steepness: k.steepness.unwrap_or(steepness),
+                midpoint_cos: k.midpoint_cos.unwrap_or(midpoint_cos),
+                max_alpha: k.max_alpha.unwrap_or(max_alpha),
+            },
+            Some(Self::FullAutonomy {
+                commit_confidence,
+                override_cos,
+            }) => Self::FullAutonomy {
+                commit_confidence: k.commit_confidence.unwrap_or(commit_confidence),
+                override_cos: k.override_cos.unwrap_or(override_cos),
+            },
+        })
+    }
+}
+
+impl Arbitration {
+    /// The rule named `rule` (its `snake_case` tag) with the values its keys take when left
+    /// out of a config file: `threshold` the paper's α = 0.1 above 0.8; `linear_ramp` from 0 at
+    /// 0.5 to 0.5 at 0.9 (ours); `cosine_sigmoid` steepness 10 about cos 0.5 up to 0.5 (ours,
+    /// the `oracle` condition's); `full_autonomy` committing at 0.8 and overridden below cos 0
+    /// (ours, the `casper` condition's). `None` for a name that is no rule.
+    pub fn defaults_of(rule: &str) -> Option<Self> {
+        Some(match rule {
+            "teleop" => Self::Teleop,
+            "threshold" => Self::default(),
+            "linear_ramp" => Self::LinearRamp {
+                confidence_low: 0.5,
+                confidence_high: 0.9,
+                max_alpha: 0.5,
+            },
+            "cosine_sigmoid" => Self::CosineSigmoid {
+                steepness: 10.0,
+                midpoint_cos: 0.5,
+                max_alpha: 0.5,
+            },
+            "full_autonomy" => Self::FullAutonomy {
+                commit_confidence: 0.8,
+                override_cos: 0.0,
+            },
+            _ => return None,
+        })
     }
 }
 

@@ -79,6 +79,7 @@ pub mod proposer;
 pub mod seams;
 pub mod serde_secs;
 pub mod state;
+mod tagged;
 pub mod transition;
 pub mod workload;
 

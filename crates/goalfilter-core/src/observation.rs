@@ -13,8 +13,11 @@ use crate::error::{Error, Result};
 use crate::geometry::Twist;
 
 /// Which part of a twist the cosine compares.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
-#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+///
+/// Read from a table tagged by `kind`; keys left out keep their defaults: `kind` the paper's
+/// `linear`; `linear_angular` 0.1 m per radian (ours).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
 pub enum CosineSubspace {
     /// Linear velocity only: the paper's joystick drives the end effector's position.
     Linear,
@@ -25,6 +28,35 @@ pub enum CosineSubspace {
         /// Metres per radian, e.g. 0.1 m.
         length_scale_m: f64,
     },
+}
+
+#[derive(serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SubspaceKeys {
+    kind: Option<String>,
+    length_scale_m: Option<f64>,
+}
+
+impl<'de> serde::Deserialize<'de> for CosineSubspace {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
+        let k = SubspaceKeys::deserialize(d)?;
+        let kind = k.kind.as_deref().unwrap_or("linear");
+        crate::tagged::check_keys(
+            "observation.subspace",
+            "kind",
+            kind,
+            &[("linear", &[]), ("linear_angular", &["length_scale_m"])],
+            &[("length_scale_m", k.length_scale_m.is_some())],
+        )
+        .map_err(serde::de::Error::custom)?;
+        Ok(if kind == "linear_angular" {
+            Self::LinearAngular {
+                length_scale_m: k.length_scale_m.unwrap_or(0.1),
+            }
+        } else {
+            Self::Linear
+        })
+    }
 }
 
 /// The observation model's parameters.

@@ -114,8 +114,11 @@ impl Canonicaliser for MapCanonicaliser {
 }
 
 /// When to stop processing proposals.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
-#[serde(tag = "rule", rename_all = "snake_case", deny_unknown_fields)]
+///
+/// Read from a table tagged by `rule`; keys left out keep their defaults: `rule` the paper's
+/// `good_turing` at 0.95 after 10 samples; `fixed` 20 samples (one default batch).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+#[serde(tag = "rule", rename_all = "snake_case")]
 pub enum Stopping {
     /// The paper's: stop at Good–Turing coverage `1 − f1/n ≥ target`, once at least
     /// `min_samples` proposals were counted.
@@ -131,6 +134,47 @@ pub enum Stopping {
         /// Proposals to count.
         samples: usize,
     },
+}
+
+#[derive(serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct StoppingKeys {
+    rule: Option<String>,
+    target: Option<f64>,
+    min_samples: Option<usize>,
+    samples: Option<usize>,
+}
+
+impl<'de> serde::Deserialize<'de> for Stopping {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
+        let k = StoppingKeys::deserialize(d)?;
+        let rule = k.rule.as_deref().unwrap_or("good_turing");
+        crate::tagged::check_keys(
+            "coverage.stopping",
+            "rule",
+            rule,
+            &[
+                ("good_turing", &["target", "min_samples"]),
+                ("fixed", &["samples"]),
+            ],
+            &[
+                ("target", k.target.is_some()),
+                ("min_samples", k.min_samples.is_some()),
+                ("samples", k.samples.is_some()),
+            ],
+        )
+        .map_err(serde::de::Error::custom)?;
+        Ok(if rule == "fixed" {
+            Self::Fixed {
+                samples: k.samples.unwrap_or(20),
+            }
+        } else {
+            Self::GoodTuring {
+                target: k.target.unwrap_or(0.95),
+                min_samples: k.min_samples.unwrap_or(10),
+            }
+        })
+    }
 }
 
 /// Parameters of a transition.
@@ -364,8 +408,11 @@ impl CoverageSampler {
 }
 
 /// How a new goal set enters the belief.
-#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
-#[serde(tag = "rule", rename_all = "snake_case", deny_unknown_fields)]
+///
+/// Read from a table tagged by `rule`; keys left out keep their defaults: `rule` the paper's
+/// `replace`; `carry_over` keeps half the old posterior (ours).
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize)]
+#[serde(tag = "rule", rename_all = "snake_case")]
 pub enum MergePolicy {
     /// The paper's: the new set with its prior replaces the belief.
     #[default]
@@ -376,6 +423,35 @@ pub enum MergePolicy {
         /// Share of the old posterior, in [0, 1].
         posterior_share: f64,
     },
+}
+
+#[derive(serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct MergeKeys {
+    rule: Option<String>,
+    posterior_share: Option<f64>,
+}
+
+impl<'de> serde::Deserialize<'de> for MergePolicy {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
+        let k = MergeKeys::deserialize(d)?;
+        let rule = k.rule.as_deref().unwrap_or("replace");
+        crate::tagged::check_keys(
+            "merge",
+            "rule",
+            rule,
+            &[("replace", &[]), ("carry_over", &["posterior_share"])],
+            &[("posterior_share", k.posterior_share.is_some())],
+        )
+        .map_err(serde::de::Error::custom)?;
+        Ok(if rule == "carry_over" {
+            Self::CarryOver {
+                posterior_share: k.posterior_share.unwrap_or(0.5),
+            }
+        } else {
+            Self::Replace
+        })
+    }
 }
 
 impl MergePolicy {

@@ -32,6 +32,7 @@ fn scene() -> SkillScene {
         }],
         world_from_ee: Pose::from_position_m(0.3, 0.0, 0.3),
         gripper: Gripper::Open,
+        held: None,
     }
 }
 

@@ -104,7 +104,9 @@ impl SkillWork {
         for goal in &request.goals {
             match self.planner.plan(goal, &request.scene, request.at_unix_ms) {
                 Ok(PlanOutcome::Planned { plan, .. }) => plans.push((goal.clone(), Some(plan))),
-                Ok(PlanOutcome::NoSkill) => plans.push((goal.clone(), None)),
+                Ok(PlanOutcome::NoSkill | PlanOutcome::Declined { .. }) => {
+                    plans.push((goal.clone(), None));
+                }
                 Ok(PlanOutcome::Failed { .. }) => {
                     failures += 1;
                     plans.push((goal.clone(), None));

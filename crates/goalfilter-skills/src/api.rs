@@ -28,7 +28,9 @@ Queries
       joint (doors and drawers only): {type = "revolute" | "prismatic", axis, origin, handle,
       lower, upper, value}, all in the object's frame; handle is where the handle is now,
       value how far the joint is open now (radians or metres, lower = closed)
-  ee() -> {position, gripper = "open" | "closed"}
+  objects() -> {id, ...}                  every object's id, in the scene's order
+  ee() -> {position, gripper = "open" | "closed", held}
+      held: the id of the object in the gripper, or nil
 
 Plan building
   move_to(frame, x, y, z)           a waypoint at (x, y, z) in frame
@@ -46,7 +48,10 @@ Plan building
                                     continue from the last waypoint (in frame) along a line
 
 Helpers: vec(x, y, z), add(a, b), sub(a, b), scale(a, s), dot(a, b), cross(a, b), norm(a);
-the math, string and table libraries. Give up with error("why") or assert(cond, "why").
+the math, string and table libraries. Give up with error("why") or assert(cond, "why") when
+the scene is not as the skill needs (a failure, counted against the skill); call
+decline("why") when the goal is not one this skill plans for (the robot then falls back to the
+straight line toward the goal's object, and nothing is counted against the skill).
 There is no file, network, clock, os, io, require or load."#;
 
 /// The vector helpers, in Luau (defined before the sandbox is sealed, so scripts cannot change
@@ -106,6 +111,8 @@ pub struct SkillScene {
     pub world_from_ee: Pose,
     /// The gripper.
     pub gripper: Gripper,
+    /// The object in the gripper, if any.
+    pub held: Option<ObjectId>,
 }
 
 #[derive(Debug, Default)]
@@ -113,6 +120,8 @@ struct RunState {
     scene: SkillScene,
     goal: Option<Goal>,
     waypoints: Vec<Waypoint>,
+    /// Set by `decline(why)`: the script does not plan for this goal.
+    declined: Option<String>,
 }
 
 /// Runs skill scripts into plans.
@@ -226,8 +235,13 @@ fn register_queries(lua: &Lua, state: &Rc<RefCell<RunState>>) -> mlua::Result<()
     let s = Rc::clone(state);
     g.set(
         "object",
-        lua.create_function(move |lua, id: String| {
+        // `object(nil)` is nil, so `object(goal().target)` on a one-object goal reaches the
+        // script's own check instead of failing in the argument conversion.
+        lua.create_function(move |lua, id: Option<String>| {
             let st = s.borrow();
+            let Some(id) = id else {
+                return Ok(Value::Nil);
+            };
             let id = ObjectId::new(id);
             match st.scene.objects.iter().find(|o| o.id == id) {
                 Some(o) => Ok(Value::Table(object_table(lua, o)?)),
@@ -237,10 +251,28 @@ fn register_queries(lua: &Lua, state: &Rc<RefCell<RunState>>) -> mlua::Result<()
     )?;
     let s = Rc::clone(state);
     g.set(
+        "objects",
+        lua.create_function(move |lua, ()| {
+            let st = s.borrow();
+            lua.create_sequence_from(st.scene.objects.iter().map(|o| o.id.as_str().to_owned()))
+        })?,
+    )?;
+    let s = Rc::clone(state);
+    g.set(
+        "decline",
+        lua.create_function(move |_, why: Option<String>| -> mlua::Result<()> {
+            let why = why.unwrap_or_else(|| "no reason given".to_owned());
+            s.borrow_mut().declined = Some(why.clone());
+            Err(mlua::Error::runtime(format!("declined: {why}")))
+        })?,
+    )?;
+    let s = Rc::clone(state);
+    g.set(
         "ee",
         lua.create_function(move |lua, ()| {
             let st = s.borrow();
             let t = lua.create_table()?;
+            t.set("held", st.scene.held.as_ref().map(ObjectId::as_str))?;
             t.set("position", vector(lua, &st.scene.world_from_ee.position_m)?)?;
             t.set(
                 "gripper",
@@ -427,8 +459,9 @@ impl SkillRunner {
     /// plan it built.
     ///
     /// # Errors
-    /// The script's compile or run error, a budget it exceeded, or [`SkillError::Runtime`] when it
-    /// built no (valid) plan.
+    /// The script's compile or run error, a budget it exceeded, [`SkillError::Declined`] when
+    /// the script called `decline(why)`, or [`SkillError::Runtime`] when it built no (valid)
+    /// plan.
     pub fn plan(
         &self,
         name: &str,
@@ -441,8 +474,16 @@ impl SkillRunner {
             st.scene = scene.clone();
             st.goal = Some(goal.clone());
             st.waypoints.clear();
+            st.declined = None;
         }
-        self.sandbox.run(name, source, |_, _| Ok(()))?;
+        let ran = self.sandbox.run(name, source, |_, _| Ok(()));
+        if let Some(reason) = self.state.borrow_mut().declined.take() {
+            return Err(SkillError::Declined {
+                name: name.to_owned(),
+                reason,
+            });
+        }
+        ran?;
         let waypoints = std::mem::take(&mut self.state.borrow_mut().waypoints);
         Plan::new(waypoints).map_err(|e| SkillError::Runtime {
             name: name.to_owned(),

@@ -23,6 +23,15 @@ pub enum SkillError {
         /// What went wrong.
         message: String,
     },
+    /// The script called `decline(why)`: the goal is not one it plans for. Not a failure of
+    /// the skill; the robot falls back to the straight line.
+    #[error("skill {name}: declined: {reason}")]
+    Declined {
+        /// The script's name.
+        name: String,
+        /// Why, in the script's words.
+        reason: String,
+    },
     /// The script ran past its operation budget.
     #[error("skill {name}: stopped after {budget} operations (its budget)")]
     OperationBudget {

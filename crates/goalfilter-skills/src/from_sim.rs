@@ -9,7 +9,7 @@ use crate::demonstration::EpisodeSample;
 
 impl SkillScene {
     /// The world's current state: every object's pose, size, affordances and joint (handle at
-    /// the joint's current value), the end effector and the gripper.
+    /// the joint's current value), the end effector, the gripper and the object it holds (a door's handle is not held).
     pub fn from_world(world: &World) -> Self {
         let objects = world
             .scene()
@@ -36,6 +36,12 @@ impl SkillScene {
             objects,
             world_from_ee: world.world_from_ee(),
             gripper: world.gripper(),
+            held: match world.held() {
+                goalfilter_sim::Held::Object { index, .. } => {
+                    Some(world.scene().objects[index].id.clone())
+                }
+                _ => None,
+            },
         }
     }
 

@@ -1,7 +1,7 @@
 //! From a goal to a plan, outside the tick: retrieve the goal's skill from the library, run it
 //! in the sandbox against the scene, and record the run against the skill version. A goal
-//! without a skill, or whose skill fails or runs over a budget, gets no plan — the core's
-//! tracker then falls back to the straight line toward the goal's object.
+//! without a skill, whose skill declines it, or whose skill fails or runs over a budget, gets no
+//! plan — the core's tracker then falls back to the straight line toward the goal's object.
 
 use goalfilter_core::{Goal, Plan};
 
@@ -25,6 +25,16 @@ pub enum PlanOutcome {
     },
     /// The library has no skill for the goal (straight-line fallback).
     NoSkill,
+    /// The skill found does not plan for this goal's shape (it called `decline(why)`;
+    /// straight-line fallback). Not recorded as a failure.
+    Declined {
+        /// The skill.
+        label: String,
+        /// Its version.
+        version: u32,
+        /// Why, in the script's words.
+        reason: String,
+    },
     /// The skill failed; the failure was recorded against its version (straight-line fallback).
     Failed {
         /// The skill.
@@ -120,6 +130,11 @@ impl SkillPlanner {
                     matched: found.matched,
                 })
             }
+            Err(SkillError::Declined { reason, .. }) => Ok(PlanOutcome::Declined {
+                label,
+                version,
+                reason,
+            }),
             Err(error) => {
                 let message = format!("{goal}: {error}");
                 self.library

@@ -2,7 +2,9 @@
 //! in the repository's `skills/` folder and compiled into the binary, so `skills init` works from
 //! any directory. Each is stored under a kind-level label (`open(hinged)`), which retrieval by
 //! action and object kind finds for every hinged door; the out-of-distribution scene's verbs
-//! (push) have none.
+//! (push) have none. A goal whose shape a script does not plan for (`wipe(sponge)`: the sponge
+//! is no surface) is declined by the script, and the robot takes the straight line toward the
+//! goal's object, as for a goal with no skill at all.
 
 use crate::error::SkillError;
 use crate::library::{NewVersion, SkillLibrary};
@@ -42,6 +44,7 @@ pub const STARTER_SKILLS: &[StarterSkill] = &[
     starter!("place(graspable)", "graspable", "place.luau"),
     starter!("stack(graspable)", "graspable", "place.luau"),
     starter!("wipe(wiper)", "wiper", "wipe.luau"),
+    starter!("wipe(surface)", "surface", "wipe.luau"),
     starter!("pour(pourable)", "pourable", "pour.luau"),
     starter!("press(button)", "button", "press.luau"),
 ];

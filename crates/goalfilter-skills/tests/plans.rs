@@ -33,6 +33,7 @@ fn oven_scene(at: Pose) -> SkillScene {
         }],
         world_from_ee: Pose::from_position_m(0.4, 0.0, 0.3),
         gripper: Gripper::Open,
+        held: None,
     }
 }
 

@@ -74,6 +74,31 @@ fn the_starter_library_achieves_every_in_distribution_goal() {
     }
 }
 
+/// The one-object `wipe(S)` the built-in proposer emits: the starter script fetches the sponge
+/// and wipes the plate with it; `wipe(sponge)` (no surface) is declined, not failed.
+#[test]
+fn a_one_object_wipe_is_carried_out_and_a_wipe_of_no_surface_is_declined() {
+    let mut library = SkillLibrary::in_memory().unwrap();
+    load_starter_skills(&mut library, 0).unwrap();
+    let runner = SkillRunner::new(Budget::default()).unwrap();
+    let mut kitchen = World::new(builtin_scene("kitchen").unwrap(), SimConfig::default());
+    assert_eq!(
+        run(&library, &runner, &mut kitchen, "wipe(plate)"),
+        Truth::Holds
+    );
+    let mut planner = SkillPlanner::new(library, runner);
+    let scene = SkillScene::from_world(&kitchen);
+    let outcome = planner
+        .plan(&"wipe(sponge)".parse().unwrap(), &scene, 0)
+        .unwrap();
+    assert!(
+        matches!(&outcome, PlanOutcome::Declined { reason, .. } if reason.contains("not a surface")),
+        "{outcome:?}"
+    );
+    let stats = planner.library.list().unwrap();
+    assert!(stats.iter().all(|s| s.stats.failures == 0), "{stats:?}");
+}
+
 #[test]
 fn the_out_of_distribution_verbs_have_no_starter_skill() {
     let mut library = SkillLibrary::in_memory().unwrap();

@@ -1,5 +1,5 @@
-//! The one TOML configuration: every parameter of the algorithm (DESIGN.md §3), the session, the
-//! safety limits (§7), the LLM endpoint and the runtime. Each section is the library crate's own
+//! The one TOML configuration: every parameter of the algorithm (the paper's, with its
+//! defaults), the session, the safety limits, the LLM endpoint and the runtime. Each section is the library crate's own
 //! config struct, read with `deny_unknown_fields`, so a misspelt key is an error naming the file,
 //! the line and the key. `goalfilter config default` prints `default_config.toml`, the complete
 //! default with a comment on every field; a test keeps that file equal to the `Default`s.
@@ -270,6 +270,211 @@ mod tests {
             format!("{err:#}").contains("safety.max_speed_m_per_s"),
             "{err:#}"
         );
+    }
+
+    /// The file with only `section` holding `key = value` (dotted sections as nested tables).
+    fn alone(section: &str, entries: &[(&str, toml::Value)]) -> String {
+        let mut table = toml::Table::new();
+        for (k, v) in entries {
+            table.insert((*k).to_owned(), v.clone());
+        }
+        let mut value = toml::Value::Table(table);
+        for part in section.rsplit('.') {
+            let mut outer = toml::Table::new();
+            outer.insert(part.to_owned(), value);
+            value = toml::Value::Table(outer);
+        }
+        toml::to_string(&value).unwrap()
+    }
+
+    /// The value at `path` of the configuration as it serialises.
+    fn lookup(cfg: &FileConfig, path: &str) -> Option<toml::Value> {
+        let mut v: toml::Value = toml::Value::try_from(cfg).unwrap();
+        for part in path.split('.') {
+            v = v.as_table()?.get(part)?.clone();
+        }
+        Some(v)
+    }
+
+    /// Issue 15: every key of the printed default, set alone in its section, reads and leaves
+    /// every other key at its default (before, `[arbitration] alpha = 0.2` alone was refused:
+    /// `missing field rule`).
+    #[test]
+    fn every_key_of_the_printed_default_can_be_set_alone() {
+        fn leaves(prefix: &str, t: &toml::Table, out: &mut Vec<(String, String, toml::Value)>) {
+            for (k, v) in t {
+                match v {
+                    toml::Value::Table(inner) => leaves(&format!("{prefix}{k}."), inner, out),
+                    _ => out.push((
+                        prefix.trim_end_matches('.').to_owned(),
+                        k.clone(),
+                        v.clone(),
+                    )),
+                }
+            }
+        }
+        let mut all = Vec::new();
+        leaves("", &toml::from_str(DEFAULT_CONFIG).unwrap(), &mut all);
+        assert!(all.len() > 50, "{} keys", all.len());
+        for (section, key, value) in &all {
+            let text = alone(section, &[(key, value.clone())]);
+            let cfg = FileConfig::parse("alone.toml", &text)
+                .unwrap_or_else(|e| panic!("[{section}] {key} alone: {e:#}"));
+            assert_eq!(cfg, FileConfig::default(), "[{section}] {key} alone");
+        }
+    }
+
+    /// Each key of a rule that is not the default one, set with only its rule, is read and the
+    /// rule's other keys take their documented defaults.
+    #[test]
+    fn each_key_of_every_tagged_rule_can_be_set_with_only_its_rule() {
+        use toml::Value::{Float, Integer, String as Str};
+        let cases: &[(&str, &str, &str, &str, toml::Value)] = &[
+            ("arbitration", "rule", "threshold", "alpha", Float(0.2)),
+            ("arbitration", "rule", "threshold", "confidence", Float(0.7)),
+            (
+                "arbitration",
+                "rule",
+                "linear_ramp",
+                "confidence_low",
+                Float(0.3),
+            ),
+            (
+                "arbitration",
+                "rule",
+                "linear_ramp",
+                "confidence_high",
+                Float(0.95),
+            ),
+            (
+                "arbitration",
+                "rule",
+                "linear_ramp",
+                "max_alpha",
+                Float(0.4),
+            ),
+            (
+                "arbitration",
+                "rule",
+                "cosine_sigmoid",
+                "steepness",
+                Float(5.0),
+            ),
+            (
+                "arbitration",
+                "rule",
+                "cosine_sigmoid",
+                "midpoint_cos",
+                Float(0.2),
+            ),
+            (
+                "arbitration",
+                "rule",
+                "cosine_sigmoid",
+                "max_alpha",
+                Float(0.3),
+            ),
+            (
+                "arbitration",
+                "rule",
+                "full_autonomy",
+                "commit_confidence",
+                Float(0.7),
+            ),
+            (
+                "arbitration",
+                "rule",
+                "full_autonomy",
+                "override_cos",
+                Float(-0.2),
+            ),
+            ("merge", "rule", "carry_over", "posterior_share", Float(0.3)),
+            (
+                "coverage.stopping",
+                "rule",
+                "good_turing",
+                "target",
+                Float(0.9),
+            ),
+            (
+                "coverage.stopping",
+                "rule",
+                "good_turing",
+                "min_samples",
+                Integer(4),
+            ),
+            ("coverage.stopping", "rule", "fixed", "samples", Integer(30)),
+            (
+                "observation.subspace",
+                "kind",
+                "linear_angular",
+                "length_scale_m",
+                Float(0.2),
+            ),
+        ];
+        for (section, tag, rule, key, value) in cases {
+            let text = alone(
+                section,
+                &[(tag, Str((*rule).to_owned())), (key, value.clone())],
+            );
+            let cfg = FileConfig::parse("rule.toml", &text)
+                .unwrap_or_else(|e| panic!("[{section}] {tag} = {rule}, {key}: {e:#}"));
+            assert_eq!(
+                lookup(&cfg, &format!("{section}.{key}")).as_ref(),
+                Some(value)
+            );
+            assert_eq!(
+                lookup(&cfg, &format!("{section}.{tag}")),
+                Some(Str((*rule).to_owned()))
+            );
+        }
+    }
+
+    /// The issue's own examples, with the other keys at their defaults.
+    #[test]
+    fn one_value_changes_and_the_rest_keep_their_defaults() {
+        let cfg = FileConfig::parse("a.toml", "[arbitration]\nalpha = 0.2\n").unwrap();
+        assert_eq!(
+            cfg.arbitration,
+            Arbitration::Threshold {
+                alpha: 0.2,
+                confidence: 0.8
+            }
+        );
+        let cfg = FileConfig::parse("m.toml", "[merge]\nrule = \"carry_over\"\n").unwrap();
+        assert_eq!(
+            cfg.merge,
+            MergePolicy::CarryOver {
+                posterior_share: 0.5
+            }
+        );
+        let cfg = FileConfig::parse("s.toml", "[coverage.stopping]\ntarget = 0.9\n").unwrap();
+        assert_eq!(
+            cfg.coverage.stopping,
+            goalfilter_core::transition::Stopping::GoodTuring {
+                target: 0.9,
+                min_samples: 10
+            }
+        );
+    }
+
+    #[test]
+    fn a_key_of_another_rule_is_named_with_the_rules_it_belongs_to() {
+        let err = FileConfig::parse("x.toml", "[arbitration]\nmax_alpha = 0.3\n").unwrap_err();
+        let msg = format!("{err:#}");
+        assert!(msg.contains("x.toml"), "{msg}");
+        assert!(
+            msg.contains("max_alpha is not a key of rule = \"threshold\""),
+            "{msg}"
+        );
+        assert!(
+            msg.contains("\"linear_ramp\" or \"cosine_sigmoid\""),
+            "{msg}"
+        );
+        let err = FileConfig::parse("y.toml", "[merge]\nrule = \"keep\"\n").unwrap_err();
+        assert!(format!("{err:#}").contains("expected one of \"replace\", \"carry_over\""));
+        let err = FileConfig::parse("z.toml", "[arbitration]\nalpah = 0.3\n").unwrap_err();
+        assert!(format!("{err:#}").contains("alpah"), "{err:#}");
     }
 
     #[test]

@@ -53,13 +53,13 @@ fn init_list_learn_export_import() {
     let lib_s = lib.to_str().unwrap();
     ok_json(&["skills", "init", "--json", "--library", lib_s]);
     let skills = list(&lib);
-    assert_eq!(skills.len(), 10);
+    assert_eq!(skills.len(), goalfilter_skills::STARTER_SKILLS.len());
     assert!(skills.iter().all(|(_, v, p)| *v == 1 && p == "starter"));
     assert!(skills.iter().any(|(l, _, _)| l == "open(hinged)"));
     // A second init is refused and changes nothing.
     let again = goalfilter(&["skills", "init", "--library", lib_s]);
     assert_eq!(again.status.code(), Some(2));
-    assert_eq!(list(&lib).len(), 10);
+    assert_eq!(list(&lib).len(), goalfilter_skills::STARTER_SKILLS.len());
 
     let learnt = ok_json(&[
         "skills",
@@ -134,6 +134,6 @@ fn init_list_learn_export_import() {
 
     let rm = goalfilter(&["skills", "rm", "push(toy_car)", "--library", lib_s]);
     assert!(rm.status.success());
-    assert_eq!(list(&lib).len(), 10);
+    assert_eq!(list(&lib).len(), goalfilter_skills::STARTER_SKILLS.len());
     let _ = std::fs::remove_dir_all(&dir);
 }
