@@ -516,11 +516,18 @@ impl Session {
         if let Some(i) = input {
             self.last_input = Some(i);
         }
-        let human = self.last_input.unwrap_or(HumanInput {
+        let mut human = self.last_input.unwrap_or(HumanInput {
             t: now,
             twist: Twist::ZERO,
             gripper: self.world().gripper(),
         });
+        // A device that has gone quiet is a human who is not driving: past the safety layer's
+        // stop age the held sample is idle for the filter and for control time (the stamp
+        // stays, so the safety layer still sees how old the input is and stops the arm).
+        let fresh = now.saturating_sub(human.t) <= self.cfg.safety.input_stop_after;
+        if !fresh {
+            human.twist = Twist::ZERO;
+        }
         self.robot.inner.perceive(&mut self.perceived);
         self.controller
             .suspend_assistance(self.cfg.turns == Turns::OneAtATime && self.transitions.busy());

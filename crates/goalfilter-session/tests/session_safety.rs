@@ -83,3 +83,31 @@ fn nan_and_stale_input_give_what_the_safety_rules_say_and_a_broken_skill_is_surv
         session.controller().belief().goals()
     );
 }
+
+/// Issue 15: a device that stops sending (a UDP sender that goes quiet) is a human who is not
+/// driving. Samples arrive from 1.57 s to 2.56 s of a 6 s session; control time is that second
+/// and the safety layer's 200 ms stop age, not the 4.43 s to the session's end it used to be.
+#[test]
+fn control_time_counts_only_fresh_input_when_a_device_goes_quiet() {
+    let mut library = SkillLibrary::in_memory().unwrap();
+    load_starter_skills(&mut library, 0).unwrap();
+    let mut session = virtual_session(
+        builtin_scene("kitchen").unwrap(),
+        Condition::Ours,
+        SessionConfig::default(),
+        library,
+        Duration::from_millis(100),
+    )
+    .unwrap();
+    let mut active_steps = 0u32;
+    for k in 0..600u64 {
+        let sample = (157..=256).contains(&k).then(|| input(10 * k, 0.05));
+        let report = session.step(Duration::from_millis(10 * k), sample).unwrap();
+        active_steps += u32::from(report.human_active);
+    }
+    let control_time_s = f64::from(active_steps) * 0.01;
+    assert!(
+        (1.0..=1.25).contains(&control_time_s),
+        "control time {control_time_s} s"
+    );
+}
