@@ -45,7 +45,7 @@ pub(crate) struct DemoArgs {
     /// in this terminal), gamepad (you, with a pad; needs the gamepad feature), or udp[:ADDR]
     /// (another program sends one JSON object per datagram to ADDR, default 127.0.0.1:9870:
     /// {"linear_m_per_s": [x, y, z], "gripper": "open"}, optionally "angular_rad_per_s", "seq"
-    /// and "quit": true).
+    /// and "quit": true; {"quit": true} alone ends the session).
     #[arg(long, default_value = "simulated")]
     pub(crate) user: String,
     /// The condition: ours (the paper's method), teleop (no assistance), a baseline of the study

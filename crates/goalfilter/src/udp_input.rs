@@ -11,7 +11,8 @@
 //!
 //! `linear_m_per_s` and `gripper` (`"open"` or `"closed"`) are required; `angular_rad_per_s`
 //! defaults to zero; `seq`, when given, drops a datagram that arrives after a later one (or
-//! twice); `"quit": true` ends the session. Unknown fields are errors (a misspelt field must not
+//! twice); `"quit": true` ends the session, and a quit datagram needs nothing else
+//! (`{"quit": true}`; when it carries a sample too, the sample is used). Unknown fields are errors (a misspelt field must not
 //! be silently zero). Input is stamped with the session time it was polled at: a sender that
 //! stops is stale input to the safety layer (decelerate after 100 ms, zero after 200 ms), and
 //! speeds are limited there, as for every device.
@@ -42,24 +43,59 @@ const QUEUE: usize = 64;
 /// One datagram, as sent.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub(crate) struct Datagram {
-    /// Increasing per sender; a datagram not above the last one accepted is dropped.
+struct Wire {
     #[serde(default)]
-    pub seq: Option<u64>,
+    seq: Option<u64>,
+    #[serde(default)]
+    linear_m_per_s: Option<[f64; 3]>,
+    #[serde(default)]
+    angular_rad_per_s: Option<[f64; 3]>,
+    #[serde(default)]
+    gripper: Option<Gripper>,
+    #[serde(default)]
+    quit: bool,
+}
+
+/// One sample of the person's input.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Sample {
     pub linear_m_per_s: [f64; 3],
-    #[serde(default)]
     pub angular_rad_per_s: [f64; 3],
     pub gripper: Gripper,
+}
+
+/// One datagram, checked.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct Datagram {
+    /// Increasing per sender; a datagram not above the last one accepted is dropped.
+    pub seq: Option<u64>,
+    /// The input it carries; `None` only for a bare quit.
+    pub sample: Option<Sample>,
     /// The person is done.
-    #[serde(default)]
     pub quit: bool,
 }
 
 /// A datagram's text as a [`Datagram`], or what is wrong with it (serde names the field and
-/// what it expected, e.g. "missing field `gripper`", "unknown variant `shut`").
+/// what it expected, e.g. "unknown variant `shut`"; a sample without `linear_m_per_s` or
+/// `gripper` is "missing field `gripper`"). A quit datagram needs no sample.
 pub(crate) fn parse(bytes: &[u8]) -> Result<Datagram, String> {
     let text = std::str::from_utf8(bytes).map_err(|_| "not UTF-8 text".to_owned())?;
-    serde_json::from_str(text.trim()).map_err(|e| e.to_string())
+    let wire: Wire = serde_json::from_str(text.trim()).map_err(|e| e.to_string())?;
+    let sample = match (wire.linear_m_per_s, wire.gripper) {
+        (Some(linear_m_per_s), Some(gripper)) => Some(Sample {
+            linear_m_per_s,
+            angular_rad_per_s: wire.angular_rad_per_s.unwrap_or([0.0; 3]),
+            gripper,
+        }),
+        (None, None) if wire.quit && wire.angular_rad_per_s.is_none() => None,
+        (None, _) => return Err("missing field `linear_m_per_s`".to_owned()),
+        (Some(_), None) => return Err("missing field `gripper`".to_owned()),
+    };
+    Ok(Datagram {
+        seq: wire.seq,
+        sample,
+        quit: wire.quit,
+    })
 }
 
 /// The network as an input device.
@@ -177,7 +213,7 @@ impl InputDevice for UdpInput {
             }
             self.last_seq = d.seq.or(self.last_seq);
             self.quit |= d.quit;
-            latest = Some(d);
+            latest = d.sample.or(latest);
         }
         latest.map(|d| HumanInput {
             t: view.now,
@@ -205,10 +241,25 @@ mod tests {
         let d = parse(br#"{"seq": 3, "linear_m_per_s": [0.1, 0, -0.05], "gripper": "closed"}"#)
             .unwrap();
         assert_eq!(d.seq, Some(3));
-        assert_eq!(d.linear_m_per_s, [0.1, 0.0, -0.05]);
-        assert_eq!(d.angular_rad_per_s, [0.0; 3]);
-        assert_eq!(d.gripper, Gripper::Closed);
         assert!(!d.quit);
+        let s = d.sample.unwrap();
+        assert_eq!(s.linear_m_per_s, [0.1, 0.0, -0.05]);
+        assert_eq!(s.angular_rad_per_s, [0.0; 3]);
+        assert_eq!(s.gripper, Gripper::Closed);
+        // Issue 15: a quit needs nothing else (before: "missing field `linear_m_per_s`").
+        for bare in [r#"{"seq": 7, "quit": true}"#, r#"{"quit": true}"#] {
+            let d = parse(bare.as_bytes()).unwrap_or_else(|e| panic!("{bare}: {e}"));
+            assert!(d.quit && d.sample.is_none(), "{bare}");
+        }
+        // Half a sample is still an error, quit or not.
+        for half in [
+            r#"{"quit": true, "gripper": "open"}"#,
+            r#"{"quit": true, "linear_m_per_s": [0, 0, 0]}"#,
+            r#"{"quit": false}"#,
+            r#"{"seq": 2}"#,
+        ] {
+            assert!(parse(half.as_bytes()).is_err(), "{half}");
+        }
         for (text, names) in [
             (r#"{"linear_m_per_s": [0, 0, 0]}"#, "gripper"),
             (r#"{"linear_m_per_s": [0, 0], "gripper": "open"}"#, "3"),
@@ -273,6 +324,11 @@ mod tests {
         assert_eq!(input.gripper, Gripper::Closed);
         assert!(device.finished(), "quit ends the session");
         assert_eq!(device.dropped(), (1, 2));
+        // A bare quit after a sample leaves the sample as the last input.
+        send(r#"{"seq": 7, "linear_m_per_s": [0.02, 0, 0], "gripper": "open"}"#);
+        send(r#"{"seq": 8, "quit": true}"#);
+        let input = next_input(&mut device, &world).expect("the sample before the quit");
+        assert_eq!(input.twist.linear_m_per_s, Vector3::new(0.02, 0.0, 0.0));
     }
 
     #[test]
