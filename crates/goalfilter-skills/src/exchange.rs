@@ -252,6 +252,19 @@ fn validate(export: &LibraryExport) -> Result<(), String> {
             if v.source.trim().is_empty() {
                 return Err(format!("{at}.source: the script is empty"));
             }
+            // Every script compiles (Luau's compiler, as the sandbox runs it; nothing is run)
+            // before anything is written: one that does not refuses the whole file.
+            crate::sandbox::compile(&skill.label, &v.source).map_err(|e| {
+                format!(
+                    "{at}.source: skill {} v{} does not compile: {}",
+                    skill.label,
+                    v.version,
+                    match e {
+                        SkillError::Compile { message, .. } => message,
+                        other => other.to_string(),
+                    }
+                )
+            })?;
         }
     }
     Ok(())

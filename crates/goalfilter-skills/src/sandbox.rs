@@ -207,13 +207,7 @@ impl Sandbox {
         {
             return Ok(Rc::clone(code));
         }
-        let code: Rc<[u8]> = mlua::chunk::Compiler::new()
-            .compile(source)
-            .map_err(|e| SkillError::Compile {
-                name: name.to_owned(),
-                message: first_line(&e),
-            })?
-            .into();
+        let code: Rc<[u8]> = compile(name, source)?.into();
         self.compiled
             .borrow_mut()
             .insert(key, (source.into(), Rc::clone(&code)));
@@ -257,6 +251,19 @@ fn is_memory(error: &mlua::Error) -> bool {
         mlua::Error::CallbackError { cause, .. } => is_memory(cause),
         other => other.to_string().contains("not enough memory"),
     }
+}
+
+/// `source` compiled to Luau bytecode, as every run compiles it, without running anything.
+///
+/// # Errors
+/// [`SkillError::Compile`] naming `name` with the compiler's first line.
+pub fn compile(name: &str, source: &str) -> Result<Vec<u8>, SkillError> {
+    mlua::chunk::Compiler::new()
+        .compile(source)
+        .map_err(|e| SkillError::Compile {
+            name: name.to_owned(),
+            message: first_line(&e),
+        })
 }
 
 fn first_line(error: &mlua::Error) -> String {

@@ -235,6 +235,14 @@ fn bad_imports_are_refused_and_change_nothing() {
     late_error["skills"][9]["versions"][0]["source"] = serde_json::json!(" ");
     late_error["skills"][0]["label"] = serde_json::json!("close(new_thing)");
     cases.push(("skills[9].versions[0].source", late_error.to_string()));
+    // Issue 15: a script that does not compile refuses the whole file, naming the skill (it was
+    // imported, and failed at every run after).
+    let mut broken = good.clone();
+    broken["skills"][0]["label"] = serde_json::json!("close(new_thing)");
+    broken["skills"][9]["versions"][0]["source"] = serde_json::json!("local x = (");
+    let broken_label = good["skills"][9]["label"].as_str().unwrap().to_owned();
+    let broken_expect = format!("skill {broken_label} v1 does not compile");
+    cases.push((&broken_expect, broken.to_string()));
     for (expect, text) in cases {
         let e = lib.import_json("bad.json", &text).unwrap_err();
         let message = e.to_string();
