@@ -79,7 +79,7 @@ fn every_goal_the_builtin_proposer_emits_plans_or_falls_back_without_a_script_er
                 &mut seen,
             ));
             states += 1;
-            operator.achieve(goal).unwrap();
+            operator.carry_out(goal).unwrap_or_else(|e| panic!("{e}"));
             history.push(HistoryEvent::Completed {
                 goal: goal.clone(),
                 t: Duration::from_secs(k as u64),
@@ -133,7 +133,9 @@ fn a_one_object_wipe_of_a_surface_fetches_the_wiper_or_uses_the_one_in_hand() {
         first.frame,
         goalfilter_core::Frame::Object(goalfilter_core::ObjectId::new("sponge"))
     );
-    operator.achieve(&"pick(sponge)".parse().unwrap()).unwrap();
+    operator
+        .carry_out(&"pick(sponge)".parse().unwrap())
+        .unwrap();
     let in_hand = SkillScene::from_world(&operator.world);
     assert_eq!(in_hand.held, Some(goalfilter_core::ObjectId::new("sponge")));
     let with_sponge = planner.plan(&wipe, &in_hand, 0).unwrap();

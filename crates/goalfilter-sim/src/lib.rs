@@ -32,6 +32,7 @@
 )]
 
 pub mod builtin;
+mod carry_out;
 pub mod describe;
 mod effects;
 pub mod error;

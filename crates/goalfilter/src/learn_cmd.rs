@@ -62,7 +62,8 @@ pub(crate) fn run(a: &LearnArgs) -> Result<()> {
     ));
     for before in a.after.split(',').map(str::trim).filter(|s| !s.is_empty()) {
         let before: Goal = before.parse().context("--after")?;
-        op.achieve(&before)?;
+        op.carry_out(&before)
+            .with_context(|| format!("--after {before}: carrying it out in the simulator"))?;
     }
     let start = SkillScene::from_world(&op.world);
     let index = op

@@ -110,16 +110,26 @@ pub(crate) fn parse_history(text: &str) -> Result<Vec<Entry>> {
     Ok(entries)
 }
 
-pub(crate) fn run(args: &ProposeArgs) -> Result<()> {
-    let entries = parse_history(&args.history)?;
-    let scene = crate::scene_cmd::load_scene(&args.scene)?;
+/// The scene after the history's completed goals, carried out by the scripted operator, with
+/// the history itself.
+///
+/// # Errors
+/// Naming the entry, its goal and why, when a completed goal cannot be carried out.
+pub(crate) fn replay_history(
+    scene: goalfilter_sim::Scene,
+    entries: &[Entry],
+) -> Result<(ScriptedOperator, History)> {
     let mut operator = ScriptedOperator::new(World::new(scene, SimConfig::default()));
     let mut history = History::default();
     for (k, entry) in entries.iter().enumerate() {
         let t = Duration::from_secs(u64::try_from(k).unwrap_or(u64::MAX));
         if entry.done {
-            operator.achieve(&entry.goal).with_context(|| {
-                format!("--history: carrying out {} in the simulator", entry.goal)
+            operator.carry_out(&entry.goal).with_context(|| {
+                format!(
+                    "--history entry {} ({}=done): carrying it out in the simulator",
+                    k + 1,
+                    entry.goal
+                )
             })?;
             history.push(HistoryEvent::Completed {
                 goal: entry.goal.clone(),
@@ -132,6 +142,13 @@ pub(crate) fn run(args: &ProposeArgs) -> Result<()> {
             });
         }
     }
+    Ok((operator, history))
+}
+
+pub(crate) fn run(args: &ProposeArgs) -> Result<()> {
+    let entries = parse_history(&args.history)?;
+    let scene = crate::scene_cmd::load_scene(&args.scene)?;
+    let (operator, history) = replay_history(scene, &entries)?;
     let world = &operator.world;
     let facts = facts(world);
     let description = describe(world);
@@ -329,6 +346,25 @@ mod tests {
         assert_eq!(entries[1].goal.to_string(), "place(bread, oven)");
         assert!(!entries[2].done);
         assert!(parse_history("").unwrap().is_empty());
+    }
+
+    /// Issue 15: a history goal that cannot be carried out is an error naming it and why.
+    #[test]
+    fn an_impossible_history_is_refused_with_the_goal_and_why() {
+        let kitchen = || goalfilter_sim::builtin_scene("kitchen").unwrap();
+        for (text, want) in [
+            (
+                "pick(bread)=done,place(bread, oven)=done",
+                "entry 2 (place(bread, oven)=done)",
+            ),
+            ("pick(mug)=done,pick(bread)=done", "already holds mug"),
+        ] {
+            let entries = parse_history(text).unwrap();
+            let e = format!("{:#}", replay_history(kitchen(), &entries).unwrap_err());
+            assert!(e.contains(want), "{text}: {e}");
+        }
+        let fine = parse_history("open(oven)=done,pick(bread)=done,place(bread, oven)=done");
+        assert!(replay_history(kitchen(), &fine.unwrap()).is_ok());
     }
 
     #[test]
