@@ -39,6 +39,15 @@ pub enum SimError {
         /// What went wrong.
         reason: String,
     },
+    /// Several problems of meaning in one file, each a [`SimError::Invalid`], in the file's
+    /// order (one problem alone comes as itself).
+    #[error("{} problems in {file}:\n{}", problems.len(), problems.iter().map(|p| format!("  {p}")).collect::<Vec<_>>().join("\n"))]
+    Problems {
+        /// The file.
+        file: String,
+        /// Every problem found.
+        problems: Vec<SimError>,
+    },
     /// No built-in scene or scenario has this name.
     #[error("no built-in scene named {name:?} (built-in: {known})")]
     UnknownScene {

@@ -3,9 +3,10 @@
 //!
 //! Parsing rejects unknown fields and wrong types (serde with `deny_unknown_fields`, lines from
 //! toml's spans); checking rejects non-finite numbers, empty or repeated ids, joints whose limits
-//! are empty or whose value lies outside them, kinds and flags that contradict each other, and
+//! are empty or whose value lies outside them, kinds and flags that contradict each other,
 //! objects that overlap (on their axis-aligned bounds, by more than 1 cm, unless one holds the
-//! other as a container).
+//! other as a container), and objects outside the workspace or whose handle, top or centre the
+//! hand cannot reach. Every problem of meaning is reported, not just the first.
 
 use nalgebra::{Unit, Vector3};
 use serde::Deserialize;
@@ -172,21 +173,86 @@ impl Checker<'_> {
 
 /// Parses and checks a scene file. `file` names it in errors (a path, or `builtin:NAME`).
 ///
+/// Every problem of meaning in the file is reported, not only the first (a syntax or type
+/// error stops the parser, so it comes alone).
+///
 /// # Errors
-/// [`SimError::Parse`] or [`SimError::Invalid`], naming the file, line and field.
+/// [`SimError::Parse`], or [`SimError::Invalid`] naming the file, line and field, or
+/// [`SimError::Problems`] holding every such error when there are several.
 pub fn parse_scene(file: &str, text: &str) -> Result<Scene> {
     let raw: SceneFile = toml::from_str(text).map_err(|e| parse_error(file, text, &e))?;
     let check = Checker { file, text };
+    let mut problems = Vec::new();
     if raw.name.trim().is_empty() {
-        return Err(check.invalid(0, "name", "expected a non-empty name"));
+        problems.push(check.invalid(0, "name", "expected a non-empty name"));
     }
     let workspace_at = raw.workspace.span().start;
-    let ws = raw.workspace.into_inner();
-    check.finite(workspace_at, "workspace.min_m", &ws.min_m)?;
-    check.finite(workspace_at, "workspace.max_m", &ws.max_m)?;
+    let workspace = check_workspace(&check, workspace_at, &raw.workspace.into_inner())
+        .map_err(|e| problems.push(e))
+        .ok();
+    let robot_at = raw.robot.span().start;
+    let home_m = raw.robot.into_inner().home_m;
+    match check.finite(robot_at, "robot.home_m", &home_m) {
+        Err(e) => problems.push(e),
+        Ok(()) if workspace.is_some_and(|w| !w.contains(&Vector3::from(home_m))) => {
+            problems.push(check.invalid(
+                robot_at,
+                "robot.home_m",
+                format!("{home_m:?} lies outside the workspace"),
+            ));
+        }
+        Ok(()) => {}
+    }
+    let mut objects: Vec<(usize, SceneObject)> = Vec::with_capacity(raw.objects.len());
+    for (i, spanned) in raw.objects.into_iter().enumerate() {
+        let at = spanned.span().start;
+        let Some(object) = check_object(&check, at, i, spanned.into_inner(), &mut problems) else {
+            continue;
+        };
+        if objects.iter().any(|(_, o)| o.id == object.id) {
+            problems.push(check.invalid(
+                at,
+                format!("objects[{i}].id"),
+                format!("{:?} is used twice", object.id.as_str()),
+            ));
+            continue;
+        }
+        if let Some(w) = &workspace {
+            check_reach(&check, at, i, &object, w, &mut problems);
+        }
+        objects.push((at, object));
+    }
+    check_overlaps(&check, &objects, &mut problems);
+    match (problems.len(), workspace) {
+        (0, Some(workspace)) => Ok(Scene {
+            name: raw.name,
+            description: raw.description,
+            out_of_distribution: raw.out_of_distribution,
+            home: Pose::from_position_m(home_m[0], home_m[1], home_m[2]),
+            workspace,
+            objects: objects.into_iter().map(|(_, o)| o).collect(),
+        }),
+        (1, _) => Err(problems.remove(0)),
+        _ => {
+            // In the file's order: by line.
+            problems.sort_by_key(|p| match p {
+                SimError::Invalid { line, .. } => *line,
+                _ => 0,
+            });
+            Err(SimError::Problems {
+                file: file.to_owned(),
+                problems,
+            })
+        }
+    }
+}
+
+fn check_workspace(check: &Checker<'_>, at: usize, ws: &WorkspaceFile) -> Result<Workspace> {
+    check.finite(at, "workspace.min_m", &ws.min_m)?;
+    check.finite(at, "workspace.max_m", &ws.max_m)?;
     if (0..3).any(|i| ws.min_m[i] >= ws.max_m[i]) {
         return Err(check.invalid(
-            workspace_at,
+            at,
             "workspace",
             format!(
                 "min_m {:?} must be below max_m {:?} on every axis",
@@ -194,45 +260,79 @@ pub fn parse_scene(file: &str, text: &str) -> Result<Scene> {
             ),
         ));
     }
-    let workspace = Workspace {
+    Ok(Workspace {
         min_m: Vector3::from(ws.min_m),
         max_m: Vector3::from(ws.max_m),
-    };
-    let robot_at = raw.robot.span().start;
-    let home_m = raw.robot.into_inner().home_m;
-    check.finite(robot_at, "robot.home_m", &home_m)?;
-    if !workspace.contains(&Vector3::from(home_m)) {
-        return Err(check.invalid(
-            robot_at,
-            "robot.home_m",
-            format!("{home_m:?} lies outside the workspace"),
-        ));
-    }
-    let mut objects: Vec<(usize, SceneObject)> = Vec::with_capacity(raw.objects.len());
-    for (i, spanned) in raw.objects.into_iter().enumerate() {
-        let at = spanned.span().start;
-        let object = check_object(&check, at, i, spanned.into_inner())?;
-        if objects.iter().any(|(_, o)| o.id == object.id) {
-            return Err(check.invalid(
-                at,
-                format!("objects[{i}].id"),
-                format!("{:?} is used twice", object.id.as_str()),
-            ));
-        }
-        objects.push((at, object));
-    }
-    check_overlaps(&check, &objects)?;
-    Ok(Scene {
-        name: raw.name,
-        description: raw.description,
-        out_of_distribution: raw.out_of_distribution,
-        home: Pose::from_position_m(home_m[0], home_m[1], home_m[2]),
-        workspace,
-        objects: objects.into_iter().map(|(_, o)| o).collect(),
     })
 }
 
-fn check_object(check: &Checker<'_>, at: usize, i: usize, o: ObjectFile) -> Result<SceneObject> {
+/// How far outside the workspace a point the hand must reach may lie (a table top flush with
+/// the workspace floor is reachable).
+const REACH_TOLERANCE_M: f64 = 0.01;
+
+/// The hand moves only inside the workspace box (the safety layer clips every command to it),
+/// so an object is usable only if its centre lies above the box's floor plan and the point the
+/// hand must reach — a door's or drawer's handle, a button's or a fixture's top, any other
+/// object's centre — lies inside the box.
+fn check_reach(
+    check: &Checker<'_>,
+    at: usize,
+    i: usize,
+    o: &SceneObject,
+    w: &Workspace,
+    problems: &mut Vec<SimError>,
+) {
+    let field = format!("objects[{i}] ({}).position_m", o.id);
+    let c = o.world_from_object.position_m;
+    let inside = |p: &Vector3<f64>, axes: std::ops::Range<usize>| {
+        axes.into_iter().all(|k| {
+            p[k] >= w.min_m[k] - REACH_TOLERANCE_M && p[k] <= w.max_m[k] + REACH_TOLERANCE_M
+        })
+    };
+    let bounds = format!("{:?} to {:?}", w.min_m.as_slice(), w.max_m.as_slice());
+    if !inside(&c, 0..2) {
+        problems.push(check.invalid(
+            at,
+            field,
+            format!(
+                "[{:.3}, {:.3}, {:.3}] lies outside the workspace ({bounds})",
+                c.x, c.y, c.z
+            ),
+        ));
+        return;
+    }
+    let (what, reach) = match &o.joint {
+        Some(j) => (
+            "its handle",
+            o.world_from_object
+                .transform_point_m(&j.handle_at(j.initial)),
+        ),
+        None if o.affordances.button || o.kind == ObjectKind::Fixture => {
+            ("its top", c + Vector3::new(0.0, 0.0, o.half_size_m().z))
+        }
+        None => ("its centre", c),
+    };
+    if !inside(&reach, 0..3) {
+        problems.push(check.invalid(
+            at,
+            field,
+            format!(
+                "unreachable by the arm: {what} at [{:.3}, {:.3}, {:.3}] lies outside the \
+                 workspace the hand moves in ({bounds})",
+                reach.x, reach.y, reach.z
+            ),
+        ));
+    }
+}
+
+fn check_object(
+    check: &Checker<'_>,
+    at: usize,
+    i: usize,
+    o: ObjectFile,
+    problems: &mut Vec<SimError>,
+) -> Option<SceneObject> {
+    let before = problems.len();
     let name = format!("objects[{i}] ({})", o.id);
     let field = |f: &str| format!("{name}.{f}");
     let id_ok = !o.id.is_empty()
@@ -240,20 +340,26 @@ fn check_object(check: &Checker<'_>, at: usize, i: usize, o: ObjectFile) -> Resu
             .chars()
             .all(|c| c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.'));
     if !id_ok {
-        return Err(check.invalid(
+        problems.push(check.invalid(
             at,
             format!("objects[{i}].id"),
             format!("{:?}: expected letters, digits, '_', '-' or '.'", o.id),
         ));
     }
     if o.label.trim().is_empty() {
-        return Err(check.invalid(at, field("label"), "expected a non-empty label"));
+        problems.push(check.invalid(at, field("label"), "expected a non-empty label"));
     }
-    check.finite(at, &field("position_m"), &o.position_m)?;
-    check.finite(at, &field("yaw_deg"), &[o.yaw_deg])?;
-    check.finite(at, &field("size_m"), &o.size_m)?;
+    for (f, values) in [
+        ("position_m", &o.position_m[..]),
+        ("yaw_deg", &[o.yaw_deg][..]),
+        ("size_m", &o.size_m[..]),
+    ] {
+        if let Err(e) = check.finite(at, &field(f), values) {
+            problems.push(e);
+        }
+    }
     if o.size_m.iter().any(|&v| v <= 0.0) {
-        return Err(check.invalid(
+        problems.push(check.invalid(
             at,
             field("size_m"),
             format!("{:?}: expected positive extents", o.size_m),
@@ -278,13 +384,20 @@ fn check_object(check: &Checker<'_>, at: usize, i: usize, o: ObjectFile) -> Resu
         _ => None,
     };
     if let Some(problem) = contradiction {
-        return Err(check.invalid(at, field("kind"), problem));
+        problems.push(check.invalid(at, field("kind"), problem));
     }
-    let joint = o
-        .joint
-        .map(|j| check_joint(check, at, &field("joint"), &j))
-        .transpose()?;
-    Ok(SceneObject {
+    let joint = match o.joint.map(|j| check_joint(check, at, &field("joint"), &j)) {
+        Some(Err(e)) => {
+            problems.push(e);
+            None
+        }
+        Some(Ok(j)) => Some(j),
+        None => None,
+    };
+    if problems.len() > before {
+        return None;
+    }
+    Some(SceneObject {
         id: ObjectId::new(&o.id),
         label: o.label.trim().to_owned(),
         aliases: o.aliases,
@@ -363,7 +476,11 @@ fn bounds(o: &SceneObject) -> (Vector3<f64>, Vector3<f64>) {
     (c - h, c + h)
 }
 
-fn check_overlaps(check: &Checker<'_>, objects: &[(usize, SceneObject)]) -> Result<()> {
+fn check_overlaps(
+    check: &Checker<'_>,
+    objects: &[(usize, SceneObject)],
+    problems: &mut Vec<SimError>,
+) {
     for (j, (at, b)) in objects.iter().enumerate() {
         for (_, a) in &objects[..j] {
             let holds = |outer: &SceneObject, inner: &SceneObject| {
@@ -382,7 +499,7 @@ fn check_overlaps(check: &Checker<'_>, objects: &[(usize, SceneObject)]) -> Resu
                 .map(|k| ahi[k].min(bhi[k]) - alo[k].max(blo[k]))
                 .fold(f64::INFINITY, f64::min);
             if depth > OVERLAP_TOLERANCE_M {
-                return Err(check.invalid(
+                problems.push(check.invalid(
                     *at,
                     format!("objects[{j}] ({}).position_m", b.id),
                     format!(
@@ -393,7 +510,6 @@ fn check_overlaps(check: &Checker<'_>, objects: &[(usize, SceneObject)]) -> Resu
             }
         }
     }
-    Ok(())
 }
 
 #[cfg(test)]

@@ -291,3 +291,61 @@ fn participants_have_orders_of_their_own_over_named_tasks() {
         ],
     );
 }
+
+/// Issue 15: an object outside the workspace (a sponge at x = 3 m with the workspace ending at
+/// 0.95 m passed, and the demo then stopped "not finished") is an error, and so is a handle the
+/// hand cannot reach.
+#[test]
+fn objects_outside_the_workspace_or_out_of_reach_are_errors() {
+    let m = error_for(
+        "position_m = [0.4, -0.2, 0.025]",
+        "position_m = [3.0, -0.2, 0.025]",
+    );
+    assert_names(
+        &m,
+        &[
+            "test.toml:",
+            "objects[2] (cube).position_m",
+            "lies outside the workspace",
+        ],
+    );
+    // The box's centre is inside, but its handle sticks out above the workspace's ceiling.
+    let m = error_for(
+        "handle_m = [-0.11, -0.08, 0.0]",
+        "handle_m = [-0.11, -0.08, 0.75]",
+    );
+    assert_names(
+        &m,
+        &[
+            "objects[1] (box).position_m",
+            "unreachable by the arm",
+            "its handle",
+        ],
+    );
+}
+
+/// Issue 15: every problem of a file is reported, in the file's order, each with its line.
+#[test]
+fn every_problem_in_a_file_is_reported() {
+    let text = GOOD
+        .replacen("label = \"table\"", "label = \"\"", 1)
+        .replacen("limits = [0.0, 90.0]", "limits = [90.0, 0.0]", 1)
+        .replacen(
+            "position_m = [0.4, -0.2, 0.025]",
+            "position_m = [3.0, -0.2, 0.025]",
+            1,
+        );
+    let e = parse_scene("test.toml", &text).unwrap_err();
+    let SimError::Problems { problems, .. } = &e else {
+        panic!("expected several problems, got {e}");
+    };
+    assert_eq!(problems.len(), 3, "{e}");
+    let m = e.to_string();
+    assert!(m.starts_with("3 problems in test.toml:"), "{m}");
+    let (label, limits, cube) = (
+        m.find("(table).label").unwrap(),
+        m.find("(box).joint.limits").unwrap(),
+        m.find("(cube).position_m").unwrap(),
+    );
+    assert!(label < limits && limits < cube, "in the file's order: {m}");
+}
