@@ -36,6 +36,9 @@ pub enum Error {
         /// Why it was refused, e.g. "unknown verb".
         reason: String,
     },
+    /// An error read back from a session record, as it was displayed when it happened.
+    #[error("{0}")]
+    Recorded(String),
     /// A transition backend failed: unreachable, timed out, refused or talking nonsense.
     #[error("{backend}: {message}")]
     Backend {

@@ -21,7 +21,7 @@ pub mod skill_jobs;
 pub use device::{DeviceView, InputDevice, ScriptedInputs};
 pub use error::SessionError;
 pub use operator::{OperatorConfig, SimulatedOperator};
-pub use run::{CountingClock, Pacer, StepTiming, Summary, run, run_virtual};
+pub use run::{CountingClock, Ending, Pacer, StepTiming, Summary, run, run_virtual};
 pub use session::{
     GoalSource, Session, SessionConfig, SessionStats, StepReport, TransitionStats, Turns,
 };

@@ -11,11 +11,29 @@ use crate::device::{DeviceView, InputDevice};
 use crate::error::SessionError;
 use crate::session::{Session, StepReport};
 
+/// How a run ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Ending {
+    /// The device says the person got every task done (a simulated operator).
+    TasksDone,
+    /// The device is finished but cannot judge the tasks (a person quit at the keyboard or
+    /// over the network), or judged them not done.
+    DeviceFinished,
+    /// The time limit passed first.
+    TimeLimit,
+    /// The pacer was interrupted (Ctrl-C, SIGTERM).
+    Interrupted,
+}
+
 /// The end of a run.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Summary {
-    /// Every task done within the time limit (as the device judges: a simulated operator).
+    /// Every task done within the time limit, as the device judges (a simulated operator);
+    /// false when the device cannot tell (a person who quits is not counted a success).
     pub success: bool,
+    /// How the run ended.
+    pub ended: Ending,
     /// Until the device was finished (or the limit), seconds.
     pub total_time_s: f64,
     /// Steps with non-idle human input, in seconds.
@@ -23,10 +41,17 @@ pub struct Summary {
     /// Fraction of assisted-or-inferring time in which the MAP goal was the device's true goal
     /// (`null` when the device does not know its goal, or there was no such time).
     pub goal_accuracy: Option<f64>,
-    /// Assisted time over inferring time (`null` without inference).
+    /// The paper's assistance/inference ratio: assisted time over inferring time (`null`
+    /// without inference). Inferring time depends on how long a transition takes, so the ratio
+    /// compares only runs with like latencies (see `transition_latency_mean_s`).
     pub assist_inference_ratio: Option<f64>,
     /// Time with assistance blended in, seconds.
     pub assisted_time_s: f64,
+    /// Time with a transition in flight, seconds.
+    pub inferring_time_s: f64,
+    /// Mean latency of the answered transitions, seconds: measured wall time in a live run,
+    /// the simulated latency in virtual time (`null` without transitions).
+    pub transition_latency_mean_s: Option<f64>,
     /// Goals the person completed (as the device tells; otherwise those the session recognised).
     pub goals_completed: usize,
     /// Completions the session recognised: a goal of its set whose predicate turned true.
@@ -41,6 +66,13 @@ pub struct Summary {
     pub skills_learnt: u64,
     /// Skills that failed while planning (their goals got the straight line).
     pub skill_failures: u64,
+    /// The first skill failure, with its reason (`null` without one).
+    pub first_skill_failure: Option<String>,
+    /// Transitions answered with a failure of the backend (an LLM server down, refusing or
+    /// talking nonsense); the goal set then stayed as it was.
+    pub transitions_failed: u64,
+    /// The first failed transition's reason (`null` without one).
+    pub first_transition_failure: Option<String>,
     /// Step cost (the session's step: transitions, tick, safety, bookkeeping), microseconds.
     pub tick_p50_us: f64,
     /// 99th percentile of the step cost.
@@ -90,6 +122,12 @@ pub trait Pacer {
     /// After the last step: waits a little for background work (a skill being learnt); false
     /// once it has waited long enough. Virtual time does not wait (its jobs are done inline).
     fn linger(&mut self) -> bool {
+        false
+    }
+
+    /// True once the run should stop before its time (Ctrl-C, SIGTERM): the session ends
+    /// cleanly, the arm is halted and the summary is made. Virtual time is never interrupted.
+    fn interrupted(&mut self) -> bool {
         false
     }
 }
@@ -146,7 +184,12 @@ pub fn run(
     let mut watch_ns: Vec<u64> = Vec::with_capacity(steps);
     let (mut judged, mut right, mut misses) = (0u64, 0u64, 0u64);
     let mut poll_max = Duration::ZERO;
+    let mut interrupted = false;
     while now < limit && !device.finished() {
+        if pacer.interrupted() {
+            interrupted = true;
+            break;
+        }
         misses += u64::from(!pacer.wait_until(now));
         let polled = pacer.elapsed();
         let input = device.poll(&DeviceView {
@@ -180,19 +223,35 @@ pub fn run(
         watch_ns.push(nanos(pacer.elapsed().saturating_sub(watched)));
         now += period;
     }
+    session.halt();
     while session.settle()? > 0 && pacer.linger() {}
     costs_ns.sort_unstable();
     watch_ns.sort_unstable();
     let s = &session.stats;
     let period_s = period.as_secs_f64();
+    let success = device.succeeded() == Some(true) && !interrupted && now <= limit;
+    let ended = if interrupted {
+        Ending::Interrupted
+    } else if success {
+        Ending::TasksDone
+    } else if device.finished() {
+        Ending::DeviceFinished
+    } else {
+        Ending::TimeLimit
+    };
+    let answered = s.transitions.1;
     Ok(Summary {
-        success: device.succeeded().unwrap_or(device.finished()) && now <= limit,
+        success,
+        ended,
         total_time_s: now.as_secs_f64(),
         control_time_s: s.control_steps as f64 * period_s,
         goal_accuracy: (judged > 0).then(|| right as f64 / judged as f64),
         assist_inference_ratio: (s.inferring_steps > 0)
             .then(|| s.assisted_steps as f64 / s.inferring_steps as f64),
         assisted_time_s: s.assisted_steps as f64 * period_s,
+        inferring_time_s: s.inferring_steps as f64 * period_s,
+        transition_latency_mean_s: (answered > 0)
+            .then(|| s.transition_latency_total.as_secs_f64() / answered as f64),
         goals_completed: device.goals_done().unwrap_or(s.completed.len()),
         goals_recognised: s.completed.len(),
         goals_rejected: s.rejected,
@@ -200,6 +259,9 @@ pub fn run(
         scene_changes: s.scene_changes,
         skills_learnt: s.learnt.0,
         skill_failures: s.skill_failures,
+        first_skill_failure: s.first_skill_failure.clone(),
+        transitions_failed: s.transitions_failed,
+        first_transition_failure: s.first_transition_failure.clone(),
         tick_p50_us: percentile_us(&costs_ns, 0.5),
         tick_p99_us: percentile_us(&costs_ns, 0.99),
         tick_max_us: percentile_us(&costs_ns, 1.0),

@@ -269,6 +269,19 @@ impl<R: Robot> SafeRobot<R> {
     }
 }
 
+impl<R: Robot> SafeRobot<R> {
+    /// Stops the arm: exactly zero twist now, the gripper as it was (the end of a session, or
+    /// an interrupt; no ramp, as for input gone stale).
+    pub fn halt(&mut self) {
+        self.layer.last = Twist::ZERO;
+        self.sent = RobotCommand {
+            twist: Twist::ZERO,
+            gripper: self.sent.gripper,
+        };
+        self.inner.command(&self.sent, Duration::ZERO);
+    }
+}
+
 impl<R: Robot> Robot for SafeRobot<R> {
     fn state(&self) -> RobotState {
         self.inner.state()

@@ -170,6 +170,16 @@ pub struct SessionStats {
     pub learnt: (u64, u64),
     /// Skills that failed while planning (the goal then got the straight line).
     pub skill_failures: u64,
+    /// The first skill failure's message (skill, version, goal and why).
+    pub first_skill_failure: Option<String>,
+    /// Transitions answered with a backend failure (the goal set stayed as it was, or took
+    /// what came before the failure).
+    pub transitions_failed: u64,
+    /// The first failed transition's message.
+    pub first_transition_failure: Option<String>,
+    /// The answered transitions' latencies added up (wall time for threaded jobs, the
+    /// simulated latency in virtual time).
+    pub transition_latency_total: Duration,
     /// Skill jobs the worker's queue had no room for.
     pub skill_jobs_refused: u64,
     /// Times the scene's discrete state changed (each asked for a new goal set).
@@ -394,8 +404,15 @@ impl Session {
     fn skills_step(&mut self, now: Duration) -> Result<(), SessionError> {
         while let Some(answer) = self.skills.poll(now) {
             match answer {
-                SkillAnswer::Plans { plans, failures } => {
+                SkillAnswer::Plans {
+                    plans,
+                    failures,
+                    first_failure,
+                } => {
                     self.stats.skill_failures += failures;
+                    if self.stats.first_skill_failure.is_none() {
+                        self.stats.first_skill_failure = first_failure;
+                    }
                     for (goal, plan) in plans {
                         // A goal no longer in the set is refused; its plan is not needed.
                         let _ = self.controller.set_plan(&goal, plan);
@@ -465,6 +482,13 @@ impl Session {
         if let Some(answer) = self.transitions.poll(now) {
             self.stats.transitions.1 += 1;
             self.stats.last_transition = TransitionStats::of(&answer);
+            self.stats.transition_latency_total += answer.latency;
+            if let Some(e) = &answer.outcome.error {
+                self.stats.transitions_failed += 1;
+                if self.stats.first_transition_failure.is_none() {
+                    self.stats.first_transition_failure = Some(e.to_string());
+                }
+            }
             self.install(&answer.outcome.set.prior, now);
         }
         let periodic = self.cfg.turns == Turns::Together || !self.assisting;
@@ -495,6 +519,11 @@ impl Session {
                 self.scene_signature = (signature, Some(now));
             }
         }
+    }
+
+    /// Stops the arm with exactly zero twist (the run is over, or was interrupted).
+    pub fn halt(&mut self) {
+        self.robot.halt();
     }
 
     /// One step at time `now` with the human's newest sample, if one arrived.

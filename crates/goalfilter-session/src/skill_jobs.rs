@@ -66,6 +66,8 @@ pub enum SkillAnswer {
         plans: Vec<(Goal, Option<Plan>)>,
         /// Skills that failed (recorded against their versions).
         failures: u64,
+        /// The first of those failures: skill, version, goal and why.
+        first_failure: Option<String>,
     },
     /// An episode was learnt from (`Ok(Some(version))`), skipped because the library has a
     /// skill the human did not correct (`Ok(None)`), or refused (`Err`: too short, or the
@@ -101,20 +103,31 @@ impl SkillWork {
     pub fn plan(&mut self, request: &PlanRequest) -> SkillAnswer {
         let mut plans = Vec::with_capacity(request.goals.len());
         let mut failures = 0;
+        let mut first_failure = None;
         for goal in &request.goals {
             match self.planner.plan(goal, &request.scene, request.at_unix_ms) {
                 Ok(PlanOutcome::Planned { plan, .. }) => plans.push((goal.clone(), Some(plan))),
                 Ok(PlanOutcome::NoSkill | PlanOutcome::Declined { .. }) => {
                     plans.push((goal.clone(), None));
                 }
-                Ok(PlanOutcome::Failed { .. }) => {
+                Ok(PlanOutcome::Failed {
+                    label,
+                    version,
+                    error,
+                }) => {
                     failures += 1;
+                    first_failure
+                        .get_or_insert_with(|| format!("{label} v{version} for {goal}: {error}"));
                     plans.push((goal.clone(), None));
                 }
                 Err(e) => return SkillAnswer::LibraryFailed(e),
             }
         }
-        SkillAnswer::Plans { plans, failures }
+        SkillAnswer::Plans {
+            plans,
+            failures,
+            first_failure,
+        }
     }
 
     /// Learns from an episode when the library had no skill for its goal, or the human

@@ -51,6 +51,14 @@ fn a_dead_llm_server_leaves_the_human_in_control_to_the_end() {
     assert!(summary.success, "{summary:?}");
     assert_eq!(summary.goals_completed, goals.len());
     assert!(summary.transitions >= 5, "{summary:?}");
+    // Issue 15: the failures are counted and the first is kept with its reason.
+    assert_eq!(
+        summary.transitions_failed, summary.transitions,
+        "{summary:?}"
+    );
+    let first = summary.first_transition_failure.as_deref().unwrap_or("");
+    assert!(first.contains("127.0.0.1:9"), "{first}");
+    assert_eq!(summary.ended, goalfilter_session::Ending::TasksDone);
     assert_eq!(summary.assisted_time_s, 0.0);
     assert_eq!(summary.goals_recognised, 0);
     assert!(session.controller().belief().is_empty());

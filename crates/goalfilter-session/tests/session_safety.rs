@@ -82,6 +82,16 @@ fn nan_and_stale_input_give_what_the_safety_rules_say_and_a_broken_skill_is_surv
         "no broken skill was run: {:?}",
         session.controller().belief().goals()
     );
+    // Issue 15: the first failure is kept with the skill, its version, the goal and why.
+    let first = session
+        .stats
+        .first_skill_failure
+        .clone()
+        .unwrap_or_default();
+    assert!(
+        first.contains(" v2 for ") && first.contains("broken on purpose"),
+        "{first}"
+    );
 }
 
 /// Issue 15: a device that stops sending (a UDP sender that goes quiet) is a human who is not

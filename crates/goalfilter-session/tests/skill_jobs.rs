@@ -57,7 +57,10 @@ fn plans_come_back_from_the_worker() {
     // Asking does not wait for the work.
     assert!(asked.elapsed() < Duration::from_millis(50));
     assert_eq!(jobs.pending(), 1);
-    let SkillAnswer::Plans { plans, failures } = wait_for(&mut jobs) else {
+    let SkillAnswer::Plans {
+        plans, failures, ..
+    } = wait_for(&mut jobs)
+    else {
         panic!("not plans");
     };
     assert_eq!(jobs.pending(), 0);

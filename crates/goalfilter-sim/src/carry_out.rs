@@ -34,18 +34,19 @@ impl ScriptedOperator {
             return Some(format!(
                 "no object {:?}; the scene has {}",
                 goal.object.as_str(),
-                scene
-                    .objects
-                    .iter()
-                    .map(|o| o.id.as_str())
-                    .collect::<Vec<_>>()
-                    .join(", ")
+                scene.object_ids()
             ));
         };
         let t = match &goal.target {
             Some(id) => match index(id) {
                 Some(t) => Some(t),
-                None => return Some(format!("no target object {:?}", id.as_str())),
+                None => {
+                    return Some(format!(
+                        "no target object {:?}; the scene has {}",
+                        id.as_str(),
+                        scene.object_ids()
+                    ));
+                }
             },
             None if verb.needs_target() => return Some(format!("{goal} needs a target")),
             None => None,

@@ -175,4 +175,13 @@ impl Scene {
     pub fn index_of(&self, id: &ObjectId) -> Option<usize> {
         self.objects.iter().position(|o| &o.id == id)
     }
+
+    /// Every object id, comma-separated, for messages that name an id the scene lacks.
+    pub fn object_ids(&self) -> String {
+        self.objects
+            .iter()
+            .map(|o| o.id.as_str())
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
 }

@@ -185,10 +185,16 @@ impl ScriptedOperator {
     /// or a motion could not be completed.
     pub fn achieve(&mut self, goal: &Goal) -> Result<()> {
         let index = |id: &ObjectId| {
-            self.world
-                .scene()
-                .index_of(id)
-                .ok_or_else(|| fail(goal, format!("no object {:?}", id.as_str())))
+            self.world.scene().index_of(id).ok_or_else(|| {
+                fail(
+                    goal,
+                    format!(
+                        "no object {:?}; the scene has {}",
+                        id.as_str(),
+                        self.world.scene().object_ids()
+                    ),
+                )
+            })
         };
         let o = index(&goal.object)?;
         let t = goal.target.as_ref().map(index).transpose()?;

@@ -2,7 +2,7 @@
 //! working through the scene's tasks, live (a status line at 10 Hz) or `--fast` in virtual time,
 //! ending with the study's summary.
 
-use std::io::Write as _;
+use std::io::{IsTerminal as _, Write as _};
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
@@ -257,8 +257,11 @@ pub(crate) fn run(args: &DemoArgs) -> Result<()> {
             "dashboard: the session is over; {} replays it (Ctrl-C to quit)",
             dashboard.url
         );
-        loop {
-            std::thread::park();
+        // Ctrl-C sets the flag (a second one ends the process at once).
+        let flag = &outcome.interrupt;
+        flag.store(false, std::sync::atomic::Ordering::Relaxed);
+        while !flag.load(std::sync::atomic::Ordering::Relaxed) {
+            std::thread::sleep(Duration::from_millis(100));
         }
     }
     Ok(())
@@ -276,6 +279,10 @@ pub(crate) struct Outcome {
     pub baseline: Option<crate::baseline::Baseline>,
     /// The dashboard, still serving (the session as a timeline, now that it is over).
     pub dashboard: Option<crate::dashboard::Dashboard>,
+    /// Set by Ctrl-C or SIGTERM.
+    pub interrupt: std::sync::Arc<std::sync::atomic::AtomicBool>,
+    /// Where the transitions' latency came from.
+    pub latency: crate::summary_text::Latency,
 }
 
 /// The goals of the scenario's first `tasks` tasks (0: all).
@@ -445,6 +452,39 @@ fn device_for(
     Ok((Box::new(operator), None))
 }
 
+/// Runs the session on the control thread, printing the status line (live, on a terminal) and
+/// each first failure once.
+fn run_watched(
+    make: impl FnOnce() -> Result<crate::runtime::Parts> + Send + 'static,
+    pace: Pace,
+    publisher: Option<crate::dashboard::Publisher>,
+    live: bool,
+) -> Result<(goalfilter_session::Summary, bool)> {
+    // The status line rewrites itself with a carriage return: only on a terminal (in a log it
+    // would be 12 KB of repeated lines per 15 s).
+    let status_line = live && pace.real_time && std::io::stderr().is_terminal();
+    let (summary, real_time_priority) = run_on_control_thread(make, pace, publisher, |s| {
+        if let Some(notice) = &s.notice {
+            // Carriage return and line feed: the terminal may be raw.
+            eprint!("{}{notice}\r\n", if status_line { "\r\n" } else { "" });
+        }
+        if status_line {
+            eprint!("\r{}", status(s));
+            let _ = std::io::stderr().flush();
+        }
+    })?;
+    if status_line {
+        eprintln!();
+    }
+    if summary.ended == goalfilter_session::Ending::Interrupted && live {
+        eprintln!(
+            "interrupted at {:.1} s: the arm was halted and the session ended cleanly",
+            summary.total_time_s
+        );
+    }
+    Ok((summary, real_time_priority))
+}
+
 /// Runs the session the arguments describe (printing the status line unless `--json`).
 pub(crate) fn execute(args: &DemoArgs) -> Result<Outcome> {
     let file = crate::config::load_or_default(args.config.as_deref())?;
@@ -458,6 +498,11 @@ pub(crate) fn execute(args: &DemoArgs) -> Result<Outcome> {
         (!file.runtime.library.as_os_str().is_empty()).then(|| file.runtime.library.clone())
     });
     let spec = TransitionSpec::of(args, &file)?;
+    let latency = if args.fast {
+        crate::summary_text::Latency::Simulated(spec.latency.as_secs_f64())
+    } else {
+        crate::summary_text::Latency::Measured
+    };
     let (library, library_path) =
         library_for(chosen_library.as_deref(), scene.out_of_distribution)?;
     let cfg = SessionConfig {
@@ -502,7 +547,9 @@ pub(crate) fn execute(args: &DemoArgs) -> Result<Outcome> {
         limit: Duration::from_secs_f64(seconds),
         real_time: !fast,
         status_every: Duration::from_millis(100),
+        interrupt: Some(crate::runtime::interrupt_flag()?),
     };
+    let interrupt = pace.interrupt.clone();
     let live = !args.json;
     let (dashboard, publisher) = match args.dashboard {
         Some(addr) => {
@@ -513,24 +560,18 @@ pub(crate) fn execute(args: &DemoArgs) -> Result<Outcome> {
         }
         None => (None, None),
     };
-    let (summary, real_time_priority) = run_on_control_thread(make, pace, publisher, |s| {
-        if live && !fast {
-            eprint!("\r{}", status(s));
-            let _ = std::io::stderr().flush();
-        }
-    })?;
-    if live && !fast {
-        eprintln!();
-    }
+    let (summary, real_time_priority) = run_watched(make, pace.clone(), publisher, live)?;
     if let Some((log, logger)) = recording {
         finish_recording(log, logger, args.record.as_deref(), live)?;
     }
     if chosen_library.is_none() {
         tidy_temporary_library(&library_path, summary.skills_learnt, live);
     }
+    let interrupt = interrupt.unwrap_or_default();
+    let interrupted = interrupt.load(std::sync::atomic::Ordering::Relaxed);
     let baseline = match compare {
-        Some(c) => Some(compare_after(args, c, condition, &pace, live)?),
-        None => None,
+        Some(c) if !interrupted => Some(compare_after(args, c, condition, &pace, live)?),
+        _ => None,
     };
     Ok(Outcome {
         condition,
@@ -538,6 +579,8 @@ pub(crate) fn execute(args: &DemoArgs) -> Result<Outcome> {
         real_time_priority,
         baseline,
         dashboard,
+        interrupt,
+        latency,
     })
 }
 
@@ -549,32 +592,19 @@ fn print_summary(args: &DemoArgs, outcome: &Outcome) -> Result<()> {
         j["condition"] = serde_json::json!(outcome.condition.name());
         j["seed"] = serde_json::json!(args.seed);
         j["real_time_priority"] = serde_json::json!(outcome.real_time_priority);
+        j["transition_latency"] = serde_json::json!(outcome.latency.kind());
+        if let crate::summary_text::Latency::Simulated(l) = outcome.latency {
+            j["virtual_transition_latency_s"] = serde_json::json!(l);
+        }
         if let Some(b) = &outcome.baseline {
             j["baseline"] = serde_json::to_value(b)?;
         }
         println!("{j}");
         return Ok(());
     }
-    let pct = |v: Option<f64>| v.map_or("-".to_owned(), |v| format!("{:.0} %", v * 100.0));
-    println!(
-        "{} — {} goals completed in {:.1} s; the human was in control {:.1} s, assistance was \
-         blended in for {:.1} s",
-        if s.success { "success" } else { "not finished" },
-        s.goals_completed,
-        s.total_time_s,
-        s.control_time_s,
-        s.assisted_time_s
-    );
-    println!(
-        "goal prediction {} of the assisted-or-inferring time; assistance/inference {}; {} \
-         transitions, {} goals rejected, {} skills learnt",
-        pct(s.goal_accuracy),
-        s.assist_inference_ratio
-            .map_or("-".to_owned(), |r| format!("{r:.2}")),
-        s.transitions,
-        s.goals_rejected,
-        s.skills_learnt
-    );
+    for line in crate::summary_text::lines(s, outcome.latency) {
+        println!("{line}");
+    }
     println!(
         "step cost p50 {:.1} µs, p99 {:.1} µs, max {:.1} µs; {} deadline misses in {} steps{}",
         s.tick_p50_us,

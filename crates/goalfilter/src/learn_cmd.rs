@@ -72,9 +72,10 @@ pub(crate) fn run(a: &LearnArgs) -> Result<()> {
         .index_of(anchor_of(&goal))
         .with_context(|| {
             format!(
-                "--goal: no object {} in the scene {}",
+                "--goal: no object {} in the scene {} (it has {})",
                 anchor_of(&goal),
-                a.scene
+                a.scene,
+                op.world.scene().object_ids()
             )
         })?;
     let object = start

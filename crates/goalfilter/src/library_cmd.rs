@@ -8,6 +8,7 @@ use std::time::{SystemTime, UNIX_EPOCH};
 
 use anyhow::{Context, Result, bail};
 use clap::{Args, Subcommand};
+use goalfilter_sim::{SimConfig, World};
 use goalfilter_skills::{SkillLibrary, SkillVersion, load_starter_skills};
 use serde_json::json;
 
@@ -32,12 +33,19 @@ pub(crate) enum LibraryCommand {
     /// List the skills with their newest version, provenance and run statistics.
     List(LibraryArgs),
     /// Print one skill's script and details (the newest version unless --version is given).
+    ///
+    /// The starter skills are stored by object kind ('open(hinged)'); a goal such as
+    /// 'open(oven)' finds the skill retrieval would use when a scene is named (--scene kitchen).
     Show {
-        /// The skill's label, e.g. 'open(hinged)' or 'open(oven)'.
+        /// The skill's label, e.g. 'open(hinged)', or a goal such as 'open(oven)' with --scene.
         label: String,
         /// Which version.
         #[arg(long)]
         version: Option<u32>,
+        /// A scene file or built-in scene name: a goal that is not a label is resolved as
+        /// retrieval does (exact label, else action and the object's kinds).
+        #[arg(long)]
+        scene: Option<String>,
         #[command(flatten)]
         args: LibraryArgs,
     },
@@ -91,6 +99,29 @@ pub(crate) fn now_unix_ms() -> i64 {
         .map_or(0, |d| i64::try_from(d.as_millis()).unwrap_or(i64::MAX))
 }
 
+/// Milliseconds since the Unix epoch as a UTC date and time, `2026-12-15 17:04:05 UTC` (the
+/// proleptic Gregorian calendar, as `date -u` prints it).
+pub(crate) fn utc_text(unix_ms: i64) -> String {
+    let secs = unix_ms.div_euclid(1000);
+    let (days, rest) = (secs.div_euclid(86_400), secs.rem_euclid(86_400));
+    // Days since 1970-01-01 to year, month, day (H. Hinnant's civil_from_days).
+    let z = days + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z.rem_euclid(146_097);
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let day = doy - (153 * mp + 2) / 5 + 1;
+    let month = if mp < 10 { mp + 3 } else { mp - 9 };
+    let year = yoe + era * 400 + i64::from(month <= 2);
+    format!(
+        "{year:04}-{month:02}-{day:02} {:02}:{:02}:{:02} UTC",
+        rest / 3600,
+        rest % 3600 / 60,
+        rest % 60
+    )
+}
+
 /// Opens a library that must exist already.
 pub(crate) fn open_existing(path: &Path) -> Result<SkillLibrary> {
     if !path.exists() {
@@ -128,8 +159,9 @@ pub(crate) fn run(cmd: &LibraryCommand) -> Result<()> {
         LibraryCommand::Show {
             label,
             version,
+            scene,
             args,
-        } => show(label, *version, args),
+        } => show(label, *version, scene.as_deref(), args),
         LibraryCommand::History { label, args } => history(label, args),
         LibraryCommand::Export { out, args } => {
             let library = open_existing(&path_of(args))?;
@@ -253,9 +285,65 @@ fn list(args: &LibraryArgs) -> Result<()> {
     Ok(())
 }
 
-fn show(label: &str, version: Option<u32>, args: &LibraryArgs) -> Result<()> {
+/// The label `asked` names in `library`: itself when it is one; else, with a scene, the skill
+/// retrieval would use for the goal; else an error listing the skills for its action.
+fn resolve(library: &SkillLibrary, asked: &str, scene: Option<&str>) -> Result<String> {
+    if !library.history(asked)?.is_empty() {
+        return Ok(asked.to_owned());
+    }
+    let path = library.path();
+    let goal: goalfilter_core::Goal = asked
+        .parse()
+        .with_context(|| format!("{path}: no skill {asked:?}"))?;
+    let same_action: Vec<String> = library
+        .list()?
+        .into_iter()
+        .filter(|s| s.key.action == goal.action.as_str())
+        .map(|s| s.key.label)
+        .collect();
+    let Some(scene_name) = scene else {
+        bail!(
+            "{path}: no skill labelled {asked:?}; skills for {}: {} (skills are stored by \
+             object kind; add --scene SCENE to find the one retrieval uses for {asked})",
+            goal.action.as_str(),
+            if same_action.is_empty() {
+                "none".to_owned()
+            } else {
+                same_action.join(", ")
+            }
+        );
+    };
+    let world = World::new(
+        crate::scene_cmd::load_scene(scene_name)?,
+        SimConfig::default(),
+    );
+    let skill_scene = goalfilter_skills::SkillScene::from_world(&world);
+    let object = skill_scene.object(&goal.object).with_context(|| {
+        format!(
+            "--scene {scene_name}: no object {:?}; it has {}",
+            goal.object.as_str(),
+            world.scene().object_ids()
+        )
+    })?;
+    let kinds = goalfilter_skills::object_kinds(object);
+    match library.retrieve(&goal, &kinds)? {
+        Some(found) => Ok(found.key.label),
+        None => bail!(
+            "{path}: no skill for {goal} in {scene_name} (its object counts as {}); the robot \
+             takes the straight line toward it",
+            kinds.join(", ")
+        ),
+    }
+}
+
+fn show(label: &str, version: Option<u32>, scene: Option<&str>, args: &LibraryArgs) -> Result<()> {
     let path = path_of(args);
     let library = open_existing(&path)?;
+    let resolved = resolve(&library, label, scene)?;
+    if resolved != label && !args.json {
+        println!("{label} is served by {resolved}");
+    }
+    let label = resolved.as_str();
     let history = library.history(label)?;
     let Some(v) = (match version {
         Some(n) => history.iter().find(|v| v.version == n),
@@ -318,11 +406,11 @@ fn history(label: &str, args: &LibraryArgs) -> Result<()> {
     }
     for v in &versions {
         println!(
-            "v{:<3} {:<13} parent {:<5} at {} ms  runs {} failures {}  {}",
+            "v{:<3} {:<13} parent {:<5} {}  runs {} failures {}  {}",
             v.version,
             v.provenance.as_str(),
             v.parent.map_or("-".to_owned(), |p| format!("v{p}")),
-            v.created_unix_ms,
+            utc_text(v.created_unix_ms),
             v.stats.runs,
             v.stats.failures,
             v.note
@@ -330,7 +418,25 @@ fn history(label: &str, args: &LibraryArgs) -> Result<()> {
     }
     for e in &events {
         let v = e.version.map_or("-".to_owned(), |v| format!("v{v}"));
-        println!("  {} ({v}, at {} ms): {}", e.kind, e.at_unix_ms, e.message);
+        println!(
+            "  {} ({v}, {}): {}",
+            e.kind,
+            utc_text(e.at_unix_ms),
+            e.message
+        );
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn times_read_as_utc_dates() {
+        assert_eq!(utc_text(0), "1970-01-01 00:00:00 UTC");
+        assert_eq!(utc_text(951_782_400_000), "2000-02-29 00:00:00 UTC");
+        assert_eq!(utc_text(1_797_354_245_123), "2026-12-15 17:04:05 UTC");
+        assert_eq!(utc_text(-1000), "1969-12-31 23:59:59 UTC");
+    }
 }

@@ -21,6 +21,7 @@ mod replay_cmd;
 mod runtime;
 mod scene_cmd;
 mod skills_cmd;
+mod summary_text;
 mod udp_input;
 
 use std::process::ExitCode;

@@ -144,12 +144,18 @@ pub(crate) enum Entry {
         coverage: f64,
         counted: usize,
         latency_ns: u64,
+        /// The backend's failure, as displayed (absent in records before it was kept).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        error: Option<String>,
     },
     /// Plans, as the session took them.
     Plans {
         t_ns: u64,
         plans: Vec<(String, Option<Vec<WaypointRecord>>)>,
         failures: u64,
+        /// The first failure's message (absent in records before it was kept).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        first_failure: Option<String>,
     },
     /// A lesson's outcome: the new version, nothing to learn, or why not.
     Learnt {
@@ -340,6 +346,7 @@ impl TransitionJobs for RecordingTransitions {
             coverage: answer.outcome.set.coverage,
             counted: answer.outcome.set.counted,
             latency_ns: ns(answer.latency),
+            error: answer.outcome.error.as_ref().map(ToString::to_string),
         });
         Some(answer)
     }
@@ -372,13 +379,18 @@ impl SkillJobs for RecordingSkills {
         let answer = self.inner.poll(now)?;
         let t_ns = ns(now);
         self.log.send(match &answer {
-            SkillAnswer::Plans { plans, failures } => Entry::Plans {
+            SkillAnswer::Plans {
+                plans,
+                failures,
+                first_failure,
+            } => Entry::Plans {
                 t_ns,
                 plans: plans
                     .iter()
                     .map(|(g, p)| (g.to_string(), p.as_ref().map(plan_records)))
                     .collect(),
                 failures: *failures,
+                first_failure: first_failure.clone(),
             },
             SkillAnswer::Learnt { goal, outcome } => Entry::Learnt {
                 t_ns,

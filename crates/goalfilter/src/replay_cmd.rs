@@ -135,15 +135,18 @@ impl Recording {
                 coverage,
                 counted,
                 latency_ns,
+                error,
             } => {
                 let prior = belief(&prior, at)?;
-                let answer = replayed_answer(id, prior, coverage, counted, latency_ns);
+                let mut answer = replayed_answer(id, prior, coverage, counted, latency_ns);
+                answer.outcome.error = error.map(goalfilter_core::Error::Recorded);
                 self.transitions.push_back((t_ns, answer));
             }
             Entry::Plans {
                 t_ns,
                 plans,
                 failures,
+                first_failure,
             } => {
                 let mut out = Vec::with_capacity(plans.len());
                 for (g, p) in plans {
@@ -158,6 +161,7 @@ impl Recording {
                     SkillAnswer::Plans {
                         plans: out,
                         failures,
+                        first_failure,
                     },
                 ));
             }
@@ -194,7 +198,10 @@ impl Recording {
     }
 }
 
-fn read(file: &str, text: &str) -> Result<(Header, Recording)> {
+/// The header and the entries of a session log. A log cut short — by a crash, a `kill -9` or a
+/// full disk: no end entry, perhaps half a last line — gives what it holds and a note saying
+/// where it stops; a broken line before the last is an error.
+fn read(file: &str, text: &str) -> Result<(Header, Recording, Option<String>)> {
     let mut lines = text.lines().enumerate();
     let (_, first) = lines.next().with_context(|| format!("{file}: empty"))?;
     let Entry::Header(header) = serde_json::from_str::<Entry>(first)
@@ -210,18 +217,41 @@ fn read(file: &str, text: &str) -> Result<(Header, Recording)> {
         );
     }
     let mut r = Recording::default();
-    for (i, line) in lines {
+    let mut lines = lines.peekable();
+    let mut cut = None;
+    let mut last_line = 1;
+    while let Some((i, line)) = lines.next() {
         let at = format!("{file}:{}", i + 1);
-        let entry: Entry = serde_json::from_str(line).with_context(|| at.clone())?;
-        r.push(entry, &at)?;
+        match serde_json::from_str::<Entry>(line) {
+            Ok(entry) => r.push(entry, &at)?,
+            Err(e) if lines.peek().is_none() => {
+                cut = Some(format!(
+                    "{at}: the last line is cut off ({e}); the replay stops before it"
+                ));
+                break;
+            }
+            Err(e) => return Err(anyhow::Error::new(e).context(at)),
+        }
+        last_line = i + 1;
     }
     match r.end {
-        None => bail!("{file}: no end entry: the recording was cut short"),
+        None => {
+            let note = cut.unwrap_or_else(|| {
+                format!("{file}:{last_line}: the record ends there without its end entry")
+            });
+            Ok((
+                header,
+                r,
+                Some(format!(
+                    "{note} (the session was cut short, e.g. by a crash): replaying what it holds"
+                )),
+            ))
+        }
         Some((_, _, dropped)) if dropped > 0 => bail!(
             "{file}: {dropped} entries were dropped while recording (the logger fell behind); \
              it cannot be replayed exactly"
         ),
-        Some(_) => Ok((header, r)),
+        Some(_) => Ok((header, r, None)),
     }
 }
 
@@ -366,24 +396,21 @@ fn print_report(shown: &str, report: &ReplayReport, as_json: bool) -> Result<()>
         report.commands_replayed,
         report.largest_difference_m_per_s
     );
-    println!(
-        "{} — {} goals completed in {:.1} s; the human was in control {:.1} s, assistance \
-         was blended in for {:.1} s; {} transitions",
-        if s.success { "success" } else { "not finished" },
-        s.goals_completed,
-        s.total_time_s,
-        s.control_time_s,
-        s.assisted_time_s,
-        s.transitions
-    );
+    for line in crate::summary_text::lines(s, crate::summary_text::Latency::Recorded) {
+        println!("{line}");
+    }
     Ok(())
 }
 
-pub(crate) fn run(args: &ReplayArgs) -> Result<()> {
-    let shown = args.file.display().to_string();
-    let text =
-        std::fs::read_to_string(&args.file).with_context(|| format!("cannot read {shown}"))?;
-    let (header, recording) = read(&shown, &text)?;
+/// The scene, condition and session settings the record's header gives.
+fn setting(
+    shown: &str,
+    header: &Header,
+) -> Result<(
+    goalfilter_sim::Scene,
+    Condition,
+    goalfilter_session::SessionConfig,
+)> {
     let scene = parse_scene(&format!("{shown} (its scene)"), &header.scene_toml)?;
     let file = FileConfig::parse(&format!("{shown} (its config)"), &header.config_toml)?;
     let condition = Condition::from_name(&header.condition)
@@ -393,6 +420,18 @@ pub(crate) fn run(args: &ReplayArgs) -> Result<()> {
         epoch_unix_ms: header.epoch_unix_ms,
         ..file.session_config()
     };
+    Ok((scene, condition, cfg))
+}
+
+pub(crate) fn run(args: &ReplayArgs) -> Result<()> {
+    let shown = args.file.display().to_string();
+    let text =
+        std::fs::read_to_string(&args.file).with_context(|| format!("cannot read {shown}"))?;
+    let (header, recording, cut) = read(&shown, &text)?;
+    if let Some(note) = &cut {
+        eprintln!("{note}");
+    }
+    let (scene, condition, cfg) = setting(&shown, &header)?;
     let Recording {
         inputs,
         transitions,
@@ -445,6 +484,11 @@ pub(crate) fn run(args: &ReplayArgs) -> Result<()> {
             }
         },
     )?;
+    if cut.is_some() {
+        // The replay may run a step past the record's last command (its input was written,
+        // its command not): compare what the record holds.
+        replayed.truncate(commands.len());
+    }
     let (identical, largest) = compare(&commands, &replayed);
     let report = ReplayReport {
         summary,
@@ -466,16 +510,21 @@ pub(crate) fn run(args: &ReplayArgs) -> Result<()> {
             report.commands_recorded
         );
     }
-    if let Some(addr) = args.dashboard {
-        let dashboard = crate::dashboard::serve_timeline(addr, &timeline)?;
-        eprintln!(
-            "dashboard: {} ({} moments of the replay; Ctrl-C to quit)",
-            dashboard.url,
-            timeline.len()
-        );
-        loop {
-            std::thread::park();
-        }
+    match args.dashboard {
+        Some(addr) => serve(addr, &timeline),
+        None => Ok(()),
     }
-    Ok(())
+}
+
+/// Serves the replay's timeline on the dashboard until the process is stopped.
+fn serve(addr: std::net::SocketAddr, timeline: &[crate::dashboard::Snapshot]) -> Result<()> {
+    let dashboard = crate::dashboard::serve_timeline(addr, timeline)?;
+    eprintln!(
+        "dashboard: {} ({} moments of the replay; Ctrl-C to quit)",
+        dashboard.url,
+        timeline.len()
+    );
+    loop {
+        std::thread::park();
+    }
 }

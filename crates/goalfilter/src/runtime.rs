@@ -4,6 +4,8 @@
 //! that drops a status rather than wait. The control thread prints nothing, takes no lock, and
 //! never waits for anything but its next deadline.
 
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{RecvTimeoutError, TrySendError, sync_channel};
 use std::time::{Duration, Instant};
 
@@ -19,6 +21,7 @@ pub(crate) struct InstantPacer {
     period: Duration,
     real_time: bool,
     lingered: Duration,
+    interrupt: Option<Arc<AtomicBool>>,
 }
 
 impl InstantPacer {
@@ -29,8 +32,32 @@ impl InstantPacer {
             period,
             real_time,
             lingered: Duration::ZERO,
+            interrupt: None,
         }
     }
+
+    /// The same, ending the run early once `flag` is set (by a signal).
+    pub(crate) fn interruptible(mut self, flag: Option<Arc<AtomicBool>>) -> Self {
+        self.interrupt = flag;
+        self
+    }
+}
+
+/// A flag that SIGINT (Ctrl-C) and SIGTERM set, so a live session ends cleanly: the control
+/// thread sees it before its next step, halts the arm, the record gets its end entry and the
+/// summary is printed. A second signal while the flag is set ends the process at once.
+///
+/// # Errors
+/// When the handlers cannot be installed.
+pub(crate) fn interrupt_flag() -> Result<Arc<AtomicBool>> {
+    let flag = Arc::new(AtomicBool::new(false));
+    for signal in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+        signal_hook::flag::register_conditional_shutdown(signal, 130, Arc::clone(&flag))
+            .context("cannot install the Ctrl-C handler")?;
+        signal_hook::flag::register(signal, Arc::clone(&flag))
+            .context("cannot install the Ctrl-C handler")?;
+    }
+    Ok(flag)
 }
 
 /// How long a run waits at its end for a skill still being learnt.
@@ -56,8 +83,14 @@ impl Pacer for InstantPacer {
         true
     }
 
+    fn interrupted(&mut self) -> bool {
+        self.interrupt
+            .as_ref()
+            .is_some_and(|f| f.load(Ordering::Relaxed))
+    }
+
     fn linger(&mut self) -> bool {
-        if self.lingered >= LINGER {
+        if self.interrupted() || self.lingered >= LINGER {
             return false;
         }
         std::thread::sleep(Duration::from_millis(5));
@@ -81,10 +114,12 @@ pub(crate) struct Status {
     pub inferring: bool,
     /// Goals completed so far (recognised by the session).
     pub done: usize,
+    /// Said once, the first time it happens: the first failed transition or skill run and why.
+    pub notice: Option<String>,
 }
 
 /// How a live run is paced.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone)]
 pub(crate) struct Pace {
     /// Between steps.
     pub period: Duration,
@@ -94,6 +129,8 @@ pub(crate) struct Pace {
     pub real_time: bool,
     /// How often a status goes to the main thread.
     pub status_every: Duration,
+    /// Set by Ctrl-C or SIGTERM: the run ends before its next step.
+    pub interrupt: Option<Arc<AtomicBool>>,
 }
 
 /// Asks the OS to run the calling thread under `SCHED_FIFO` (priority 10), so that ordinary
@@ -133,9 +170,12 @@ pub(crate) fn run_on_control_thread(
         .spawn(move || -> Result<(Summary, bool)> {
             let (mut session, mut device, log) = make()?;
             let fifo = pace.real_time && real_time_priority();
-            let mut pacer = InstantPacer::new(pace.period, pace.real_time);
+            let mut pacer = InstantPacer::new(pace.period, pace.real_time)
+                .interruptible(pace.interrupt.clone());
             let mut last = None::<Duration>;
             let mut done = 0;
+            // Which first failures the main thread has been told of (transition, skill).
+            let mut told = (false, false);
             let summary = goalfilter_session::run(
                 &mut session,
                 device.as_mut(),
@@ -160,6 +200,18 @@ pub(crate) fn run_on_control_thread(
                     }
                     if last.is_none_or(|t| now.saturating_sub(t) >= pace.status_every) {
                         last = Some(now);
+                        let st = &session.stats;
+                        // At most twice a session: the text is made only for the first failure.
+                        let (notice, telling) =
+                            match (&st.first_transition_failure, &st.first_skill_failure) {
+                                (Some(why), _) if !told.0 => {
+                                    (Some(format!("a transition failed: {why}")), (true, told.1))
+                                }
+                                (_, Some(why)) if !told.1 => {
+                                    (Some(format!("a skill failed: {why}")), (told.0, true))
+                                }
+                                _ => (None, told),
+                            };
                         let status = Status {
                             now,
                             map: report.map.clone(),
@@ -167,10 +219,14 @@ pub(crate) fn run_on_control_thread(
                             goal_set_size: report.goal_set_size,
                             inferring: report.inferring,
                             done,
+                            notice,
                         };
-                        // A full channel drops the status: the printer is behind, not us.
-                        if let Err(TrySendError::Disconnected(_)) = status_tx.try_send(status) {
-                            last = Some(Duration::MAX);
+                        // A full channel drops the status (the printer is behind, not us); a
+                        // notice in it is offered again with the next one.
+                        match status_tx.try_send(status) {
+                            Ok(()) => told = telling,
+                            Err(TrySendError::Full(_)) => {}
+                            Err(TrySendError::Disconnected(_)) => last = Some(Duration::MAX),
                         }
                     }
                 },

@@ -1,5 +1,5 @@
 //! `goalfilter skills …`: `try` runs a script in the sandbox against a scene and prints the plan
-//! it yields, or the error; the library commands (`init`, `list`, `show`, `history`, `export`,
+//! it yields, or the error; `api` prints the primitive API scripts call; the library commands (`init`, `list`, `show`, `history`, `export`,
 //! `import`, `rm`) are in `library_cmd`, and `learn` in `learn_cmd`.
 
 use std::path::PathBuf;
@@ -38,6 +38,8 @@ pub(crate) enum SkillsCommand {
     /// episode into a new skill version: written from the waypoints (or by an LLM), refining the
     /// skill the library would have used, dry-run before it is saved.
     Learn(crate::learn_cmd::LearnArgs),
+    /// Print the primitive API a skill script can call (the text the LLM skill writer is given).
+    Api,
     #[command(flatten)]
     Library(LibraryCommand),
 }
@@ -79,6 +81,14 @@ pub(crate) fn run(cmd: &SkillsCommand) -> Result<()> {
                 .with_context(|| format!("cannot read {}", script.display()))?;
             let goal: Goal = goal.parse().with_context(|| "--goal")?;
             let world = World::new(crate::scene_cmd::load_scene(scene)?, SimConfig::default());
+            for id in std::iter::once(&goal.object).chain(goal.target.as_ref()) {
+                anyhow::ensure!(
+                    world.scene().index_of(id).is_some(),
+                    "--goal {goal}: no object {:?} in {scene}; it has {}",
+                    id.as_str(),
+                    world.scene().object_ids()
+                );
+            }
             let runner = SkillRunner::new(Budget::default())?;
             let name = script.display().to_string();
             let plan = runner.plan(&name, &source, &goal, &SkillScene::from_world(&world))?;
@@ -108,6 +118,10 @@ pub(crate) fn run(cmd: &SkillsCommand) -> Result<()> {
             Ok(())
         }
         SkillsCommand::Learn(args) => crate::learn_cmd::run(args),
+        SkillsCommand::Api => {
+            println!("{}", goalfilter_skills::API_REFERENCE);
+            Ok(())
+        }
         SkillsCommand::Library(cmd) => crate::library_cmd::run(cmd),
     }
 }

@@ -101,7 +101,8 @@ fn init_list_learn_export_import() {
         "--library",
         copy.to_str().unwrap(),
     ]);
-    assert_eq!(report["versions_added"], 11);
+    let starters = goalfilter_skills::STARTER_SKILLS.len();
+    assert_eq!(report["versions_added"], starters + 1);
     assert_eq!(list(&copy), list(&lib));
 
     let bad = dir.join("bad.json");
@@ -119,7 +120,7 @@ fn init_list_learn_export_import() {
         stderr.contains("bad.json") && stderr.contains("missing field"),
         "{stderr}"
     );
-    assert_eq!(list(&lib).len(), 11);
+    assert_eq!(list(&lib).len(), starters + 1);
     // Importing a bad file into a library that does not exist yet creates nothing.
     let never = dir.join("never.sqlite");
     let out = goalfilter(&[
@@ -135,5 +136,70 @@ fn init_list_learn_export_import() {
     let rm = goalfilter(&["skills", "rm", "push(toy_car)", "--library", lib_s]);
     assert!(rm.status.success());
     assert_eq!(list(&lib).len(), goalfilter_skills::STARTER_SKILLS.len());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Issue 15: `skills show 'open(oven)'`, the help's own example, works on a fresh library with
+/// a scene (resolved as retrieval does) and says what to do without one; `skills api` prints
+/// the primitive API; `skills try` names the ids a scene has when the goal names another.
+#[test]
+fn show_resolves_a_goal_api_prints_the_primitives_and_try_names_valid_ids() {
+    let dir = std::env::temp_dir().join(format!("goalfilter-show-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let lib = dir.join("skills.sqlite");
+    let lib_s = lib.to_str().unwrap();
+    assert!(
+        goalfilter(&["skills", "init", "--library", lib_s])
+            .status
+            .success()
+    );
+    let out = goalfilter(&[
+        "skills",
+        "show",
+        "open(oven)",
+        "--scene",
+        "kitchen",
+        "--library",
+        lib_s,
+    ]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(
+        stdout.contains("open(oven) is served by open(hinged)"),
+        "{stdout}"
+    );
+    assert!(stdout.contains("open(hinged) v1 (starter)"), "{stdout}");
+    let out = goalfilter(&["skills", "show", "open(oven)", "--library", lib_s]);
+    assert_eq!(out.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.contains("open(hinged)") && stderr.contains("--scene"),
+        "{stderr}"
+    );
+    let out = goalfilter(&["skills", "api"]);
+    assert!(out.status.success());
+    let api = String::from_utf8_lossy(&out.stdout);
+    for name in ["move_to(frame", "rotate_about", "decline(", "objects()"] {
+        assert!(api.contains(name), "{name} not in {api}");
+    }
+    let out = goalfilter(&[
+        "skills",
+        "try",
+        concat!(env!("CARGO_MANIFEST_DIR"), "/../../skills/open_hinged.luau"),
+        "--scene",
+        "kitchen",
+        "--goal",
+        "open(ovn)",
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.contains("no object \"ovn\"") && stderr.contains("oven, microwave"),
+        "{stderr}"
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -1,0 +1,152 @@
+//! The summary of a run as a person reads it (`demo`, `replay`): how it ended, the study's
+//! figures with what they mean, and what failed — the first failure of each kind with its
+//! reason — so a dead LLM server or a broken skill is never silent.
+
+use goalfilter_session::{Ending, Summary};
+
+/// Where the transitions' latency came from, for the assistance/inference ratio.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) enum Latency {
+    /// Virtual time: each transition took this simulated latency, seconds.
+    Simulated(f64),
+    /// Real time: measured on the wall clock.
+    Measured,
+    /// A replay: the latencies the record holds.
+    Recorded,
+}
+
+impl Latency {
+    /// The name the JSON summary gives it.
+    pub(crate) fn kind(self) -> &'static str {
+        match self {
+            Self::Simulated(_) => "simulated",
+            Self::Measured => "measured",
+            Self::Recorded => "recorded",
+        }
+    }
+}
+
+fn ending(s: &Summary) -> &'static str {
+    match s.ended {
+        Ending::TasksDone => "success",
+        Ending::DeviceFinished => {
+            "ended by the person (the device cannot tell whether the tasks were done)"
+        }
+        Ending::TimeLimit => "not finished (the time limit passed)",
+        Ending::Interrupted => "interrupted (Ctrl-C or SIGTERM)",
+    }
+}
+
+/// The lines of the summary.
+pub(crate) fn lines(s: &Summary, latency: Latency) -> Vec<String> {
+    let pct = |v: Option<f64>| v.map_or("-".to_owned(), |v| format!("{:.0} %", v * 100.0));
+    let mut out = vec![format!(
+        "{} — {} goals completed in {:.1} s; the human was in control {:.1} s",
+        ending(s),
+        s.goals_completed,
+        s.total_time_s,
+        s.control_time_s,
+    )];
+    let took = match (latency, s.transition_latency_mean_s) {
+        (Latency::Simulated(l), _) => format!("a simulated {l:.2} s each (virtual time)"),
+        (Latency::Measured, Some(m)) => format!("{:.1} ms each on average, measured", m * 1e3),
+        (Latency::Recorded, Some(m)) => format!("{:.1} ms each on average, as recorded", m * 1e3),
+        (Latency::Measured | Latency::Recorded, None) => "none answered".to_owned(),
+    };
+    out.push(format!(
+        "assistance blended in for {:.1} s; a transition in flight for {:.1} s (transitions took \
+         {took}); assistance/inference {} — the ratio follows the latency, so compare it only \
+         between runs with like latencies",
+        s.assisted_time_s,
+        s.inferring_time_s,
+        s.assist_inference_ratio
+            .map_or("-".to_owned(), |r| format!("{r:.2}")),
+    ));
+    out.push(format!(
+        "goal prediction {} of the assisted-or-inferring time; {} transitions ({} failed), {} \
+         goals rejected, {} skills learnt, {} skill runs failed",
+        pct(s.goal_accuracy),
+        s.transitions,
+        s.transitions_failed,
+        s.goals_rejected,
+        s.skills_learnt,
+        s.skill_failures,
+    ));
+    if let Some(why) = &s.first_transition_failure {
+        out.push(format!("first failed transition: {why}"));
+    }
+    if let Some(why) = &s.first_skill_failure {
+        out.push(format!("first failed skill run: {why}"));
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn summary() -> Summary {
+        Summary {
+            success: false,
+            ended: Ending::TimeLimit,
+            total_time_s: 10.0,
+            control_time_s: 8.0,
+            goal_accuracy: None,
+            assist_inference_ratio: None,
+            assisted_time_s: 0.0,
+            inferring_time_s: 10.0,
+            transition_latency_mean_s: Some(2.5),
+            goals_completed: 0,
+            goals_recognised: 0,
+            goals_rejected: 0,
+            transitions: 4,
+            transitions_failed: 4,
+            first_transition_failure: Some(
+                "llm: http://127.0.0.1:9/v1: connection refused".to_owned(),
+            ),
+            scene_changes: 0,
+            skills_learnt: 0,
+            skill_failures: 2,
+            first_skill_failure: Some("wipe(wiper) v1 for wipe(sponge): failed".to_owned()),
+            tick_p50_us: 0.0,
+            tick_p99_us: 0.0,
+            tick_max_us: 0.0,
+            watch_p99_us: 0.0,
+            watch_max_us: 0.0,
+            deadline_misses: 0,
+            device_poll_max_us: 0.0,
+            steps: 1000,
+        }
+    }
+
+    /// Issue 15: failures are counted and the first of each kind is shown with its reason.
+    #[test]
+    fn failures_and_the_latency_behind_the_ratio_are_shown() {
+        let text = lines(&summary(), Latency::Measured).join("\n");
+        for part in [
+            "not finished (the time limit passed)",
+            "4 transitions (4 failed)",
+            "2 skill runs failed",
+            "first failed transition: llm: http://127.0.0.1:9/v1: connection refused",
+            "first failed skill run: wipe(wiper) v1",
+            "2500.0 ms each on average, measured",
+        ] {
+            assert!(text.contains(part), "{part:?} not in:\n{text}");
+        }
+        let text = lines(&summary(), Latency::Simulated(2.0)).join("\n");
+        assert!(
+            text.contains("a simulated 2.00 s each (virtual time)"),
+            "{text}"
+        );
+        let clean = Summary {
+            first_transition_failure: None,
+            first_skill_failure: None,
+            ..summary()
+        };
+        assert!(
+            !lines(&clean, Latency::Measured)
+                .join("\n")
+                .contains("first failed")
+        );
+    }
+}
