@@ -268,13 +268,14 @@ pub fn report(
     let _ = writeln!(out, "# goalfilter: the simulated user study\n");
     let _ = writeln!(
         out,
-        "Produced by `{}` (goalfilter {}, seed {}): {} simulated participants, {} trials, \
+        "Produced by `{}` (goalfilter {}, seed {}): {} simulated participant{}, {} trials, \
          conditions {}, a task not done within {} s is a failure, control at {} Hz, transitions \
          answered after {} s of virtual time.\n",
         info.command,
         info.version,
         info.seed,
         info.participants,
+        if info.participants == 1 { "" } else { "s" },
         trials,
         info.conditions.join(", "),
         info.trial_limit_s,

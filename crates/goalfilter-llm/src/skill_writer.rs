@@ -91,7 +91,7 @@ pub fn skill_user_message(request: &WriteRequest<'_>) -> String {
         }
         s.push('\n');
     }
-    if let Some(previous) = request.previous {
+    if let Some(previous) = request.previous.map(|p| p.source) {
         let _ = write!(
             s,
             "\nThe skill the robot used, which the person corrected:\n```lua\n{}\n```\n\

@@ -93,7 +93,11 @@ fn learn_with(
     let request = WriteRequest {
         goal: &goal,
         demonstration: &demo,
-        previous,
+        previous: previous.map(|source| goalfilter_skills::Previous {
+            label: "push(toy_car)",
+            version: 1,
+            source,
+        }),
         scene: &scene,
     };
     let result = learn(&mut library, &mut writer, &runner, &request, "graspable", 2)

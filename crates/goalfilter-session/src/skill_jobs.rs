@@ -171,7 +171,11 @@ impl SkillWork {
         let write = WriteRequest {
             goal: &goal,
             demonstration: &demonstration,
-            previous: by_kind.as_ref().map(|r| r.version.source.as_str()),
+            previous: by_kind.as_ref().map(|r| goalfilter_skills::Previous {
+                label: &r.key.label,
+                version: r.version.version,
+                source: &r.version.source,
+            }),
             scene: &request.start,
         };
         let outcome = self

@@ -60,4 +60,4 @@ pub use record::{Provenance, RunStats, SkillKey, SkillVersion};
 pub use sandbox::{Budget, Sandbox};
 pub use starter::{STARTER_SKILLS, StarterSkill, load_starter_skills};
 pub use synth::{DemonstrationWriter, DemonstrationWriterConfig};
-pub use writer::{FixedWriter, SkillWriter, WriteRequest, WrittenSkill, learn};
+pub use writer::{FixedWriter, Previous, SkillWriter, WriteRequest, WrittenSkill, learn};

@@ -92,11 +92,16 @@ impl SkillWriter for DemonstrationWriter {
         // robot starts wherever it is); the gripper state there is where the task starts from.
         let (start, task) = (&demo.waypoints[0], &demo.waypoints[1..]);
         let start_gripper = start.gripper.unwrap_or(request.scene.gripper);
-        let Some(previous) = request.previous else {
+        let Some(previous) = request.previous.map(|p| p.source) else {
             return Ok(WrittenSkill {
                 source: synthesise(request.goal, task, anchor, &self.cfg),
                 provenance: Provenance::Demonstration,
-                note: format!("from a demonstration of {} waypoints", demo.waypoints.len()),
+                note: format!(
+                    "from a demonstration of {} waypoints ({} in the plan: the hand's start \
+                     is not part of the task)",
+                    demo.waypoints.len(),
+                    task.len()
+                ),
             });
         };
         let label = request.goal.to_string();
@@ -388,7 +393,7 @@ fn synthesise(
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "-- {goal}: written by goalfilter from a demonstration ({} waypoints), in the frame of\n\
+        "-- {goal}: written by goalfilter from a demonstration; {} waypoints, in the frame of\n\
          -- the goal's {anchor_field} as it stood when the demonstration began.",
         waypoints.len()
     );

@@ -21,10 +21,22 @@ pub struct WriteRequest<'a> {
     pub goal: &'a Goal,
     /// The human's demonstration of it (compressed, in the anchor's frame).
     pub demonstration: &'a Demonstration,
-    /// The script the robot used, when the demonstration corrects it.
-    pub previous: Option<&'a str>,
+    /// The skill the robot used, when the demonstration corrects it.
+    pub previous: Option<Previous<'a>>,
     /// The scene as it was when the episode began (dry runs and refinement run against it).
     pub scene: &'a SkillScene,
+}
+
+/// The skill version a correction refines: its label (which may be another goal's, or a kind's
+/// such as `open(hinged)`, when retrieval found it by the object's kind), version and script.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Previous<'a> {
+    /// Its label.
+    pub label: &'a str,
+    /// Its version.
+    pub version: u32,
+    /// Its script.
+    pub source: &'a str,
 }
 
 /// What a writer produced.
@@ -116,6 +128,15 @@ pub fn learn(
             })
             .map(|_| w)
     });
+    // A refinement of another label's skill (a kind's, or another goal's found by kind) starts
+    // a new skill whose first version has no parent: the note says where it came from.
+    let note = |w: &WrittenSkill| match request.previous {
+        Some(p) if p.label != label => format!(
+            "refines {} v{} (another skill, found by the object's kind): {}",
+            p.label, p.version, w.note
+        ),
+        _ => w.note.clone(),
+    };
     match written {
         Ok(w) => library.save(&NewVersion {
             label: &label,
@@ -123,7 +144,7 @@ pub fn learn(
             provenance: w.provenance,
             source: &w.source,
             demonstration: Some(request.demonstration),
-            note: &w.note,
+            note: &note(&w),
             created_unix_ms: at_unix_ms,
         }),
         Err(e) => {

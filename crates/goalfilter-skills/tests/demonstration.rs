@@ -9,8 +9,9 @@ use goalfilter_core::{Frame, Goal, ObjectId, Plan, Pose};
 use goalfilter_sim::{Scene, SimConfig, Truth, World, builtin_scene};
 use goalfilter_skills::synth::points_distance_m;
 use goalfilter_skills::{
-    Budget, Demonstration, DemonstrationWriter, DemonstrationWriterConfig, Match, Provenance,
-    SkillLibrary, SkillRunner, SkillScene, SkillWriter, WriteRequest, learn, object_kinds,
+    Budget, Demonstration, DemonstrationWriter, DemonstrationWriterConfig, Match, Previous,
+    Provenance, SkillLibrary, SkillRunner, SkillScene, SkillWriter, WriteRequest, learn,
+    object_kinds,
 };
 use nalgebra::{UnitQuaternion, Vector3};
 
@@ -33,7 +34,11 @@ fn write(demo: &Demonstration, g: &Goal, scene: &SkillScene, previous: Option<&s
         .write(&WriteRequest {
             goal: g,
             demonstration: demo,
-            previous,
+            previous: previous.map(|source| Previous {
+                label: "open(hinged)",
+                version: 1,
+                source,
+            }),
             scene,
         })
         .unwrap()
@@ -187,7 +192,11 @@ fn a_correction_replaces_the_segments_the_human_changed_and_keeps_the_rest() {
         .write(&WriteRequest {
             goal: &g,
             demonstration: &demo,
-            previous: Some(starter),
+            previous: Some(Previous {
+                label: "open(hinged)",
+                version: 1,
+                source: starter,
+            }),
             scene: &start_scene,
         })
         .unwrap();
@@ -214,7 +223,11 @@ fn a_correction_replaces_the_segments_the_human_changed_and_keeps_the_rest() {
     let again = writer.write(&WriteRequest {
         goal: &g,
         demonstration: &demo,
-        previous: Some(&refined.source),
+        previous: Some(Previous {
+            label: "open(oven)",
+            version: 1,
+            source: &refined.source,
+        }),
         scene: &start_scene,
     });
     let e = again.unwrap_err().to_string();

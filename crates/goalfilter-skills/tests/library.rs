@@ -176,6 +176,30 @@ fn a_written_script_that_fails_its_dry_run_is_refused_and_logged() {
     );
     let head = lib.head("open(oven)").unwrap().unwrap();
     assert_eq!(head.demonstration.as_ref(), Some(&demo));
+    // Issue 15: refining another label's skill (found by kind) says so in the new version.
+    let starter = "move_to('world', 0.2, 0, 0.2)";
+    let across = WriteRequest {
+        goal: &goal("open(microwave)"),
+        demonstration: &demo,
+        previous: Some(goalfilter_skills::Previous {
+            label: "open(hinged)",
+            version: 3,
+            source: starter,
+        }),
+        scene: &scene,
+    };
+    assert_eq!(
+        learn(&mut lib, &mut good, &runner, &across, "hinged", 40).unwrap(),
+        1
+    );
+    let v1 = lib.head("open(microwave)").unwrap().unwrap();
+    assert_eq!(v1.parent, None);
+    assert!(
+        v1.note
+            .starts_with("refines open(hinged) v3 (another skill"),
+        "{}",
+        v1.note
+    );
 }
 
 #[test]
@@ -187,13 +211,14 @@ fn export_and_import_carry_every_version() {
     let text = serde_json::to_string(&a.export().unwrap()).unwrap();
     let mut b = SkillLibrary::in_memory().unwrap();
     let report = b.import_json("a.json", &text).unwrap();
-    assert_eq!((report.skills_added, report.versions_added), (10, 11));
+    let n = goalfilter_skills::STARTER_SKILLS.len();
+    assert_eq!((report.skills_added, report.versions_added), (n, n + 1));
     let h = b.history("open(hinged)").unwrap();
     assert_eq!((h.len(), h[1].parent), (2, Some(1)));
     assert!(h[1].note.contains("imported from a.json"), "{}", h[1].note);
     // Importing again adds nothing: the scripts are already there.
     let again = b.import_json("a.json", &text).unwrap();
-    assert_eq!((again.versions_added, again.versions_skipped), (0, 11));
+    assert_eq!((again.versions_added, again.versions_skipped), (0, n + 1));
     // Into a library with its own history: appended after the head, parents mapped.
     let mut c = SkillLibrary::in_memory().unwrap();
     c.save(&version("open(hinged)", "hinged", "-- c's own", 0))

@@ -65,17 +65,17 @@ pub(crate) struct DemoArgs {
     pub(crate) model: Option<String>,
     /// An existing skill library (goalfilter skills init makes one). Default: a fresh one with
     /// the starter skills, or empty for an out-of-distribution scene, in a temporary file named
-    /// at the start and removed at the end unless skills were learnt.
+    /// at the start and removed at the end.
     #[arg(long)]
     pub(crate) library: Option<PathBuf>,
     /// How many of the scenario's tasks the operator does (0: all).
     #[arg(long, default_value_t = 1)]
     pub(crate) tasks: usize,
     /// Time limit, seconds. Default: the config's runtime.seconds (90, as the paper's trials).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub(crate) seconds: Option<f64>,
     /// Control rate, Hz. Default: the config's runtime.rate_hz (100).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub(crate) rate_hz: Option<f64>,
     /// Virtual time, as fast as it computes (transitions then take a simulated 2 s).
     #[arg(long)]
@@ -286,14 +286,27 @@ pub(crate) struct Outcome {
 }
 
 /// The goals of the scenario's first `tasks` tasks (0: all).
-fn goals_of(scenario: &Scenario, tasks: usize) -> Vec<Goal> {
+///
+/// # Errors
+/// When the scenario has fewer than `tasks` tasks.
+fn goals_of(scenario: &Scenario, tasks: usize) -> Result<Vec<Goal>> {
+    if tasks > scenario.tasks.len() {
+        bail!(
+            "--tasks {tasks}: the {} scenario has {} (0 does them all)",
+            scenario.scene,
+            plural(
+                u64::try_from(scenario.tasks.len()).unwrap_or(u64::MAX),
+                "task"
+            )
+        );
+    }
     let take = if tasks == 0 { usize::MAX } else { tasks };
-    scenario
+    Ok(scenario
         .tasks
         .iter()
         .take(take)
         .flat_map(|t| t.goals.iter().cloned())
-        .collect()
+        .collect())
 }
 
 /// Waits for the logger to write the last entry, and says how many there were.
@@ -396,7 +409,10 @@ fn banner(args: &DemoArgs, scene: &str, condition: Condition, goals: usize, libr
          Start to stop)"
             .to_owned()
     } else {
-        format!("{goals} goals for the simulated operator")
+        format!(
+            "{} for the simulated operator",
+            plural(u64::try_from(goals).unwrap_or(u64::MAX), "goal")
+        )
     };
     let time = if args.fast {
         "virtual time"
@@ -411,14 +427,27 @@ fn banner(args: &DemoArgs, scene: &str, condition: Condition, goals: usize, libr
     );
 }
 
-/// Removes a temporary library unless skills were learnt into it (then says where it is).
+/// Removes the temporary library (no `--library` was given), saying so when skills learnt in
+/// it go with it.
 fn tidy_temporary_library(path: &str, skills_learnt: u64, say: bool) {
-    if skills_learnt == 0 {
-        for suffix in ["", "-wal", "-shm"] {
-            let _ = std::fs::remove_file(format!("{path}{suffix}"));
-        }
-    } else if say {
-        eprintln!("the skills learnt are kept in {path}");
+    for suffix in ["", "-wal", "-shm"] {
+        let _ = std::fs::remove_file(format!("{path}{suffix}"));
+    }
+    if skills_learnt > 0 && say {
+        eprintln!(
+            "{} learnt in the temporary library went with it; --library FILE keeps them",
+            plural(skills_learnt, "skill version")
+        );
+    }
+}
+
+/// `n` things, `1 thing` or `2 things`.
+pub(crate) fn plural(n: impl Into<u64>, thing: &str) -> String {
+    let n = n.into();
+    if n == 1 {
+        format!("1 {thing}")
+    } else {
+        format!("{n} {thing}s")
     }
 }
 
@@ -491,7 +520,7 @@ pub(crate) fn execute(args: &DemoArgs) -> Result<Outcome> {
     let (condition, rate_hz, seconds) = check(args, &file)?;
     let scene = crate::scene_cmd::load_scene(&args.scene)?;
     let scenario = scenario_for(&args.scene, &scene)?;
-    let goals = goals_of(&scenario, args.tasks);
+    let goals = goals_of(&scenario, args.tasks)?;
     // The terminal stays raw until the run is over (the guard is dropped at the end).
     let (device, _terminal) = device_for(args, &goals)?;
     let chosen_library = args.library.clone().or_else(|| {
@@ -566,6 +595,11 @@ pub(crate) fn execute(args: &DemoArgs) -> Result<Outcome> {
     }
     if chosen_library.is_none() {
         tidy_temporary_library(&library_path, summary.skills_learnt, live);
+    } else if summary.skills_learnt > 0 && live {
+        eprintln!(
+            "{} learnt, kept in {library_path}",
+            plural(summary.skills_learnt, "skill version")
+        );
     }
     let interrupt = interrupt.unwrap_or_default();
     let interrupted = interrupt.load(std::sync::atomic::Ordering::Relaxed);

@@ -108,7 +108,11 @@ pub(crate) fn run(a: &LearnArgs) -> Result<()> {
     let request = WriteRequest {
         goal: &goal,
         demonstration: &demonstration,
-        previous: previous.as_ref().map(|p| p.version.source.as_str()),
+        previous: previous.as_ref().map(|p| goalfilter_skills::Previous {
+            label: &p.key.label,
+            version: p.version.version,
+            source: &p.version.source,
+        }),
         scene: &start,
     };
     let version = learn(
@@ -139,14 +143,10 @@ pub(crate) fn run(a: &LearnArgs) -> Result<()> {
         );
     } else {
         println!(
-            "{}: {label} v{version} ({}) from {} demonstration waypoints{} — {}",
+            "{}: {label} v{version} ({}), from a demonstration of {} waypoints — {}",
             path.display(),
             head.provenance,
             demonstration.waypoints.len(),
-            previous
-                .as_ref()
-                .map(|p| format!(", refining {} v{}", p.key.label, p.version.version))
-                .unwrap_or_default(),
             head.note
         );
         println!("{}", head.source.trim_end());

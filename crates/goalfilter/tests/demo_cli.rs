@@ -62,6 +62,16 @@ fn bad_arguments_are_named() {
             "\"moon\" is neither a file nor a built-in scene",
         ),
         (&["--rate-hz", "0"], "--rate-hz 0"),
+        // Issue 15: a negative number reaches the check (it was "unexpected argument '-5'"),
+        // and more tasks than the scenario has is an error (it silently meant all).
+        (
+            &["--seconds", "-5"],
+            "--seconds -5: expected a positive number",
+        ),
+        (
+            &["--tasks", "99"],
+            "--tasks 99: the kitchen scenario has 4 tasks",
+        ),
         (
             &["--user", "udp"],
             "--user udp: a person drives in real time",
@@ -131,5 +141,30 @@ fn another_program_drives_the_arm_over_udp_and_ends_the_session() {
     assert!(
         stderr.contains("unknown variant `ajar`"),
         "the broken datagram is named: {stderr}"
+    );
+}
+
+/// Issue 15: the temporary library of a demo without `--library` is removed at the end, also
+/// when skills were learnt into it (it was left in the temporary directory).
+#[test]
+fn the_temporary_library_is_removed_even_when_skills_were_learnt() {
+    let out = Command::new(env!("CARGO_BIN_EXE_goalfilter"))
+        .args(["demo", "--fast", "--scene", "workshop", "--compare", "0"])
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    let path = stderr
+        .split("skill library ")
+        .nth(1)
+        .and_then(|rest| rest.split_whitespace().next())
+        .unwrap_or_else(|| panic!("no library named in {stderr}"));
+    assert!(path.ends_with(".sqlite"), "{path}");
+    assert!(!std::path::Path::new(path).exists(), "{path} was left behind");
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let learnt = stdout.contains("skills learnt") && !stdout.contains(" 0 skills learnt");
+    assert!(
+        !learnt || stderr.contains("went with it"),
+        "learnt skills should be mentioned:\n{stdout}\n{stderr}"
     );
 }
