@@ -182,6 +182,55 @@ fn bars(analysis: &[GroupAnalysis], metric: &str, inner: Option<&str>) -> Vec<Pa
         .collect()
 }
 
+/// Kelly's colours of maximum contrast (K. L. Kelly, "Twenty-two colors of maximum contrast",
+/// 1965), without white, black (the belief plot's true goal) and grey (its minor goals).
+const DISTINCT: [(u8, u8, u8); 19] = [
+    (0, 103, 165),
+    (243, 132, 0),
+    (0, 136, 86),
+    (190, 0, 50),
+    (135, 86, 146),
+    (243, 195, 0),
+    (161, 202, 241),
+    (230, 143, 172),
+    (136, 45, 23),
+    (141, 182, 0),
+    (96, 78, 151),
+    (246, 166, 0),
+    (179, 68, 108),
+    (194, 178, 128),
+    (249, 147, 121),
+    (220, 211, 0),
+    (101, 69, 34),
+    (226, 88, 34),
+    (43, 61, 38),
+];
+
+/// The `k`-th of [`DISTINCT`], or `None` past them.
+fn distinct_colour(k: usize) -> Option<RGBAColor> {
+    DISTINCT
+        .get(k)
+        .map(|&(r, g, b)| RGBColor(r, g, b).to_rgba())
+}
+
+/// A legend of lines beside a chart: one short line and a name per entry.
+fn draw_legend<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    entries: &[(String, RGBAColor)],
+) -> Drawn {
+    for (i, (name, color)) in (0i32..).zip(entries) {
+        let y = 40 + 18 * i;
+        area.draw(&PathElement::new(
+            vec![(6, y), (26, y)],
+            color.stroke_width(2),
+        ))
+        .map_err(fail)?;
+        area.draw(&Text::new(name.as_str(), (32, y - 7), ("sans-serif", 12)))
+            .map_err(fail)?;
+    }
+    Ok(())
+}
+
 struct Curve {
     /// Per condition: per repetition (total, control) means.
     lines: Vec<(String, Vec<(f64, f64)>)>,
@@ -190,11 +239,14 @@ struct Curve {
 
 impl Figure for Curve {
     fn size(&self) -> (u32, u32) {
-        (720, 420)
+        (860, 420)
     }
 
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Drawn {
-        root.fill(&WHITE).map_err(fail)?;
+    fn draw<DB: DrawingBackend>(&self, outer: &DrawingArea<DB, Shift>) -> Drawn {
+        outer.fill(&WHITE).map_err(fail)?;
+        // The legend beside the chart, never over its lines.
+        let (root, legend) = outer.split_horizontally(self.size().0 - 150);
+        let root = &root;
         let reps = self.lines.iter().map(|(_, v)| v.len()).max().unwrap_or(1);
         let top = self
             .lines
@@ -222,17 +274,17 @@ impl Figure for Curve {
             .y_desc("time (s)")
             .draw()
             .map_err(fail)?;
+        let mut entries = Vec::with_capacity(self.lines.len());
         for (k, (name, values)) in self.lines.iter().enumerate() {
-            let color = Palette99::pick(k).to_rgba();
+            let color = distinct_colour(k).unwrap_or_else(|| Palette99::pick(k).to_rgba());
+            entries.push((name.clone(), color));
             let points: Vec<(f64, f64)> = (1..)
                 .map(f64::from)
                 .zip(values.iter().map(|v| v.0))
                 .collect();
             chart
                 .draw_series(LineSeries::new(points, color.stroke_width(2)))
-                .map_err(fail)?
-                .label(name)
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color));
+                .map_err(fail)?;
             let control: Vec<(f64, f64)> = (1..)
                 .map(f64::from)
                 .zip(values.iter().map(|v| v.1))
@@ -243,14 +295,7 @@ impl Figure for Curve {
                     .map_err(fail)?;
             }
         }
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .label_font(("sans-serif", 12))
-            .draw()
-            .map_err(fail)?;
-        Ok(())
+        draw_legend(&legend, &entries)
     }
 }
 
@@ -288,7 +333,10 @@ impl Figure for BeliefPlot {
                 goals.push(&s.goal);
             }
         }
-        for (k, goal) in goals.iter().enumerate() {
+        // Colours go to the goals that matter (peak ≥ 0.3), in order, so no two of them share
+        // one; past the palette's end they are grey like the rest.
+        let mut highlighted = 0;
+        for goal in &goals {
             let peak = self
                 .samples
                 .iter()
@@ -307,17 +355,19 @@ impl Figure for BeliefPlot {
                 }
                 last_t = s.t_s;
             }
-            let color = if peak >= 0.3 {
-                Palette99::pick(k).to_rgba()
+            let colour = if peak >= 0.3 {
+                highlighted += 1;
+                distinct_colour(highlighted - 1)
             } else {
-                RGBAColor(160, 160, 160, 0.6)
+                None
             };
+            let color = colour.unwrap_or(RGBAColor(160, 160, 160, 0.6));
             for run in runs {
                 chart
                     .draw_series(LineSeries::new(run, color.stroke_width(2)))
                     .map_err(fail)?;
             }
-            if peak >= 0.3 {
+            if colour.is_some() {
                 entries.push(((*goal).to_owned(), color));
             }
         }
@@ -345,21 +395,10 @@ impl Figure for BeliefPlot {
         entries.push(("the true goal's weight".to_owned(), BLACK.to_rgba()));
         entries.push(("0.8: help starts".to_owned(), RED.mix(0.5)));
         entries.push((
-            "(grey: goals below 0.3)".to_owned(),
+            "(grey: the other goals)".to_owned(),
             RGBAColor(160, 160, 160, 0.6),
         ));
-        for (i, (name, color)) in (0i32..).zip(entries) {
-            let y = 40 + 18 * i;
-            legend
-                .draw(&PathElement::new(
-                    vec![(6, y), (26, y)],
-                    color.stroke_width(2),
-                ))
-                .map_err(fail)?;
-            legend
-                .draw(&Text::new(name, (32, y - 7), ("sans-serif", 12)))
-                .map_err(fail)?;
-        }
+        draw_legend(&legend, &entries)?;
         self.draw_alpha(&lower, end)
     }
 }
@@ -493,4 +532,25 @@ pub fn draw_all(
         names.push("belief");
     }
     Ok(names)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Issue 15: belief.png gave two goals one colour; the palette's lines differ, and none is
+    /// the black of the true goal's line or the grey of the minor goals.
+    #[test]
+    fn the_first_lines_get_colours_of_their_own() {
+        let colours: Vec<RGBAColor> = (0..DISTINCT.len()).filter_map(distinct_colour).collect();
+        assert_eq!(colours.len(), 19);
+        assert!(distinct_colour(DISTINCT.len()).is_none());
+        for (i, a) in colours.iter().enumerate() {
+            assert_ne!((a.0, a.1, a.2), (0, 0, 0), "line {i} is black");
+            assert!(!(a.0 == a.1 && a.1 == a.2), "line {i} is grey");
+            for b in &colours[i + 1..] {
+                assert_ne!((a.0, a.1, a.2), (b.0, b.1, b.2));
+            }
+        }
+    }
 }

@@ -160,7 +160,10 @@ fn the_temporary_library_is_removed_even_when_skills_were_learnt() {
         .and_then(|rest| rest.split_whitespace().next())
         .unwrap_or_else(|| panic!("no library named in {stderr}"));
     assert!(path.ends_with(".sqlite"), "{path}");
-    assert!(!std::path::Path::new(path).exists(), "{path} was left behind");
+    assert!(
+        !std::path::Path::new(path).exists(),
+        "{path} was left behind"
+    );
     let stdout = String::from_utf8_lossy(&out.stdout);
     let learnt = stdout.contains("skills learnt") && !stdout.contains(" 0 skills learnt");
     assert!(
