@@ -294,7 +294,7 @@ fn goals_of(scenario: &Scenario, tasks: usize) -> Result<Vec<Goal>> {
         bail!(
             "--tasks {tasks}: the {} scenario has {} (0 does them all)",
             scenario.scene,
-            plural(
+            crate::summary_text::plural(
                 u64::try_from(scenario.tasks.len()).unwrap_or(u64::MAX),
                 "task"
             )
@@ -411,7 +411,7 @@ fn banner(args: &DemoArgs, scene: &str, condition: Condition, goals: usize, libr
     } else {
         format!(
             "{} for the simulated operator",
-            plural(u64::try_from(goals).unwrap_or(u64::MAX), "goal")
+            crate::summary_text::plural(u64::try_from(goals).unwrap_or(u64::MAX), "goal")
         )
     };
     let time = if args.fast {
@@ -436,18 +436,8 @@ fn tidy_temporary_library(path: &str, skills_learnt: u64, say: bool) {
     if skills_learnt > 0 && say {
         eprintln!(
             "{} learnt in the temporary library went with it; --library FILE keeps them",
-            plural(skills_learnt, "skill version")
+            crate::summary_text::plural(skills_learnt, "skill version")
         );
-    }
-}
-
-/// `n` things, `1 thing` or `2 things`.
-pub(crate) fn plural(n: impl Into<u64>, thing: &str) -> String {
-    let n = n.into();
-    if n == 1 {
-        format!("1 {thing}")
-    } else {
-        format!("{n} {thing}s")
     }
 }
 
@@ -598,7 +588,7 @@ pub(crate) fn execute(args: &DemoArgs) -> Result<Outcome> {
     } else if summary.skills_learnt > 0 && live {
         eprintln!(
             "{} learnt, kept in {library_path}",
-            plural(summary.skills_learnt, "skill version")
+            crate::summary_text::plural(summary.skills_learnt, "skill version")
         );
     }
     let interrupt = interrupt.unwrap_or_default();

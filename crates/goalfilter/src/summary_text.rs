@@ -26,6 +26,20 @@ impl Latency {
     }
 }
 
+/// `n` things: `1 thing`, `2 things`.
+pub(crate) fn plural(n: impl Into<u64>, thing: &str) -> String {
+    let n = n.into();
+    if n == 1 {
+        format!("1 {thing}")
+    } else {
+        format!("{n} {thing}s")
+    }
+}
+
+fn count(n: usize, thing: &str) -> String {
+    plural(u64::try_from(n).unwrap_or(u64::MAX), thing)
+}
+
 fn ending(s: &Summary) -> &'static str {
     match s.ended {
         Ending::TasksDone => "success",
@@ -41,9 +55,9 @@ fn ending(s: &Summary) -> &'static str {
 pub(crate) fn lines(s: &Summary, latency: Latency) -> Vec<String> {
     let pct = |v: Option<f64>| v.map_or("-".to_owned(), |v| format!("{:.0} %", v * 100.0));
     let mut out = vec![format!(
-        "{} — {} goals completed in {:.1} s; the human was in control {:.1} s",
+        "{} — {} completed in {:.1} s; the human was in control {:.1} s",
         ending(s),
-        s.goals_completed,
+        count(s.goals_completed, "goal"),
         s.total_time_s,
         s.control_time_s,
     )];
@@ -63,14 +77,14 @@ pub(crate) fn lines(s: &Summary, latency: Latency) -> Vec<String> {
             .map_or("-".to_owned(), |r| format!("{r:.2}")),
     ));
     out.push(format!(
-        "goal prediction {} of the assisted-or-inferring time; {} transitions ({} failed), {} \
-         goals rejected, {} skills learnt, {} skill runs failed",
+        "goal prediction {} of the assisted-or-inferring time; {} ({} failed), {} rejected, \
+         {} learnt, {} failed",
         pct(s.goal_accuracy),
-        s.transitions,
+        plural(s.transitions, "transition"),
         s.transitions_failed,
-        s.goals_rejected,
-        s.skills_learnt,
-        s.skill_failures,
+        plural(s.goals_rejected, "goal"),
+        plural(s.skills_learnt, "skill version"),
+        plural(s.skill_failures, "skill run"),
     ));
     if let Some(why) = &s.first_transition_failure {
         out.push(format!("first failed transition: {why}"));
@@ -127,6 +141,7 @@ mod tests {
             "not finished (the time limit passed)",
             "4 transitions (4 failed)",
             "2 skill runs failed",
+            "0 goals completed",
             "first failed transition: llm: http://127.0.0.1:9/v1: connection refused",
             "first failed skill run: wipe(wiper) v1",
             "2500.0 ms each on average, measured",

@@ -165,7 +165,7 @@ fn the_temporary_library_is_removed_even_when_skills_were_learnt() {
         "{path} was left behind"
     );
     let stdout = String::from_utf8_lossy(&out.stdout);
-    let learnt = stdout.contains("skills learnt") && !stdout.contains(" 0 skills learnt");
+    let learnt = stdout.contains("learnt") && !stdout.contains(" 0 skill versions learnt");
     assert!(
         !learnt || stderr.contains("went with it"),
         "learnt skills should be mentioned:\n{stdout}\n{stderr}"
