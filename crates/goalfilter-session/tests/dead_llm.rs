@@ -59,6 +59,9 @@ fn a_dead_llm_server_leaves_the_human_in_control_to_the_end() {
     let first = summary.first_transition_failure.as_deref().unwrap_or("");
     assert!(first.contains("127.0.0.1:9"), "{first}");
     assert_eq!(summary.ended, goalfilter_session::Ending::TasksDone);
+    // Issue 15: the ratio's two times and the latency behind them (virtual: 2 s each).
+    assert_eq!(summary.transition_latency_mean_s, Some(2.0));
+    assert!(summary.inferring_time_s > 0.0 && summary.inferring_time_s <= summary.total_time_s);
     assert_eq!(summary.assisted_time_s, 0.0);
     assert_eq!(summary.goals_recognised, 0);
     assert!(session.controller().belief().is_empty());

@@ -124,9 +124,11 @@ fn another_program_drives_the_arm_over_udp_and_ends_the_session() {
         sender.send_to(text.as_bytes(), addr).unwrap();
         std::thread::sleep(Duration::from_millis(10));
     }
+    // A quiet second before the quit: the sender stops, the session goes on.
+    std::thread::sleep(Duration::from_secs(1));
     let mut demo = demo;
     while demo.try_wait().unwrap().is_none() && started.elapsed() < Duration::from_mins(1) {
-        let quit = br#"{"linear_m_per_s": [0, 0, 0], "gripper": "open", "quit": true}"#;
+        let quit = br#"{"quit": true}"#;
         sender.send_to(quit, addr).unwrap();
         std::thread::sleep(Duration::from_millis(100));
     }
@@ -138,6 +140,11 @@ fn another_program_drives_the_arm_over_udp_and_ends_the_session() {
     let control = summary["control_time_s"].as_f64().unwrap();
     assert!(total < 29.0, "quit ended the session: {summary}");
     assert!(control > 1.0, "the datagrams drove the arm: {summary}");
+    // Issue 15: the sender quit; the device cannot tell whether tasks were done, so this is no
+    // "success" (it was), and the quiet second before the quit is not control time.
+    assert_eq!(summary["ended"], "device_finished", "{summary}");
+    assert_eq!(summary["success"], false, "{summary}");
+    assert!(control < total - 0.5, "{summary}");
     assert!(
         stderr.contains("unknown variant `ajar`"),
         "the broken datagram is named: {stderr}"
@@ -170,4 +177,21 @@ fn the_temporary_library_is_removed_even_when_skills_were_learnt() {
         !learnt || stderr.contains("went with it"),
         "learnt skills should be mentioned:\n{stdout}\n{stderr}"
     );
+}
+
+/// Issue 15: the status line rewrites itself with carriage returns only on a terminal; into a
+/// pipe or a log a live demo writes none (it wrote 12 KB per 15 s).
+#[test]
+fn a_live_demo_writes_no_status_line_when_stderr_is_not_a_terminal() {
+    let out = Command::new(env!("CARGO_BIN_EXE_goalfilter"))
+        .args(["demo", "--seconds", "1.5", "--compare", "0"])
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    assert!(
+        !stderr.contains("t   0.") && !stderr.contains("MAP "),
+        "{stderr}"
+    );
+    assert!(stderr.len() < 2000, "{} bytes: {stderr}", stderr.len());
 }
