@@ -17,6 +17,18 @@ fn input(t_ms: u64, x: f64) -> HumanInput {
     }
 }
 
+/// A session of `ours` in the kitchen on `library`, transitions answered after 100 ms.
+fn kitchen(library: SkillLibrary) -> goalfilter_session::Session {
+    virtual_session(
+        builtin_scene("kitchen").unwrap(),
+        Condition::Ours,
+        SessionConfig::default(),
+        library,
+        Duration::from_millis(100),
+    )
+    .unwrap()
+}
+
 #[test]
 fn nan_and_stale_input_give_what_the_safety_rules_say_and_a_broken_skill_is_survived() {
     let mut library = SkillLibrary::in_memory().unwrap();
@@ -38,14 +50,7 @@ fn nan_and_stale_input_give_what_the_safety_rules_say_and_a_broken_skill_is_surv
             })
             .unwrap();
     }
-    let mut session = virtual_session(
-        builtin_scene("kitchen").unwrap(),
-        Condition::Ours,
-        SessionConfig::default(),
-        library,
-        Duration::from_millis(100),
-    )
-    .unwrap();
+    let mut session = kitchen(library);
     let mut sent = Vec::new();
     for k in 0..100u64 {
         let now = Duration::from_millis(10 * k);
@@ -101,14 +106,7 @@ fn nan_and_stale_input_give_what_the_safety_rules_say_and_a_broken_skill_is_surv
 fn control_time_counts_only_fresh_input_when_a_device_goes_quiet() {
     let mut library = SkillLibrary::in_memory().unwrap();
     load_starter_skills(&mut library, 0).unwrap();
-    let mut session = virtual_session(
-        builtin_scene("kitchen").unwrap(),
-        Condition::Ours,
-        SessionConfig::default(),
-        library,
-        Duration::from_millis(100),
-    )
-    .unwrap();
+    let mut session = kitchen(library);
     let mut active_steps = 0u32;
     for k in 0..600u64 {
         let sample = (157..=256).contains(&k).then(|| input(10 * k, 0.05));

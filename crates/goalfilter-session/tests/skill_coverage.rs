@@ -56,11 +56,16 @@ fn plan_all(
     errors
 }
 
-#[test]
-fn every_goal_the_builtin_proposer_emits_plans_or_falls_back_without_a_script_error() {
+/// A planner over a fresh starter library.
+fn starter_planner() -> SkillPlanner {
     let mut library = SkillLibrary::in_memory().unwrap();
     load_starter_skills(&mut library, 0).unwrap();
-    let mut planner = SkillPlanner::new(library, SkillRunner::new(Budget::default()).unwrap());
+    SkillPlanner::new(library, SkillRunner::new(Budget::default()).unwrap())
+}
+
+#[test]
+fn every_goal_the_builtin_proposer_emits_plans_or_falls_back_without_a_script_error() {
+    let mut planner = starter_planner();
     let (mut counts, mut seen, mut errors) = ([0usize; 3], BTreeSet::new(), Vec::new());
     let mut states = 0;
     for b in BUILTINS {
@@ -70,29 +75,26 @@ fn every_goal_the_builtin_proposer_emits_plans_or_falls_back_without_a_script_er
             SimConfig::default(),
         ));
         let mut history = History::default();
-        for (k, goal) in scenario.tasks.iter().flat_map(|t| &t.goals).enumerate() {
+        let goals: Vec<_> = scenario.tasks.iter().flat_map(|t| &t.goals).collect();
+        // The state before each goal, and after the last.
+        for k in 0..=goals.len() {
+            let world = &operator.world;
             errors.extend(plan_all(
                 &mut planner,
-                &operator.world,
+                world,
                 &history,
                 &mut counts,
                 &mut seen,
             ));
             states += 1;
-            operator.carry_out(goal).unwrap_or_else(|e| panic!("{e}"));
-            history.push(HistoryEvent::Completed {
-                goal: goal.clone(),
-                t: Duration::from_secs(k as u64),
-            });
+            if let Some(goal) = goals.get(k) {
+                operator.carry_out(goal).unwrap_or_else(|e| panic!("{e}"));
+                history.push(HistoryEvent::Completed {
+                    goal: (*goal).clone(),
+                    t: Duration::from_secs(k as u64),
+                });
+            }
         }
-        errors.extend(plan_all(
-            &mut planner,
-            &operator.world,
-            &history,
-            &mut counts,
-            &mut seen,
-        ));
-        states += 1;
     }
     assert!(errors.is_empty(), "script errors:\n{}", errors.join("\n"));
     // The walk reaches the shapes that failed before: a one-object wipe of a surface (planned:
@@ -114,9 +116,7 @@ fn every_goal_the_builtin_proposer_emits_plans_or_falls_back_without_a_script_er
 
 #[test]
 fn a_one_object_wipe_of_a_surface_fetches_the_wiper_or_uses_the_one_in_hand() {
-    let mut library = SkillLibrary::in_memory().unwrap();
-    load_starter_skills(&mut library, 0).unwrap();
-    let mut planner = SkillPlanner::new(library, SkillRunner::new(Budget::default()).unwrap());
+    let mut planner = starter_planner();
     let mut operator = ScriptedOperator::new(World::new(
         builtin_scene("kitchen").unwrap(),
         SimConfig::default(),
