@@ -561,14 +561,14 @@ pub(crate) fn execute(args: &DemoArgs) -> Result<Outcome> {
         let session = session(scene, condition, cfg, transitions, skills)?;
         Ok((session, device, log))
     };
+    let interrupt = crate::runtime::interrupt_flag()?;
     let pace = Pace {
         period: Duration::from_secs_f64(1.0 / rate_hz),
         limit: Duration::from_secs_f64(seconds),
         real_time: !fast,
         status_every: Duration::from_millis(100),
-        interrupt: Some(crate::runtime::interrupt_flag()?),
+        interrupt: Some(std::sync::Arc::clone(&interrupt)),
     };
-    let interrupt = pace.interrupt.clone();
     let live = !args.json;
     let (dashboard, publisher) = match args.dashboard {
         Some(addr) => {
@@ -591,10 +591,10 @@ pub(crate) fn execute(args: &DemoArgs) -> Result<Outcome> {
             crate::summary_text::plural(summary.skills_learnt, "skill version")
         );
     }
-    let interrupt = interrupt.unwrap_or_default();
-    let interrupted = interrupt.load(std::sync::atomic::Ordering::Relaxed);
     let baseline = match compare {
-        Some(c) if !interrupted => Some(compare_after(args, c, condition, &pace, live)?),
+        Some(c) if summary.ended != goalfilter_session::Ending::Interrupted => {
+            Some(compare_after(args, c, condition, &pace, live)?)
+        }
         _ => None,
     };
     Ok(Outcome {

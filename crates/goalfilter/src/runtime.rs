@@ -90,7 +90,9 @@ impl Pacer for InstantPacer {
     }
 
     fn linger(&mut self) -> bool {
-        if self.interrupted() || self.lingered >= LINGER {
+        // Also after an interrupt: a skill being learnt is finished and saved (a second Ctrl-C
+        // ends the process at once; the library's writes are transactions).
+        if self.lingered >= LINGER {
             return false;
         }
         std::thread::sleep(Duration::from_millis(5));
