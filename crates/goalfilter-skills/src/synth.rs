@@ -393,8 +393,8 @@ fn synthesise(
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "-- {goal}: written by goalfilter from a demonstration; {} waypoints, in the frame of\n\
-         -- the goal's {anchor_field} as it stood when the demonstration began.",
+        "-- {goal}: a plan of {} waypoints written by goalfilter from a demonstration, in the\n\
+         -- frame of the goal's {anchor_field} as it stood when the demonstration began.",
         waypoints.len()
     );
     let _ = writeln!(s, "local g = goal()\nlocal anchor = g.{anchor_field}");

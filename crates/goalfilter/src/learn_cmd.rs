@@ -143,10 +143,9 @@ pub(crate) fn run(a: &LearnArgs) -> Result<()> {
         );
     } else {
         println!(
-            "{}: {label} v{version} ({}), from a demonstration of {} waypoints — {}",
+            "{}: {label} v{version} ({}) — {}",
             path.display(),
             head.provenance,
-            demonstration.waypoints.len(),
             head.note
         );
         println!("{}", head.source.trim_end());

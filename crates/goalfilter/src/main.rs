@@ -76,7 +76,23 @@ enum Command {
     Eval(eval_cmd::EvalArgs),
 }
 
+/// Output into a closed pipe (`goalfilter skills history L | head -1`) ends the process quietly,
+/// as other command-line tools do, instead of panicking in `println!`. Sockets are unaffected:
+/// the standard library sends on them with `MSG_NOSIGNAL`.
+#[cfg(target_os = "linux")]
+#[allow(unsafe_code)] // One FFI call setting a signal's disposition back to the default.
+fn quiet_on_closed_pipe() {
+    // SAFETY: called first thing in `main`, before any thread exists; SIG_DFL is a valid handler.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
+}
+
+#[cfg(not(target_os = "linux"))]
+fn quiet_on_closed_pipe() {}
+
 fn main() -> ExitCode {
+    quiet_on_closed_pipe();
     let cli = Cli::parse();
     match run(&cli) {
         Ok(()) => ExitCode::SUCCESS,

@@ -203,3 +203,27 @@ fn show_resolves_a_goal_api_prints_the_primitives_and_try_names_valid_ids() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Output into a pipe that closes early (`| head -1`) ends the process quietly; it panicked
+/// with "failed printing to stdout: Broken pipe".
+#[cfg(unix)]
+#[test]
+fn output_into_a_closed_pipe_ends_quietly() {
+    use std::io::Read as _;
+    let mut child = Command::new(env!("CARGO_BIN_EXE_goalfilter"))
+        .args(["skills", "api"])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let mut stderr = String::new();
+    child
+        .stderr
+        .take()
+        .unwrap()
+        .read_to_string(&mut stderr)
+        .unwrap();
+    let _ = child.wait().unwrap();
+    assert!(!stderr.contains("panicked"), "{stderr}");
+}
