@@ -66,7 +66,7 @@ sys.exit("llama.cpp's server did not become healthy in 120 s; see llama-server.l
 PY
 
 echo "== the real-LLM test"
-GOALFILTER_LLM_URL="$url" cargo test --release -p goalfilter-llm --test real_llm -- --nocapture
+GOALFILTER_LLM_URL="$url" cargo test --release -p goalfilter-llm --test real_llm -- --ignored --nocapture
 
 echo "== goalfilter propose --proposer llm"
 cargo run --release -p goalfilter -- propose --scene kitchen --proposer llm --llm-url "$url" --per-request 4 --deadline-s 180 --json > "$cache/propose.json"

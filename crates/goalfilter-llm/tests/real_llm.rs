@@ -1,7 +1,7 @@
 //! Against a real local LLM (llama.cpp's server with SmolLM2-135M, started by
 //! `scripts/llm-smoke.sh`): with JSON-schema constrained output even this tiny model yields
-//! parseable proposals over the scene's real object ids. Skipped unless `GOALFILTER_LLM_URL`
-//! names the server.
+//! parseable proposals over the scene's real object ids. Ignored by `cargo test`: the script
+//! runs it with `--ignored` and `GOALFILTER_LLM_URL` naming the server (without it, it fails).
 
 use std::time::Duration;
 
@@ -28,11 +28,10 @@ fn object(
 }
 
 #[test]
+#[ignore = "needs a local LLM server: scripts/llm-smoke.sh runs it"]
 fn a_tiny_local_model_proposes_goals_over_real_ids() {
-    let Ok(url) = std::env::var("GOALFILTER_LLM_URL") else {
-        eprintln!("skipped: GOALFILTER_LLM_URL is not set (scripts/llm-smoke.sh sets it)");
-        return;
-    };
+    let url = std::env::var("GOALFILTER_LLM_URL")
+        .expect("GOALFILTER_LLM_URL names the server (scripts/llm-smoke.sh sets it)");
     let grasp = Affordances {
         graspable: true,
         ..Affordances::default()

@@ -429,11 +429,17 @@ impl Session {
         Ok(())
     }
 
-    /// Installs `prior` (merged by the configured policy) as the goal set and asks for plans.
+    /// Installs `prior` as the goal set — the controller merges it once, by the configured
+    /// policy — and asks for plans. An empty `prior` (a transition that yielded nothing) changes
+    /// nothing.
     fn install(&mut self, prior: &goalfilter_core::Belief, now: Duration) {
-        let merged = self.cfg.core.merge.merge(self.controller.belief(), prior);
-        self.controller.set_goal_set(&merged);
-        self.marks = merged
+        if prior.is_empty() {
+            return;
+        }
+        self.controller.set_goal_set(prior);
+        self.marks = self
+            .controller
+            .belief()
             .goals()
             .iter()
             .map(|g| GoalMarks {

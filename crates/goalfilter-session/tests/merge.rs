@@ -1,0 +1,90 @@
+//! A new goal set enters the belief by the merge policy exactly once. The session used to merge
+//! it and hand the result to the controller, which merged it again: under `carry_over` the old
+//! posterior's share was applied twice (issue 16's review).
+
+use std::cell::RefCell;
+use std::rc::Rc;
+use std::time::Duration;
+
+use goalfilter_core::{Belief, MergePolicy};
+use goalfilter_llm::{
+    BuiltinProposer, Refused, TransitionAnswer, TransitionJobs, TransitionRequest,
+    VirtualTransitions,
+};
+use goalfilter_session::{Condition, InlineSkills, SessionConfig, session, skill_work};
+use goalfilter_sim::builtin_scene;
+use goalfilter_skills::{SkillLibrary, load_starter_skills};
+
+/// Virtual transitions that keep a copy of every prior they hand out.
+struct Spy {
+    inner: VirtualTransitions,
+    priors: Rc<RefCell<Vec<Belief>>>,
+}
+
+impl TransitionJobs for Spy {
+    fn request(&mut self, request: TransitionRequest) -> Result<u64, Refused> {
+        self.inner.request(request)
+    }
+
+    fn poll(&mut self, now: Duration) -> Option<TransitionAnswer> {
+        let answer = self.inner.poll(now)?;
+        self.priors
+            .borrow_mut()
+            .push(answer.outcome.set.prior.clone());
+        Some(answer)
+    }
+
+    fn busy(&self) -> bool {
+        self.inner.busy()
+    }
+}
+
+#[test]
+fn a_goal_set_is_merged_once_under_carry_over() {
+    let merge = MergePolicy::CarryOver {
+        posterior_share: 0.5,
+    };
+    let mut cfg = SessionConfig::default();
+    cfg.core.merge = merge;
+    cfg.transition_period = Duration::from_secs(2);
+    let priors = Rc::new(RefCell::new(Vec::new()));
+    let transitions = Spy {
+        inner: VirtualTransitions::new(
+            Box::new(BuiltinProposer::default()),
+            Duration::from_millis(500),
+        ),
+        priors: Rc::clone(&priors),
+    };
+    let mut library = SkillLibrary::in_memory().unwrap();
+    load_starter_skills(&mut library, 0).unwrap();
+    let skills = InlineSkills::new(skill_work(library).unwrap());
+    let mut session = session(
+        builtin_scene("kitchen").unwrap(),
+        Condition::Ours,
+        cfg,
+        Box::new(transitions),
+        Box::new(skills),
+    )
+    .unwrap();
+    // No input: the belief changes only when a goal set is installed.
+    let mut checked = 0;
+    for k in 0..1200u64 {
+        let before = session.controller().belief().clone();
+        let seen = priors.borrow().len();
+        session.step(Duration::from_millis(10 * k), None).unwrap();
+        let arrived = priors.borrow().get(seen).cloned();
+        if let Some(prior) = arrived
+            && !before.is_empty()
+            && !prior.is_empty()
+        {
+            let once = merge.merge(&before, &prior);
+            let now = session.controller().belief();
+            assert_eq!(now.goals(), once.goals());
+            for (a, b) in now.weights().iter().zip(once.weights()) {
+                assert!((a - b).abs() < 1e-12, "{now:?} vs merged once {once:?}");
+            }
+            checked += 1;
+        }
+    }
+    assert!(checked >= 2, "only {checked} goal sets after the first");
+}
