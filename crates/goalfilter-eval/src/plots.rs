@@ -15,6 +15,8 @@ use crate::error::{EvalError, Result};
 use crate::summary::{GroupAnalysis, SummaryRow};
 use crate::trial::BeliefSample;
 
+mod calibration;
+
 static FONT: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
 static REGISTER: Once = Once::new();
 
@@ -522,6 +524,11 @@ pub fn draw_all(
             .collect();
         render(dir, "learning", &Curve { lines, scene })?;
         names.push("learning");
+    }
+    let reliability = calibration::Reliability::of(analysis);
+    if !reliability.is_empty() {
+        render(dir, "calibration", &reliability)?;
+        names.push("calibration");
     }
     if !belief.0.is_empty() {
         let figure = BeliefPlot {

@@ -6,7 +6,9 @@ use std::fmt::Write as _;
 
 use serde::{Deserialize, Serialize};
 
-use crate::summary::{GroupAnalysis, METRICS, MetricAnalysis, SummaryRow};
+use crate::summary::{
+    GroupAnalysis, METRICS, MetricAnalysis, PAPER_METRICS, SummaryRow, THRESHOLD,
+};
 
 /// What a study was: written to `study.json` beside the results, compared by `eval merge`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -98,23 +100,31 @@ fn differs_from_ours(m: &MetricAnalysis, condition: &str) -> bool {
     })
 }
 
-fn group_table(out: &mut String, g: &GroupAnalysis, conditions: &[String]) {
-    let n = g.metrics.first().map_or(0, |m| m.participants);
+/// The table of the metrics `cols` of [`METRICS`] in group `g`, their ANOVAs and their
+/// significant comparisons.
+fn group_table(
+    out: &mut String,
+    g: &GroupAnalysis,
+    conditions: &[String],
+    cols: std::ops::Range<usize>,
+) {
+    let metrics = &g.metrics[cols.clone()];
+    let n = metrics.first().map_or(0, |m| m.participants);
     let _ = writeln!(
         out,
         "Participant means ± standard error (n = {n}). `*`: differs from `ours` \
          (Bonferroni-corrected paired t-test on participant means, p < .05).\n"
     );
     out.push_str("| condition |");
-    for m in &METRICS {
+    for m in &METRICS[cols] {
         let _ = write!(out, " {} |", m.label);
     }
     out.push_str("\n|---|");
-    out.push_str(&"---|".repeat(METRICS.len()));
+    out.push_str(&"---|".repeat(metrics.len()));
     out.push('\n');
     for (k, c) in conditions.iter().enumerate() {
         let _ = write!(out, "| {c} |");
-        for m in &g.metrics {
+        for m in metrics {
             let mark = if c != "ours" && differs_from_ours(m, c) {
                 " *"
             } else {
@@ -126,7 +136,7 @@ fn group_table(out: &mut String, g: &GroupAnalysis, conditions: &[String]) {
         out.push('\n');
     }
     out.push('\n');
-    for m in &g.metrics {
+    for m in metrics {
         if let Some(a) = m.anova {
             let _ = writeln!(
                 out,
@@ -140,8 +150,7 @@ fn group_table(out: &mut String, g: &GroupAnalysis, conditions: &[String]) {
         }
     }
     out.push('\n');
-    let significant: Vec<String> = g
-        .metrics
+    let significant: Vec<String> = metrics
         .iter()
         .flat_map(|m| {
             m.comparisons.iter().filter(|c| c.significant).map(|c| {
@@ -170,6 +179,51 @@ fn group_table(out: &mut String, g: &GroupAnalysis, conditions: &[String]) {
         }
         out.push('\n');
     }
+}
+
+/// Each inferring condition's calibration in `g`, and `ours`' reliability table.
+fn calibration_table(out: &mut String, g: &GroupAnalysis) {
+    if g.calibration.is_empty() {
+        return;
+    }
+    let _ = writeln!(
+        out,
+        "Calibration over every step of every trial with a MAP goal (pooled): the expected \
+         calibration error of the MAP weight (ten bins; 0 is perfect) and, above the assistance \
+         threshold ({THRESHOLD}), the share of steps whose MAP goal was right.\n\n\
+         | condition | calibration error | right above {THRESHOLD} |\n|---|---|---|"
+    );
+    for c in &g.calibration {
+        let _ = writeln!(
+            out,
+            "| {} | {:.3} | {} |",
+            c.condition,
+            c.calibration_error,
+            c.threshold_precision
+                .map_or_else(|| "–".to_owned(), |p| format!("{p:.3}"))
+        );
+    }
+    if let Some(ours) = g.calibration.iter().find(|c| c.condition == "ours") {
+        out.push_str(
+            "\n`ours`' reliability table:\n\n| MAP weight | steps | mean weight | share right |\n|---|---|---|---|\n",
+        );
+        for (k, b) in ours.table.bins.iter().enumerate() {
+            if b.steps == 0 {
+                continue;
+            }
+            let n = b.steps as f64;
+            let _ = writeln!(
+                out,
+                "| {:.1}–{:.1} | {} | {:.3} | {:.3} |",
+                k as f64 / 10.0,
+                (k + 1) as f64 / 10.0,
+                b.steps,
+                b.weight_sum / n,
+                b.right as f64 / n
+            );
+        }
+    }
+    out.push('\n');
 }
 
 /// Plain words: every measure on which some condition's mean is better than `ours`'s.
@@ -298,7 +352,20 @@ pub fn report(
         } else {
             let _ = writeln!(out, "## In distribution: {}\n", g.group.scenes.join(", "));
         }
-        group_table(&mut out, g, &info.conditions);
+        group_table(&mut out, g, &info.conditions, 0..PAPER_METRICS);
+        if g.metrics[PAPER_METRICS..]
+            .iter()
+            .any(|m| m.by_condition.iter().any(|(_, v)| v.is_some()))
+        {
+            out.push_str(
+                "Inference, beyond the paper's accuracy: the share of the goals a participant \
+                 pursued whose true goal became the MAP goal above the assistance threshold while \
+                 they pursued it, how soon, how long assistance was blended in toward a wrong \
+                 goal, and how often the MAP goal changed.\n\n",
+            );
+            group_table(&mut out, g, &info.conditions, PAPER_METRICS..METRICS.len());
+            calibration_table(&mut out, g);
+        }
         if g.group.ood {
             let reps = info
                 .scenes

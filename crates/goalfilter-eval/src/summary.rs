@@ -5,6 +5,8 @@
 
 use serde::{Deserialize, Serialize};
 
+use goalfilter_session::inference::Calibration;
+
 use crate::stats::{Anova, bonferroni, mean_se, paired_t, rm_anova};
 use crate::trial::TrialRow;
 
@@ -21,8 +23,11 @@ pub struct Metric {
     pub higher_is_better: bool,
 }
 
-/// The paper's objective measures, in its order.
-pub const METRICS: [Metric; 5] = [
+/// How many of [`METRICS`] are the paper's (the rest are the inference measures).
+pub const PAPER_METRICS: usize = 5;
+
+/// The paper's objective measures, in its order, then the inference measures of issue 16.
+pub const METRICS: [Metric; 9] = [
     Metric {
         name: "success_rate",
         label: "success",
@@ -53,7 +58,60 @@ pub const METRICS: [Metric; 5] = [
         of: |r| r.assist_inference_ratio,
         higher_is_better: true,
     },
+    Metric {
+        name: "goal_recognition",
+        label: "goals recognised",
+        of: |r| r.goal_recognition,
+        higher_is_better: true,
+    },
+    Metric {
+        name: "recognition_time_s",
+        label: "time to recognise (s)",
+        of: |r| r.recognition_time_s,
+        higher_is_better: false,
+    },
+    Metric {
+        name: "confident_wrong_time_s",
+        label: "helping toward a wrong goal (s)",
+        of: |r| r.confident_wrong_time_s,
+        higher_is_better: false,
+    },
+    Metric {
+        name: "map_changes_per_goal",
+        label: "MAP changes per goal",
+        of: |r| r.map_changes_per_goal,
+        higher_is_better: false,
+    },
 ];
+
+/// The reliability table pooled over `rows` (those of conditions that infer), if any has one.
+pub fn pooled_calibration(rows: &[&TrialRow]) -> Option<Calibration> {
+    let mut pooled: Option<Calibration> = None;
+    for c in rows
+        .iter()
+        .filter_map(|r| Calibration::from_cell(&r.calibration))
+    {
+        pooled.get_or_insert_with(Calibration::default).merge(&c);
+    }
+    pooled.filter(|c| c.steps() > 0)
+}
+
+/// A condition's calibration in a group: the pooled reliability table, its expected error and
+/// the precision of the assistance threshold.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CalibrationAnalysis {
+    /// The condition.
+    pub condition: String,
+    /// The expected calibration error of the MAP weight.
+    pub calibration_error: f64,
+    /// Above the assistance threshold (0.8), the share of steps whose MAP goal was right.
+    pub threshold_precision: Option<f64>,
+    /// The pooled table.
+    pub table: Calibration,
+}
+
+/// The assistance threshold the precision is taken at (the session's confident weight).
+pub const THRESHOLD: f64 = 0.8;
 
 /// One aggregate of `summary.json`: mean and standard error over the trials of a condition in
 /// a scene and repetition.
@@ -75,6 +133,18 @@ pub struct SummaryRow {
     pub goal_accuracy_se: Option<f64>,
     pub assist_inference_ratio: Option<f64>,
     pub assist_inference_ratio_se: Option<f64>,
+    pub goal_recognition: Option<f64>,
+    pub goal_recognition_se: Option<f64>,
+    pub recognition_time_s: Option<f64>,
+    pub recognition_time_s_se: Option<f64>,
+    pub confident_wrong_time_s: Option<f64>,
+    pub confident_wrong_time_s_se: Option<f64>,
+    pub map_changes_per_goal: Option<f64>,
+    pub map_changes_per_goal_se: Option<f64>,
+    /// Over this row's trials pooled.
+    pub calibration_error: Option<f64>,
+    /// Over this row's trials pooled.
+    pub threshold_precision: Option<f64>,
 }
 
 fn values(rows: &[&TrialRow], metric: &Metric) -> Vec<f64> {
@@ -114,6 +184,7 @@ pub fn summarise(rows: &[TrialRow], conditions: &[String]) -> Vec<SummaryRow> {
                     continue;
                 }
                 let m = |k: usize| mean_se(&values(&these, &METRICS[k]));
+                let calibration = pooled_calibration(&these);
                 let (success_rate, success_rate_se) = m(0).unwrap_or((0.0, 0.0));
                 let (total_time_s, total_time_s_se) = m(1).unwrap_or((0.0, 0.0));
                 let (control_time_s, control_time_s_se) = m(2).unwrap_or((0.0, 0.0));
@@ -133,6 +204,16 @@ pub fn summarise(rows: &[TrialRow], conditions: &[String]) -> Vec<SummaryRow> {
                     goal_accuracy_se: m(3).map(|v| v.1),
                     assist_inference_ratio: m(4).map(|v| v.0),
                     assist_inference_ratio_se: m(4).map(|v| v.1),
+                    goal_recognition: m(5).map(|v| v.0),
+                    goal_recognition_se: m(5).map(|v| v.1),
+                    recognition_time_s: m(6).map(|v| v.0),
+                    recognition_time_s_se: m(6).map(|v| v.1),
+                    confident_wrong_time_s: m(7).map(|v| v.0),
+                    confident_wrong_time_s_se: m(7).map(|v| v.1),
+                    map_changes_per_goal: m(8).map(|v| v.0),
+                    map_changes_per_goal_se: m(8).map(|v| v.1),
+                    calibration_error: calibration.and_then(|c| c.expected_error()),
+                    threshold_precision: calibration.and_then(|c| c.precision_above(THRESHOLD)),
                 });
             }
         }
@@ -218,6 +299,8 @@ pub struct GroupAnalysis {
     pub group: Group,
     /// Every metric of [`METRICS`].
     pub metrics: Vec<MetricAnalysis>,
+    /// Each condition that infers: its calibration over the group's trials.
+    pub calibration: Vec<CalibrationAnalysis>,
 }
 
 /// A participant's mean of `metric` over its trials in `group` under `condition`.
@@ -251,7 +334,27 @@ pub fn analyse(rows: &[TrialRow], conditions: &[String]) -> Vec<GroupAnalysis> {
                 .iter()
                 .map(|metric| analyse_metric(rows, &group, conditions, &participants, metric))
                 .collect();
-            GroupAnalysis { group, metrics }
+            let calibration = conditions
+                .iter()
+                .filter_map(|c| {
+                    let these: Vec<&TrialRow> = rows
+                        .iter()
+                        .filter(|r| r.condition == *c && group.scenes.contains(&r.scene))
+                        .collect();
+                    let table = pooled_calibration(&these)?;
+                    Some(CalibrationAnalysis {
+                        condition: c.clone(),
+                        calibration_error: table.expected_error()?,
+                        threshold_precision: table.precision_above(THRESHOLD),
+                        table,
+                    })
+                })
+                .collect();
+            GroupAnalysis {
+                group,
+                metrics,
+                calibration,
+            }
         })
         .collect()
 }

@@ -89,6 +89,19 @@ pub struct TrialRow {
     pub skills_learnt: u64,
     /// Skills that failed while planning.
     pub skill_failures: u64,
+    /// Of the goals the participant pursued, the share recognised: the true goal the MAP goal
+    /// above the assistance threshold while it was pursued (conditions that infer only).
+    pub goal_recognition: Option<f64>,
+    /// Mean time from a goal's start until it was recognised, s.
+    pub recognition_time_s: Option<f64>,
+    /// Time with assistance blended in while the MAP goal was wrong, s.
+    pub confident_wrong_time_s: Option<f64>,
+    /// Changes of the MAP goal per goal pursued.
+    pub map_changes_per_goal: Option<f64>,
+    /// The reliability table of the MAP weight (`steps/right/weight_sum` per tenth of weight,
+    /// `;` between; empty for conditions that do not infer), pooled over trials for the
+    /// calibration error and the threshold's precision.
+    pub calibration: String,
 }
 
 /// The ordering of rows in `trials.csv`: by participant, condition order, scene, repetition,
@@ -328,6 +341,7 @@ fn run_trial(
         annotate_truth(&mut t[traced_from..], &operator, &task.goals);
     }
     let p = &spec.participant.operator;
+    let (i, infers) = (&summary.inference, condition.infers());
     Ok(TrialRow {
         study_seed: cfg.seed,
         participant: spec.participant.index,
@@ -364,6 +378,15 @@ fn run_trial(
         transitions: summary.transitions,
         skills_learnt: summary.skills_learnt,
         skill_failures: summary.skill_failures,
+        goal_recognition: i.goal_recognition.filter(|_| infers),
+        recognition_time_s: i.recognition_time_s.filter(|_| infers),
+        confident_wrong_time_s: Some(i.confident_wrong_time_s).filter(|_| infers),
+        map_changes_per_goal: i.map_changes_per_goal.filter(|_| infers),
+        calibration: if infers {
+            i.calibration.to_cell()
+        } else {
+            String::new()
+        },
     })
 }
 

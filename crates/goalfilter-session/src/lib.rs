@@ -12,6 +12,7 @@
 
 pub mod device;
 pub mod error;
+pub mod inference;
 pub mod operator;
 pub mod run;
 pub mod safety;

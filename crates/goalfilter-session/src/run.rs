@@ -9,6 +9,7 @@ use serde::Serialize;
 
 use crate::device::{DeviceView, InputDevice};
 use crate::error::SessionError;
+use crate::inference::{InferenceMeasures, InferenceSoFar, InferenceTally};
 use crate::session::{Session, StepReport};
 
 /// How a run ended.
@@ -24,6 +25,20 @@ pub enum Ending {
     TimeLimit,
     /// The pacer was interrupted (Ctrl-C, SIGTERM).
     Interrupted,
+}
+
+impl Ending {
+    fn of(interrupted: bool, success: bool, finished: bool) -> Self {
+        if interrupted {
+            Self::Interrupted
+        } else if success {
+            Self::TasksDone
+        } else if finished {
+            Self::DeviceFinished
+        } else {
+            Self::TimeLimit
+        }
+    }
 }
 
 /// The end of a run.
@@ -52,6 +67,10 @@ pub struct Summary {
     /// Mean latency of the answered transitions, seconds: measured wall time in a live run,
     /// the simulated latency in virtual time (`null` without transitions).
     pub transition_latency_mean_s: Option<f64>,
+    /// Recognition, confident-wrong time, MAP changes and calibration (`null`s when the device
+    /// does not know the person's goal).
+    #[serde(flatten)]
+    pub inference: InferenceMeasures,
     /// Goals the person completed (as the device tells; otherwise those the session recognised).
     pub goals_completed: usize,
     /// Completions the session recognised: a goal of its set whose predicate turned true.
@@ -158,6 +177,8 @@ pub struct StepTiming {
     pub cost: Duration,
     /// Steps so far, this one included, that started after the next one was due.
     pub deadline_misses: u64,
+    /// The inference measures so far (this step included).
+    pub inference: InferenceSoFar,
 }
 
 /// Steps `session` every `period` until `device` is finished or `limit` passes. `pacer` says
@@ -182,9 +203,10 @@ pub fn run(
         .min(1 << 20);
     let mut costs_ns: Vec<u64> = Vec::with_capacity(steps);
     let mut watch_ns: Vec<u64> = Vec::with_capacity(steps);
-    let (mut judged, mut right, mut misses) = (0u64, 0u64, 0u64);
+    let mut misses = 0u64;
     let mut poll_max = Duration::ZERO;
     let mut interrupted = false;
+    let mut tally = InferenceTally::new(session.cfg.confident_weight);
     while now < limit && !device.finished() {
         if pacer.interrupted() {
             interrupted = true;
@@ -204,18 +226,25 @@ pub fn run(
         let cost = pacer.elapsed().saturating_sub(started);
         costs_ns.push(nanos(cost));
         arm = report.sent.twist;
-        if (report.alpha > 0.0 || report.inferring)
-            && let (Some(truth), Some((map, _))) = (device.true_goal(), &report.map)
-        {
-            judged += 1;
-            right += u64::from(session.predicts(truth, map));
-        }
+        let truth = device.true_goal();
+        let right =
+            matches!((truth, &report.map), (Some(t), Some((m, _))) if session.predicts(t, m));
+        tally.observe(
+            now,
+            period,
+            truth,
+            report.map.as_ref().map(|(g, w)| (g, *w)),
+            right,
+            report.alpha,
+            report.inferring,
+        );
         let watched = pacer.elapsed();
         on_step(
             StepTiming {
                 now,
                 cost,
                 deadline_misses: misses,
+                inference: tally.so_far(),
             },
             &report,
             session,
@@ -230,28 +259,21 @@ pub fn run(
     let s = &session.stats;
     let period_s = period.as_secs_f64();
     let success = device.succeeded() == Some(true) && !interrupted && now <= limit;
-    let ended = if interrupted {
-        Ending::Interrupted
-    } else if success {
-        Ending::TasksDone
-    } else if device.finished() {
-        Ending::DeviceFinished
-    } else {
-        Ending::TimeLimit
-    };
+    let ended = Ending::of(interrupted, success, device.finished());
     let answered = s.transitions.1;
     Ok(Summary {
         success,
         ended,
         total_time_s: now.as_secs_f64(),
         control_time_s: s.control_steps as f64 * period_s,
-        goal_accuracy: (judged > 0).then(|| right as f64 / judged as f64),
+        goal_accuracy: tally.accuracy(),
         assist_inference_ratio: (s.inferring_steps > 0)
             .then(|| s.assisted_steps as f64 / s.inferring_steps as f64),
         assisted_time_s: s.assisted_steps as f64 * period_s,
         inferring_time_s: s.inferring_steps as f64 * period_s,
         transition_latency_mean_s: (answered > 0)
             .then(|| s.transition_latency_total.as_secs_f64() / answered as f64),
+        inference: tally.measures(),
         goals_completed: device.goals_done().unwrap_or(s.completed.len()),
         goals_recognised: s.completed.len(),
         goals_rejected: s.rejected,

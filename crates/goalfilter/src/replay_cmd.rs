@@ -478,9 +478,10 @@ pub(crate) fn run(args: &ReplayArgs) -> Result<()> {
                 && let Some(ticks) = sampler.due(&timing)
             {
                 let period_s = period.as_secs_f64();
-                timeline.push(crate::dashboard::Snapshot::of(
-                    now, report, session, period_s, ticks,
-                ));
+                let mut snapshot =
+                    crate::dashboard::Snapshot::of(now, report, session, period_s, ticks);
+                snapshot.inference = timing.inference.into();
+                timeline.push(snapshot);
             }
         },
     )?;

@@ -191,6 +191,7 @@ pub(crate) fn run_on_control_thread(
                         let period_s = pace.period.as_secs_f64();
                         p.offer(&timing, |snapshot, ticks| {
                             snapshot.fill(now, report, session, period_s, ticks);
+                            snapshot.inference = timing.inference.into();
                         });
                     }
                     if let Some(log) = &log {

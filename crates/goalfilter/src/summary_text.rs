@@ -86,6 +86,23 @@ pub(crate) fn lines(s: &Summary, latency: Latency) -> Vec<String> {
         plural(s.skills_learnt, "skill version"),
         plural(s.skill_failures, "skill run"),
     ));
+    let i = &s.inference;
+    if let Some(recognised) = i.goal_recognition {
+        out.push(format!(
+            "inference: {} of the goals pursued recognised (the true goal the MAP goal above the \
+             threshold{}); assistance toward a wrong goal {:.1} s; {} MAP changes per goal; \
+             calibration error {}, right above the threshold {}",
+            pct(Some(recognised)),
+            i.recognition_time_s
+                .map_or(String::new(), |t| format!(", after {t:.1} s on average")),
+            i.confident_wrong_time_s,
+            i.map_changes_per_goal
+                .map_or("-".to_owned(), |m| format!("{m:.1}")),
+            i.calibration_error
+                .map_or("-".to_owned(), |e| format!("{e:.2}")),
+            pct(i.threshold_precision),
+        ));
+    }
     if let Some(why) = &s.first_transition_failure {
         out.push(format!("first failed transition: {why}"));
     }
@@ -110,6 +127,7 @@ mod tests {
             assisted_time_s: 0.0,
             inferring_time_s: 10.0,
             transition_latency_mean_s: Some(2.5),
+            inference: goalfilter_session::inference::InferenceMeasures::default(),
             goals_completed: 0,
             goals_recognised: 0,
             goals_rejected: 0,

@@ -85,6 +85,7 @@ mod tests {
             now: Duration::from_millis(ms),
             cost: Duration::from_micros(cost_us),
             deadline_misses: misses,
+            inference: goalfilter_session::inference::InferenceSoFar::default(),
         }
     }
 

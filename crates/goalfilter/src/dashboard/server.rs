@@ -330,6 +330,7 @@ mod tests {
             now,
             cost: Duration::from_micros(20),
             deadline_misses: 0,
+            inference: goalfilter_session::inference::InferenceSoFar::default(),
         }
     }
 

@@ -124,9 +124,35 @@ pub(crate) struct Snapshot {
     pub control_time_s: f64,
     pub assisted_time_s: f64,
     pub ticks: TickView,
+    /// The run's inference measures so far (a simulated person only: zeros otherwise).
+    pub inference: InferenceView,
     /// Elements the lists above no longer need, kept with their storage.
     #[serde(skip)]
     spare: Spare,
+}
+
+/// The inference measures so far, as `run` hands them to its watcher with each step.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
+pub(crate) struct InferenceView {
+    /// Goals the person has pursued so far.
+    pub goals: u32,
+    /// Of those, the ones whose true goal became the MAP goal above the threshold.
+    pub recognised: u32,
+    /// Changes of the MAP goal so far.
+    pub map_changes: u32,
+    /// Time assistance was blended in toward a wrong goal, s.
+    pub confident_wrong_s: f64,
+}
+
+impl From<goalfilter_session::inference::InferenceSoFar> for InferenceView {
+    fn from(i: goalfilter_session::inference::InferenceSoFar) -> Self {
+        Self {
+            goals: i.goals,
+            recognised: i.recognised,
+            map_changes: i.map_changes,
+            confident_wrong_s: i.confident_wrong.as_secs_f64(),
+        }
+    }
 }
 
 /// What a shorter list gave back, for a longer one to take again.
@@ -292,6 +318,8 @@ impl Snapshot {
             self.assisted_time_s = stats.assisted_steps as f64 * period_s;
         }
         self.ticks = ticks;
+        // The caller sets what the run's measures say, when it has them.
+        self.inference = InferenceView::default();
     }
 
     /// A small made-up snapshot at `t_s` (two goals), for tests of the web side.
@@ -338,6 +366,12 @@ impl Snapshot {
             control_time_s: 0.0,
             assisted_time_s: 0.0,
             ticks: TickView::sample(),
+            inference: InferenceView {
+                goals: 2,
+                recognised: 1,
+                map_changes: 3,
+                confident_wrong_s: 0.4,
+            },
             spare: Spare::default(),
         }
     }
@@ -473,8 +507,12 @@ pub(crate) mod tests {
             "assisted_time_s",
             "last_set",
             "ticks",
+            "inference",
         ] {
             assert!(json.get(key).is_some(), "no {key}");
+        }
+        for key in ["goals", "recognised", "map_changes", "confident_wrong_s"] {
+            assert!(json["inference"][key].is_number(), "inference has no {key}");
         }
         let goal = &json["goals"][0];
         assert!(goal["goal"].is_string() && goal["weight"].is_number());
