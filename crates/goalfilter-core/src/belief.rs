@@ -209,6 +209,21 @@ impl Belief {
         Some(self.cap_at(map, cap))
     }
 
+    /// One step of a hidden Markov model whose goal switches with probability `share` to any
+    /// goal of the set alike: `w_i ← (1 − share)·w_i + share/N`. Keeps the weights summing to
+    /// one and under a cap they were under; returns the MAP particle. Allocates nothing.
+    pub fn forget(&mut self, share: f64) -> Option<(ParticleIndex, f64)> {
+        if share.is_finite() && share > 0.0 && !self.weights.is_empty() {
+            let share = share.min(1.0);
+            #[allow(clippy::cast_precision_loss)] // goal sets are small
+            let even = share / self.weights.len() as f64;
+            for w in &mut self.weights {
+                *w = (1.0 - share) * *w + even;
+            }
+        }
+        self.map()
+    }
+
     /// Enforces `w_i ≤ cap` by giving the excess of the largest weight to the others, in
     /// proportion to their weights (evenly if they are all zero). With `cap ≥ 0.5` only one weight
     /// can exceed it, so one pass is exact. A single particle keeps weight 1.

@@ -177,6 +177,22 @@ impl Controller {
         Ok(())
     }
 
+    /// The weight update for `dt` of input: the likelihoods, the floor and the cap, then the
+    /// goal-persistence step when a switching rate is set. Returns the MAP particle.
+    fn update_belief(&mut self, dt: Duration) -> Option<(ParticleIndex, f64)> {
+        let obs = &self.cfg.observation;
+        let beta = obs.beta_per_s * dt.as_secs_f64();
+        let map = self
+            .belief
+            .update(&self.cos, beta, obs.weight_floor, obs.weight_cap);
+        if obs.switch_rate_per_s > 0.0 {
+            self.belief
+                .forget(-(-obs.switch_rate_per_s * dt.as_secs_f64()).exp_m1())
+        } else {
+            map
+        }
+    }
+
     /// One control step. Never allocates, never panics, never blocks.
     pub fn tick(&mut self, input: &HumanInput, state: &PerceivedState) -> Command {
         let zero = |fault, alignment| Command {
@@ -236,15 +252,13 @@ impl Controller {
         // No update while the human is idle, nor when their smoothed input has no direction.
         let updated = active && direction.is_some();
         let map = if updated {
-            let beta = obs.beta_per_s * dt.as_secs_f64();
-            self.belief
-                .update(&self.cos, beta, obs.weight_floor, obs.weight_cap)
+            self.update_belief(dt)
         } else {
             self.belief.map()
         };
         let selected = match self.alignment {
             Alignment::Aligned => map,
-            Alignment::NoneAligned if !obs.no_match_gate => map,
+            Alignment::NoneAligned if !self.cfg.observation.no_match_gate => map,
             _ => None,
         };
         let arbitration_input = ArbitrationInput {

@@ -85,6 +85,12 @@ pub struct ObservationConfig {
     /// to 1e-9 so weights never become subnormal floats (slow on x86) and a goal the human
     /// switches to can recover in bounded time (about 2 s at the default β).
     pub weight_floor: f64,
+    /// Goal persistence as a hidden Markov model over goals: while the human drives, the person
+    /// switches to another goal of the set at this rate per second, so each update mixes the
+    /// belief toward uniform by `1 − exp(−rate·dt)`. It bounds how sure a stretch of input can
+    /// make the belief and how long a goal the person left keeps its weight. Not in the paper
+    /// (0 there, the default until fitted).
+    pub switch_rate_per_s: f64,
     /// What part of the twist the cosine compares. Default: linear only.
     pub subspace: CosineSubspace,
     /// Below this linear speed (and the angular one below) the human counts as idle and the
@@ -106,6 +112,7 @@ impl Default for ObservationConfig {
             max_update_dt: Duration::from_millis(50),
             weight_cap: 0.95,
             weight_floor: 1e-9,
+            switch_rate_per_s: 0.0,
             subspace: CosineSubspace::Linear,
             idle_linear_m_per_s: 1e-3,
             idle_angular_rad_per_s: 1e-3,
@@ -148,6 +155,14 @@ impl ObservationConfig {
             "observation.beta_per_s",
             self.beta_per_s.to_string(),
             "a number in [0, 1000]",
+        )?;
+        check(
+            self.switch_rate_per_s.is_finite()
+                && self.switch_rate_per_s >= 0.0
+                && self.switch_rate_per_s <= 100.0,
+            "observation.switch_rate_per_s",
+            self.switch_rate_per_s.to_string(),
+            "a rate in [0, 100] per second",
         )?;
         check(
             !self.max_update_dt.is_zero() && self.max_update_dt <= Duration::from_secs(1),

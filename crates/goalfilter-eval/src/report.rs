@@ -361,7 +361,9 @@ pub fn report(
                 "Inference, beyond the paper's accuracy: the share of the goals a participant \
                  pursued whose true goal became the MAP goal above the assistance threshold while \
                  they pursued it, how soon, how long assistance was blended in toward a wrong \
-                 goal, and how often the MAP goal changed.\n\n",
+                 goal, how often the MAP goal changed, how often the goal set held the true goal \
+                 at all, and the log score (over the steps whose set held \
+                 the true goal, the mean natural log of its weight; 0 is certain and right).\n\n",
             );
             group_table(&mut out, g, &info.conditions, PAPER_METRICS..METRICS.len());
             calibration_table(&mut out, g);

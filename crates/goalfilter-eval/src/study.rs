@@ -55,6 +55,9 @@ pub struct StudyConfig {
     pub transition_latency: Duration,
     /// Where participants come from.
     pub model: ParticipantModel,
+    /// The session settings every condition starts from (each condition then changes what
+    /// makes it that condition). Default: the session's defaults.
+    pub session: goalfilter_session::SessionConfig,
 }
 
 impl Default for StudyConfig {
@@ -74,6 +77,7 @@ impl Default for StudyConfig {
             period: Duration::from_millis(10),
             transition_latency: Duration::from_secs(2),
             model: ParticipantModel::default(),
+            session: goalfilter_session::SessionConfig::default(),
         }
     }
 }

@@ -27,7 +27,7 @@ pub struct Metric {
 pub const PAPER_METRICS: usize = 5;
 
 /// The paper's objective measures, in its order, then the inference measures of issue 16.
-pub const METRICS: [Metric; 9] = [
+pub const METRICS: [Metric; 11] = [
     Metric {
         name: "success_rate",
         label: "success",
@@ -81,6 +81,18 @@ pub const METRICS: [Metric; 9] = [
         label: "MAP changes per goal",
         of: |r| r.map_changes_per_goal,
         higher_is_better: false,
+    },
+    Metric {
+        name: "truth_in_set",
+        label: "true goal in the set",
+        of: |r| r.truth_in_set,
+        higher_is_better: true,
+    },
+    Metric {
+        name: "log_score",
+        label: "log score",
+        of: |r| r.log_score,
+        higher_is_better: true,
     },
 ];
 
@@ -141,6 +153,10 @@ pub struct SummaryRow {
     pub confident_wrong_time_s_se: Option<f64>,
     pub map_changes_per_goal: Option<f64>,
     pub map_changes_per_goal_se: Option<f64>,
+    pub truth_in_set: Option<f64>,
+    pub truth_in_set_se: Option<f64>,
+    pub log_score: Option<f64>,
+    pub log_score_se: Option<f64>,
     /// Over this row's trials pooled.
     pub calibration_error: Option<f64>,
     /// Over this row's trials pooled.
@@ -212,6 +228,10 @@ pub fn summarise(rows: &[TrialRow], conditions: &[String]) -> Vec<SummaryRow> {
                     confident_wrong_time_s_se: m(7).map(|v| v.1),
                     map_changes_per_goal: m(8).map(|v| v.0),
                     map_changes_per_goal_se: m(8).map(|v| v.1),
+                    truth_in_set: m(9).map(|v| v.0),
+                    truth_in_set_se: m(9).map(|v| v.1),
+                    log_score: m(10).map(|v| v.0),
+                    log_score_se: m(10).map(|v| v.1),
                     calibration_error: calibration.and_then(|c| c.expected_error()),
                     threshold_precision: calibration.and_then(|c| c.precision_above(THRESHOLD)),
                 });

@@ -102,6 +102,11 @@ pub struct TrialRow {
     /// `;` between; empty for conditions that do not infer), pooled over trials for the
     /// calibration error and the threshold's precision.
     pub calibration: String,
+    /// Over the steps whose goal set held the true goal, the mean natural log of its weight
+    /// (conditions that infer only).
+    pub log_score: Option<f64>,
+    /// Share of the steps with a goal set whose set held the true goal.
+    pub truth_in_set: Option<f64>,
 }
 
 /// The ordering of rows in `trials.csv`: by participant, condition order, scene, repetition,
@@ -300,7 +305,7 @@ fn run_trial(
     let condition = spec.chain.condition;
     let session_cfg = SessionConfig {
         seed,
-        ..SessionConfig::default()
+        ..cfg.session.clone()
     };
     let mut session = virtual_session(
         spec.scene.scene.clone(),
@@ -382,6 +387,8 @@ fn run_trial(
         recognition_time_s: i.recognition_time_s.filter(|_| infers),
         confident_wrong_time_s: Some(i.confident_wrong_time_s).filter(|_| infers),
         map_changes_per_goal: i.map_changes_per_goal.filter(|_| infers),
+        log_score: i.log_score.filter(|_| infers),
+        truth_in_set: i.truth_in_set.filter(|_| infers),
         calibration: if infers {
             i.calibration.to_cell()
         } else {

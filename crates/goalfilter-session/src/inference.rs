@@ -133,10 +133,43 @@ pub struct InferenceMeasures {
     pub threshold_precision: Option<f64>,
     /// The expected calibration error of the MAP weight.
     pub calibration_error: Option<f64>,
+    /// Over the steps whose goal set held the true goal, the mean natural log of its weight
+    /// (at least 1e-6): the belief's predictive log-likelihood of the true goal, which its free
+    /// parameters are fitted to. (Steps without the true goal in the set are the transition
+    /// model's part: `truth_in_set`.)
+    pub log_score: Option<f64>,
+    /// Of the steps with a goal set, the share whose set held the true goal at all: what the
+    /// belief can do at best (the transition model's part of the accuracy).
+    pub truth_in_set: Option<f64>,
     /// The reliability table behind the last two.
     #[serde(skip)]
     pub calibration: Calibration,
 }
+
+/// What one step showed, for [`InferenceTally::observe`].
+#[derive(Debug, Clone, Copy)]
+pub struct Observation<'a> {
+    /// The step's time.
+    pub now: Duration,
+    /// How long it lasted.
+    pub period: Duration,
+    /// The person's goal, when the device knows it.
+    pub truth: Option<&'a Goal>,
+    /// The MAP goal and its weight.
+    pub map: Option<(&'a Goal, f64)>,
+    /// The session counts the MAP goal a right prediction of the truth.
+    pub right: bool,
+    /// The true goal's weight in the belief (0 outside the goal set; `None` without a truth or
+    /// a goal set).
+    pub truth_weight: Option<f64>,
+    /// α.
+    pub alpha: f64,
+    /// A transition was in flight.
+    pub inferring: bool,
+}
+
+/// The smallest weight the log score counts.
+const LOG_SCORE_FLOOR: f64 = 1e-6;
 
 /// What the measures say so far, for a live view.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
@@ -171,6 +204,10 @@ pub struct InferenceTally {
     calibration: Calibration,
     /// The paper's accuracy: steps assisted or inferring with a MAP goal, and those right.
     judged: (u64, u64),
+    /// Log weights of the true goal added up, over the steps whose set held it, and those steps.
+    log_score: (f64, u64),
+    /// Steps with a goal set and a known true goal.
+    with_set: u64,
 }
 
 impl InferenceTally {
@@ -183,20 +220,25 @@ impl InferenceTally {
         }
     }
 
-    /// One step of `period` at `now`: the person's goal (if the device knows it), the MAP goal
-    /// and its weight, whether the session counts the MAP goal a right prediction of the truth,
-    /// α, and whether a transition was in flight.
-    #[allow(clippy::too_many_arguments)] // one step's facts, each its own
-    pub fn observe(
-        &mut self,
-        now: Duration,
-        period: Duration,
-        truth: Option<&Goal>,
-        map: Option<(&Goal, f64)>,
-        right: bool,
-        alpha: f64,
-        inferring: bool,
-    ) {
+    /// Counts one step.
+    pub fn observe(&mut self, o: &Observation<'_>) {
+        let Observation {
+            now,
+            period,
+            truth,
+            map,
+            right,
+            truth_weight,
+            alpha,
+            inferring,
+        } = *o;
+        if let Some(w) = truth_weight.filter(|w| w.is_finite()) {
+            self.with_set += 1;
+            if w > 0.0 {
+                self.log_score.0 += w.max(LOG_SCORE_FLOOR).ln();
+                self.log_score.1 += 1;
+            }
+        }
         if let Some((goal, _)) = map {
             if self.last_map.as_ref().is_some_and(|last| last != goal) {
                 self.map_changes += 1;
@@ -284,6 +326,9 @@ impl InferenceTally {
             map_changes_per_goal: (goals > 0).then(|| f64::from(self.map_changes) / goals as f64),
             threshold_precision: self.calibration.precision_above(self.threshold),
             calibration_error: self.calibration.expected_error(),
+            log_score: (self.log_score.1 > 0).then(|| self.log_score.0 / self.log_score.1 as f64),
+            truth_in_set: (self.with_set > 0)
+                .then(|| self.log_score.1 as f64 / self.with_set as f64),
             calibration: self.calibration,
         }
     }
@@ -304,52 +349,30 @@ mod tests {
         let dt = Duration::from_millis(100);
         let ms = Duration::from_millis;
         // open(oven) from 0 s: wrong MAP with help for 0.2 s, then right and confident at 0.5 s.
-        t.observe(
-            ms(0),
-            dt,
-            Some(&open),
-            Some((&pick, 0.9)),
-            false,
-            0.1,
-            false,
-        );
-        t.observe(
-            ms(100),
-            dt,
-            Some(&open),
-            Some((&pick, 0.9)),
-            false,
-            0.1,
-            false,
-        );
-        t.observe(
-            ms(200),
-            dt,
-            Some(&open),
-            Some((&open, 0.5)),
-            true,
-            0.0,
-            true,
-        );
-        t.observe(
-            ms(500),
-            dt,
-            Some(&open),
-            Some((&open, 0.85)),
-            true,
-            0.1,
-            false,
-        );
+        let mut step = |at: u64, truth: &Goal, map: &Goal, w: f64, alpha: f64, inferring: bool| {
+            t.observe(&Observation {
+                now: ms(at),
+                period: dt,
+                truth: Some(truth),
+                map: Some((map, w)),
+                right: truth == map,
+                truth_weight: Some(if truth == map {
+                    w
+                } else if at == 0 {
+                    0.0
+                } else {
+                    0.05
+                }),
+                alpha,
+                inferring,
+            });
+        };
+        step(0, &open, &pick, 0.9, 0.1, false);
+        step(100, &open, &pick, 0.9, 0.1, false);
+        step(200, &open, &open, 0.5, 0.0, true);
+        step(500, &open, &open, 0.85, 0.1, false);
         // pick(bread) from 1 s, never recognised (right, but below the threshold).
-        t.observe(
-            ms(1000),
-            dt,
-            Some(&pick),
-            Some((&pick, 0.6)),
-            true,
-            0.0,
-            false,
-        );
+        step(1000, &pick, &pick, 0.6, 0.0, false);
         let m = t.measures();
         assert_eq!(m.goal_recognition, Some(0.5));
         assert!((m.recognition_time_s.unwrap() - 0.5).abs() < 1e-12);
@@ -361,6 +384,10 @@ mod tests {
         assert_eq!(t.so_far().recognised, 1);
         // Assisted or inferring: the first two (wrong), the third and fourth (right).
         assert_eq!(t.accuracy(), Some(0.5));
+        // The first step's set did not hold the true goal: out of the log score, in the share.
+        let logs = [0.05f64, 0.5, 0.85, 0.6].map(f64::ln);
+        assert!((m.log_score.unwrap() - logs.iter().sum::<f64>() / 4.0).abs() < 1e-12);
+        assert_eq!(m.truth_in_set, Some(0.8));
     }
 
     #[test]

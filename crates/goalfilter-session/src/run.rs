@@ -9,7 +9,7 @@ use serde::Serialize;
 
 use crate::device::{DeviceView, InputDevice};
 use crate::error::SessionError;
-use crate::inference::{InferenceMeasures, InferenceSoFar, InferenceTally};
+use crate::inference::{InferenceMeasures, InferenceSoFar, InferenceTally, Observation};
 use crate::session::{Session, StepReport};
 
 /// How a run ended.
@@ -226,18 +226,12 @@ pub fn run(
         let cost = pacer.elapsed().saturating_sub(started);
         costs_ns.push(nanos(cost));
         arm = report.sent.twist;
-        let truth = device.true_goal();
-        let right =
-            matches!((truth, &report.map), (Some(t), Some((m, _))) if session.predicts(t, m));
-        tally.observe(
-            now,
-            period,
-            truth,
-            report.map.as_ref().map(|(g, w)| (g, *w)),
-            right,
-            report.alpha,
-            report.inferring,
-        );
+        tally.observe(&observation(
+            (now, period),
+            device.true_goal(),
+            &report,
+            session,
+        ));
         let watched = pacer.elapsed();
         on_step(
             StepTiming {
@@ -293,6 +287,31 @@ pub fn run(
         device_poll_max_us: poll_max.as_secs_f64() * 1e6,
         steps: s.steps,
     })
+}
+
+/// What the step at `now` (lasting `period`) showed the inference measures.
+fn observation<'a>(
+    (now, period): (Duration, Duration),
+    truth: Option<&'a goalfilter_core::Goal>,
+    report: &'a StepReport,
+    session: &Session,
+) -> Observation<'a> {
+    let belief = session.controller().belief();
+    Observation {
+        now,
+        period,
+        truth,
+        map: report.map.as_ref().map(|(g, w)| (g, *w)),
+        right: matches!((truth, &report.map), (Some(t), Some((m, _))) if session.predicts(t, m)),
+        truth_weight: truth.filter(|_| !belief.is_empty()).map(|t| {
+            belief
+                .position(t)
+                .and_then(|i| belief.weights().get(i.0).copied())
+                .unwrap_or(0.0)
+        }),
+        alpha: report.alpha,
+        inferring: report.inferring,
+    }
 }
 
 /// [`run`] in virtual time on the [`CountingClock`], with nothing watching the steps: what the

@@ -156,8 +156,16 @@ fn the_oracle_is_told_the_true_goal_and_static_keeps_every_object() {
     });
     assert_eq!(summary.transitions, 0);
     assert!(summary.assisted_time_s > 0.0, "{summary:?}");
+    // Measured at this commit: accuracy 0.40 (by object), every goal recognised.
     assert!(
-        summary.goal_accuracy.is_some_and(|a| a > 0.0),
+        summary.goal_accuracy.is_some_and(|a| a >= 0.30),
+        "{summary:?}"
+    );
+    assert!(
+        summary
+            .inference
+            .goal_recognition
+            .is_some_and(|r| r >= 0.75),
         "{summary:?}"
     );
 }

@@ -74,6 +74,14 @@ struct RunArgs {
     /// Worker threads (default: one per core).
     #[arg(long)]
     jobs: Option<usize>,
+    /// A configuration file (as `goalfilter config default` prints) whose session, algorithm
+    /// and safety sections every condition starts from.
+    #[arg(long)]
+    config: Option<PathBuf>,
+    /// How long the transition model takes to answer, in virtual time, seconds (default 2, our
+    /// assumption of an LLM's latency).
+    #[arg(long, default_value_t = 2.0)]
+    transition_latency_s: f64,
 }
 
 fn conditions(text: &str) -> Result<Vec<Condition>> {
@@ -124,6 +132,16 @@ fn run_study_cmd(args: &RunArgs) -> Result<()> {
         seed: args.seed,
         conditions: conditions(&args.conditions)?,
         ood_repetitions: args.repetitions,
+        session: crate::config::load_or_default(args.config.as_deref())?.session_config(),
+        transition_latency: std::time::Duration::try_from_secs_f64(args.transition_latency_s)
+            .ok()
+            .filter(|l| *l <= std::time::Duration::from_mins(1))
+            .with_context(|| {
+                format!(
+                    "--transition-latency-s {}: expected 0 to 60 seconds",
+                    args.transition_latency_s
+                )
+            })?,
         ..StudyConfig::default()
     };
     cfg.validate()?;
