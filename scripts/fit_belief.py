@@ -46,7 +46,8 @@ def run_point(binary, settings, participants, seed, workdir):
     with open(config, "w") as f:
         f.write("[observation]\n")
         for k, v in settings.items():
-            f.write(f"{k} = {float(v)}\n")
+            # Numbers as floats; true/false as they are.
+            f.write(f"{k} = {v if v in ('true', 'false') else float(v)}\n")
     out = os.path.join(workdir, name)
     subprocess.run(
         [binary, "eval", "--conditions", "ours", "--participants", str(participants),

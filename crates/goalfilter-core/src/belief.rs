@@ -209,6 +209,30 @@ impl Belief {
         Some(self.cap_at(map, cap))
     }
 
+    /// Takes the weight of every particle `possible` says no to (it cannot be pursued from the
+    /// state now) down to `floor` and gives it to the others in proportion; `cap` is kept. When
+    /// no particle is possible nothing changes. Returns the MAP particle. Allocates nothing.
+    pub fn suppress(
+        &mut self,
+        possible: &[bool],
+        floor: f64,
+        cap: f64,
+    ) -> Option<(ParticleIndex, f64)> {
+        let allowed = |i: usize| possible.get(i).copied().unwrap_or(true);
+        if (0..self.weights.len()).all(allowed) || !(0..self.weights.len()).any(allowed) {
+            return self.map();
+        }
+        let mut total = 0.0;
+        for (i, w) in self.weights.iter_mut().enumerate() {
+            if !allowed(i) {
+                *w = 0.0;
+            }
+            total += *w;
+        }
+        let map = self.scale_to_one(total, floor)?;
+        Some(self.cap_at(map, cap))
+    }
+
     /// One step of a hidden Markov model whose goal switches with probability `share` to any
     /// goal of the set alike: `w_i ← (1 − share)·w_i + share/N`. Keeps the weights summing to
     /// one and under a cap they were under; returns the MAP particle. Allocates nothing.
@@ -311,6 +335,33 @@ mod tests {
 
     fn weights(b: &Belief) -> Vec<f64> {
         b.weights().to_vec()
+    }
+
+    #[test]
+    fn forgetting_mixes_toward_uniform_and_suppressing_moves_weight_to_the_possible() {
+        let mut b = Belief::from_weights(
+            goals(&["a", "b", "c", "d"])
+                .into_iter()
+                .zip([0.7, 0.1, 0.1, 0.1]),
+        )
+        .unwrap();
+        let (map, w) = b.forget(0.2).unwrap();
+        // 0.8·0.7 + 0.2/4 = 0.61; 0.8·0.1 + 0.05 = 0.13.
+        assert_eq!(map, ParticleIndex(0));
+        assert!((w - 0.61).abs() < 1e-12);
+        assert_close(&weights(&b), &[0.61, 0.13, 0.13, 0.13], 1e-12);
+        assert_eq!(b.forget(f64::NAN), b.map());
+        // a is impossible: its weight goes to the others in proportion (0.13 each of 0.39).
+        let (map, w) = b.suppress(&[false, true, true, true], 0.0, 0.95).unwrap();
+        assert!(map.0 > 0 && (w - 1.0 / 3.0).abs() < 1e-12);
+        assert_close(&weights(&b), &[0.0, 1.0 / 3.0, 1.0 / 3.0, 1.0 / 3.0], 1e-12);
+        // Nothing possible: nothing changes. The cap holds after a suppression.
+        let before = weights(&b);
+        b.suppress(&[false; 4], 0.0, 0.95);
+        assert_eq!(weights(&b), before);
+        let mut two = Belief::uniform(goals(&["a", "b"])).unwrap();
+        two.suppress(&[true, false], 1e-9, 0.95);
+        assert_close(&weights(&two), &[0.95, 0.05], 1e-9);
     }
 
     fn assert_close(got: &[f64], want: &[f64], tol: f64) {

@@ -61,6 +61,8 @@ pub struct Controller {
     window: InputWindow,
     a_r: Vec<Twist>,
     cos: Vec<Option<f64>>,
+    /// Per particle: can it be pursued from the state now (see [`Controller::set_possible`])?
+    possible: Vec<bool>,
     alignment: Alignment,
     committed: Commitment,
     /// Assistance held back (α = 0) by the caller, e.g. while a new goal set is inferred.
@@ -87,6 +89,7 @@ impl Controller {
             window,
             a_r: Vec::new(),
             cos: Vec::new(),
+            possible: Vec::new(),
             alignment: Alignment::Unknown,
             committed: Commitment::Free,
             suspended: false,
@@ -151,9 +154,27 @@ impl Controller {
         self.trackers = trackers;
         self.a_r = vec![Twist::ZERO; merged.len()];
         self.cos = vec![None; merged.len()];
+        self.possible = vec![true; merged.len()];
         self.belief = merged;
         self.alignment = Alignment::Unknown;
         self.committed = Commitment::Free;
+    }
+
+    /// Says which goals can be pursued from the state now (`possible(goal)`, e.g.
+    /// [`crate::facts::SceneFacts::feasible`]); the others get no weight (the floor) until a
+    /// later call allows them again, when
+    /// [`ObservationConfig::feasibility`](crate::observation::ObservationConfig) is on. Call it
+    /// when the goal set or the discrete state changes, outside the tick; allocates nothing.
+    pub fn set_possible(&mut self, possible: impl Fn(&Goal) -> bool) {
+        if !self.cfg.observation.feasibility {
+            return;
+        }
+        for (p, goal) in self.possible.iter_mut().zip(self.belief.goals()) {
+            *p = possible(goal);
+        }
+        let obs = &self.cfg.observation;
+        self.belief
+            .suppress(&self.possible, obs.weight_floor, obs.weight_cap);
     }
 
     /// Holds assistance back (α = 0, the human's input passes unchanged) while `suspended`;
@@ -182,15 +203,20 @@ impl Controller {
     fn update_belief(&mut self, dt: Duration) -> Option<(ParticleIndex, f64)> {
         let obs = &self.cfg.observation;
         let beta = obs.beta_per_s * dt.as_secs_f64();
-        let map = self
+        let mut map = self
             .belief
             .update(&self.cos, beta, obs.weight_floor, obs.weight_cap);
         if obs.switch_rate_per_s > 0.0 {
-            self.belief
-                .forget(-(-obs.switch_rate_per_s * dt.as_secs_f64()).exp_m1())
-        } else {
-            map
+            map = self
+                .belief
+                .forget(-(-obs.switch_rate_per_s * dt.as_secs_f64()).exp_m1());
         }
+        if obs.feasibility && self.possible.iter().any(|p| !p) {
+            map = self
+                .belief
+                .suppress(&self.possible, obs.weight_floor, obs.weight_cap);
+        }
+        map
     }
 
     /// One control step. Never allocates, never panics, never blocks.

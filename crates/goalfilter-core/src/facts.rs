@@ -90,4 +90,80 @@ impl SceneFacts {
     pub fn object(&self, id: &ObjectId) -> Option<&ObjectFacts> {
         self.objects.iter().find(|o| &o.id == id)
     }
+
+    /// Whether one gripper can pursue `goal` from this state: picking, opening and closing need
+    /// the hand free (or already on that object); placing, stacking, pouring and wiping with a
+    /// named wiper need that object in hand; wiping a surface needs a wiper in hand. Other
+    /// verbs (push, press, and any the model does not know) are always possible. Reads only
+    /// what is held and the affordances, never labels.
+    pub fn feasible(&self, goal: &crate::Goal) -> bool {
+        let held = self.held.as_ref();
+        let free_or_on = |id: &ObjectId| held.is_none_or(|h| h == id);
+        match (goal.action.as_str(), &goal.target) {
+            ("pick" | "open" | "close", _) => free_or_on(&goal.object),
+            ("place" | "stack" | "pour", _) | ("wipe", Some(_)) => held == Some(&goal.object),
+            ("wipe", None) => held
+                .and_then(|h| self.object(h))
+                .is_some_and(|h| h.affordances.wiper),
+            _ => true,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn object(id: &str, affordances: Affordances) -> ObjectFacts {
+        ObjectFacts {
+            id: ObjectId::new(id),
+            label: id.to_owned(),
+            aliases: Vec::new(),
+            kind: ObjectKind::Rigid,
+            affordances,
+            joint: None,
+            relation: None,
+        }
+    }
+
+    #[test]
+    fn one_gripper_picks_with_a_free_hand_and_places_what_it_holds() {
+        let grasp = Affordances {
+            graspable: true,
+            ..Affordances::default()
+        };
+        let wiper = Affordances {
+            wiper: true,
+            ..grasp
+        };
+        let mut facts = SceneFacts {
+            objects: vec![
+                object("mug", grasp),
+                object("sponge", wiper),
+                object("oven", Affordances::default()),
+            ],
+            held: None,
+        };
+        let ok = |facts: &SceneFacts, g: &str| facts.feasible(&g.parse().unwrap());
+        for g in ["pick(mug)", "open(oven)", "push(mug)", "press(oven)"] {
+            assert!(ok(&facts, g), "{g} with a free hand");
+        }
+        for g in [
+            "place(mug, oven)",
+            "pour(mug, oven)",
+            "wipe(sponge, mug)",
+            "wipe(mug)",
+        ] {
+            assert!(!ok(&facts, g), "{g} with a free hand");
+        }
+        facts.held = Some(ObjectId::new("mug"));
+        assert!(ok(&facts, "place(mug, oven)") && ok(&facts, "pick(mug)"));
+        assert!(!ok(&facts, "pick(sponge)") && !ok(&facts, "open(oven)"));
+        assert!(!ok(&facts, "wipe(oven)"), "a mug is no wiper");
+        facts.held = Some(ObjectId::new("sponge"));
+        assert!(ok(&facts, "wipe(mug)") && ok(&facts, "wipe(sponge, mug)"));
+        // A handle counts as its object: the oven's door can be closed while its handle is held.
+        facts.held = Some(ObjectId::new("oven"));
+        assert!(ok(&facts, "close(oven)") && !ok(&facts, "pick(mug)"));
+    }
 }

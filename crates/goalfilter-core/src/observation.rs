@@ -69,11 +69,13 @@ pub struct ObservationConfig {
     /// Samples the smoothing ring holds; at least `smoothing_window × input rate`. Default 2048
     /// (1 s at 1 kHz with room to spare).
     pub window_capacity: usize,
-    /// Inference temperature per second of input. The paper gives no value: 10 /s makes a goal
-    /// whose assistance agrees with the input by 0.3 more cosine than its rivals gain a factor
-    /// e³ ≈ 20 in odds per second, so among five equally likely goals the right one passes the
-    /// 0.8 assistance threshold after about half a second of steady input, which the paper's
-    /// 1 s smoothing would have made sluggish anyway. The evaluation sweeps it.
+    /// Inference temperature per second of input. The paper gives no value. Fitted (issue 16)
+    /// with the switching rate below: on the built-in scenes' simulated trials (12
+    /// participants, seed 1, `scripts/fit_belief.py`), β = 3 /s with 0.5 switches per second
+    /// gave the best predictive log-likelihood of the true goal over β ∈ {2, 3, 5, 8, 10} ×
+    /// rate ∈ {0, 0.2, 0.5, 1}, with and without feasibility. The earlier 10 /s counted the
+    /// same smoothed evidence about a hundred times a second: its weights reached the cap in
+    /// half a second and were right only 65 % of the time above 0.8.
     pub beta_per_s: f64,
     /// Longest time step one update may use, so a stall does not turn into one huge jump.
     /// Default 50 ms.
@@ -89,8 +91,13 @@ pub struct ObservationConfig {
     /// switches to another goal of the set at this rate per second, so each update mixes the
     /// belief toward uniform by `1 − exp(−rate·dt)`. It bounds how sure a stretch of input can
     /// make the belief and how long a goal the person left keeps its weight. Not in the paper
-    /// (0 there, the default until fitted).
+    /// (0 there). Default 0.5 /s, fitted with β (see `beta_per_s`).
     pub switch_rate_per_s: f64,
+    /// Goals that one gripper cannot pursue from the state now (pick with the hand full, place
+    /// with it empty: `SceneFacts::feasible`) get no weight. Not in the paper (off there). On by
+    /// default: with the fitted β it raised the accuracy (0.44 → 0.48 in distribution) and the
+    /// per-goal recognition (0.42 → 0.66) and cut the MAP changes per goal (8.7 → 7.6).
+    pub feasibility: bool,
     /// What part of the twist the cosine compares. Default: linear only.
     pub subspace: CosineSubspace,
     /// Below this linear speed (and the angular one below) the human counts as idle and the
@@ -108,11 +115,12 @@ impl Default for ObservationConfig {
         Self {
             smoothing_window: Duration::from_secs(1),
             window_capacity: 2048,
-            beta_per_s: 10.0,
+            beta_per_s: 3.0,
             max_update_dt: Duration::from_millis(50),
             weight_cap: 0.95,
             weight_floor: 1e-9,
-            switch_rate_per_s: 0.0,
+            switch_rate_per_s: 0.5,
+            feasibility: true,
             subspace: CosineSubspace::Linear,
             idle_linear_m_per_s: 1e-3,
             idle_angular_rad_per_s: 1e-3,

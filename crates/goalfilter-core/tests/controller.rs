@@ -26,8 +26,18 @@ fn scene() -> PerceivedState {
     }
 }
 
+/// The paper's update alone, at β = 10 /s (the hand-worked numbers below): no goal
+/// persistence, no feasibility (the defaults' fitted additions, tested on their own).
+fn paper_config() -> Config {
+    let mut cfg = Config::default();
+    cfg.observation.beta_per_s = 10.0;
+    cfg.observation.switch_rate_per_s = 0.0;
+    cfg.observation.feasibility = false;
+    cfg
+}
+
 fn controller(goals: &[&str]) -> Controller {
-    let mut c = Controller::new(Config::default()).unwrap();
+    let mut c = Controller::new(paper_config()).unwrap();
     let goals = goals.iter().map(|o| Goal::new("reach", o));
     c.set_goal_set(&Belief::uniform(goals).unwrap());
     c

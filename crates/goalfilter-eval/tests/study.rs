@@ -131,7 +131,9 @@ fn teleop_never_blends_and_oracle_knows_the_goal() {
             }
             _ => {
                 assert_eq!(r.transitions, 0, "a fixed set is never proposed: {r:?}");
-                assert!(r.goal_accuracy.is_some(), "{r:?}");
+                // Accuracy counts assisted steps only (static never infers by transition), so
+                // a trial it never helped in has none; recognition is always judged.
+                assert!(r.goal_recognition.is_some(), "{r:?}");
             }
         }
         assert_eq!(r.goals, 1);

@@ -437,6 +437,8 @@ impl Session {
             return;
         }
         self.controller.set_goal_set(prior);
+        let facts = facts(self.world());
+        self.controller.set_possible(|g| facts.feasible(g));
         self.marks = self
             .controller
             .belief()

@@ -44,11 +44,18 @@ pub enum Condition {
     OursNoCap,
     /// Ours with the skill library never updated from the human's corrections.
     OursNoCorrection,
+    /// Ours without goal persistence (no switching rate: the paper's update alone).
+    OursNoPersistence,
+    /// Ours without the feasibility of goals (a pick with the hand full keeps its weight).
+    OursNoFeasibility,
+    /// Ours with the belief as it was before it was fitted: β = 10 /s, no persistence, no
+    /// feasibility.
+    OursUnfitted,
 }
 
 impl Condition {
     /// Every condition, by name.
-    pub const ALL: [Self; 9] = [
+    pub const ALL: [Self; 12] = [
         Self::Ours,
         Self::Teleop,
         Self::Static,
@@ -58,6 +65,9 @@ impl Condition {
         Self::OursFixedN,
         Self::OursNoCap,
         Self::OursNoCorrection,
+        Self::OursNoPersistence,
+        Self::OursNoFeasibility,
+        Self::OursUnfitted,
     ];
 
     /// The condition called `name`.
@@ -77,6 +87,9 @@ impl Condition {
             Self::OursFixedN => "ours-fixed-n",
             Self::OursNoCap => "ours-no-cap",
             Self::OursNoCorrection => "ours-no-correction",
+            Self::OursNoPersistence => "ours-no-persistence",
+            Self::OursNoFeasibility => "ours-no-feasibility",
+            Self::OursUnfitted => "ours-unfitted",
         }
     }
 
@@ -133,6 +146,12 @@ impl Condition {
             }
             Self::OursNoCap => cfg.core.observation.weight_cap = 1.0,
             Self::OursNoCorrection => cfg.learn = false,
+            Self::OursNoPersistence => cfg.core.observation.switch_rate_per_s = 0.0,
+            Self::OursNoFeasibility => cfg.core.observation.feasibility = false,
+            Self::OursUnfitted => {
+                let o = &mut cfg.core.observation;
+                (o.beta_per_s, o.switch_rate_per_s, o.feasibility) = (10.0, 0.0, false);
+            }
         }
         cfg
     }

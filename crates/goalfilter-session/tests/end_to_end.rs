@@ -67,14 +67,17 @@ fn the_operator_completes_the_kitchen_scenario_with_and_without_assistance() {
     assert!(ours.transitions >= 14, "{ours:?}");
     // Grasps and doors past half-way between completions asked for goal sets too.
     assert!(ours.scene_changes > 0, "{ours:?}");
-    // Inference that would catch a regression (measured at this commit: accuracy 0.49,
-    // recognition 0.79, true goal in the set 0.70, 7.6 MAP changes per goal).
+    // Inference that would catch a regression (measured with the fitted belief: accuracy 0.60,
+    // recognition 0.71, true goal in the set 0.82, 4.1 MAP changes per goal, calibration
+    // error 0.10, right above 0.8 79 % of the time; the unfitted belief gave 0.49, 0.79, 0.70,
+    // 7.6, 0.25 and 68 %).
     let i = &ours.inference;
-    assert!(ours.goal_accuracy.is_some_and(|a| a >= 0.40), "{ours:?}");
-    assert!(i.goal_recognition.is_some_and(|r| r >= 0.70), "{i:?}");
-    assert!(i.truth_in_set.is_some_and(|s| s >= 0.60), "{i:?}");
-    assert!(i.map_changes_per_goal.is_some_and(|c| c <= 10.0), "{i:?}");
-    assert!(i.calibration_error.is_some_and(|e| e < 0.35), "{i:?}");
+    assert!(ours.goal_accuracy.is_some_and(|a| a >= 0.50), "{ours:?}");
+    assert!(i.goal_recognition.is_some_and(|r| r >= 0.60), "{i:?}");
+    assert!(i.truth_in_set.is_some_and(|s| s >= 0.70), "{i:?}");
+    assert!(i.map_changes_per_goal.is_some_and(|c| c <= 6.0), "{i:?}");
+    assert!(i.calibration_error.is_some_and(|e| e < 0.2), "{i:?}");
+    assert!(i.threshold_precision.is_some_and(|p| p >= 0.7), "{i:?}");
     assert_eq!((teleop.transitions, teleop.goals_recognised), (0, 0));
 }
 

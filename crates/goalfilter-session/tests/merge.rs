@@ -46,6 +46,8 @@ fn a_goal_set_is_merged_once_under_carry_over() {
     };
     let mut cfg = SessionConfig::default();
     cfg.core.merge = merge;
+    // Only the merge: feasibility would move weights at install too.
+    cfg.core.observation.feasibility = false;
     cfg.transition_period = Duration::from_secs(2);
     let priors = Rc::new(RefCell::new(Vec::new()));
     let transitions = Spy {

@@ -139,11 +139,14 @@ impl Session {
         if !due {
             return;
         }
-        let signature = signature(&facts(self.world()));
-        if self.scene_signature.1.is_some() && signature != self.scene_signature.0 && !self.trigger
-        {
-            self.trigger = true;
-            self.stats.scene_changes += 1;
+        let now_facts = facts(self.world());
+        let signature = signature(&now_facts);
+        if self.scene_signature.1.is_some() && signature != self.scene_signature.0 {
+            self.controller.set_possible(|g| now_facts.feasible(g));
+            if !self.trigger {
+                self.trigger = true;
+                self.stats.scene_changes += 1;
+            }
         }
         self.scene_signature = (signature, Some(now));
     }
