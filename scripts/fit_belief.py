@@ -10,7 +10,8 @@ and the threshold's precision. The point with the best log score pooled over the
 printed last.
 
     python3 scripts/fit_belief.py [--binary target/release/goalfilter] \
-        [--grid beta_per_s=10,3,1 switch_rate_per_s=0,0.3,1] [--participants 12] [--seed 1]
+        [--grid beta_per_s=10,3,1 switch_rate_per_s=0,0.3,1 merge.rule=carry_over \
+                merge.posterior_share=0.25,0.5] [--participants 12] [--seed 1]
 
 Only the standard library is used. Nothing here is read by goalfilter itself.
 """
@@ -43,11 +44,21 @@ def calibration(group):
 def run_point(binary, settings, participants, seed, workdir):
     name = "_".join(f"{k}={v}" for k, v in settings.items())
     config = os.path.join(workdir, name + ".toml")
+    # A key is `field` of [observation] or `section.field`; strings are quoted, true/false and
+    # numbers written as they are.
+    sections = {}
+    for k, v in settings.items():
+        section, _, field = k.rpartition(".")
+        sections.setdefault(section or "observation", []).append((field, v))
     with open(config, "w") as f:
-        f.write("[observation]\n")
-        for k, v in settings.items():
-            # Numbers as floats; true/false as they are.
-            f.write(f"{k} = {v if v in ('true', 'false') else float(v)}\n")
+        for section, fields in sections.items():
+            f.write(f"[{section}]\n")
+            for field, v in fields:
+                try:
+                    value = float(v)
+                except ValueError:
+                    value = v if v in ("true", "false") else f'"{v}"'
+                f.write(f"{field} = {value}\n")
     out = os.path.join(workdir, name)
     subprocess.run(
         [binary, "eval", "--conditions", "ours", "--participants", str(participants),

@@ -65,6 +65,11 @@ mod tests {
             matches!(c.coverage.stopping, Stopping::GoodTuring { target, .. } if target == 0.95)
         );
         assert!(c.coverage.drop_singletons);
-        assert_eq!(c.merge, MergePolicy::Replace);
+        assert_eq!(
+            c.merge,
+            MergePolicy::CarryOver {
+                posterior_share: 0.75
+            }
+        );
     }
 }

@@ -409,13 +409,12 @@ impl CoverageSampler {
 
 /// How a new goal set enters the belief.
 ///
-/// Read from a table tagged by `rule`; keys left out keep their defaults: `rule` the paper's
-/// `replace`; `carry_over` keeps half the old posterior (ours).
-#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize)]
+/// Read from a table tagged by `rule`; keys left out keep their defaults: `rule` is
+/// `carry_over` with `posterior_share` 0.75 (ours, fitted: see [`MergePolicy::default`]).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 #[serde(tag = "rule", rename_all = "snake_case")]
 pub enum MergePolicy {
     /// The paper's: the new set with its prior replaces the belief.
-    #[default]
     Replace,
     /// Goals that persist keep part of their posterior: `w = (1−s)·prior + s·posterior`, where
     /// `s` is `posterior_share` and new goals have posterior 0; then renormalised.
@@ -423,6 +422,19 @@ pub enum MergePolicy {
         /// Share of the old posterior, in [0, 1].
         posterior_share: f64,
     },
+}
+
+impl Default for MergePolicy {
+    /// Carry three quarters of the old posterior over to the goals that persist (not the
+    /// paper's `replace`). Fitted (issue 16) with `scripts/fit_belief.py` on the built-in scenes:
+    /// the log score was flat over shares 0.25–0.75 (−1.97 to −1.99, against −2.01 for
+    /// `replace`), and 0.75 gave the fewest MAP changes per goal (7.6 → 5.1 in distribution)
+    /// and the best accuracy (0.48 → 0.51).
+    fn default() -> Self {
+        Self::CarryOver {
+            posterior_share: 0.75,
+        }
+    }
 }
 
 #[derive(serde::Deserialize)]
@@ -435,7 +447,7 @@ struct MergeKeys {
 impl<'de> serde::Deserialize<'de> for MergePolicy {
     fn deserialize<D: serde::Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
         let k = MergeKeys::deserialize(d)?;
-        let rule = k.rule.as_deref().unwrap_or("replace");
+        let rule = k.rule.as_deref().unwrap_or("carry_over");
         crate::tagged::check_keys(
             "merge",
             "rule",
@@ -446,7 +458,7 @@ impl<'de> serde::Deserialize<'de> for MergePolicy {
         .map_err(serde::de::Error::custom)?;
         Ok(if rule == "carry_over" {
             Self::CarryOver {
-                posterior_share: k.posterior_share.unwrap_or(0.5),
+                posterior_share: k.posterior_share.unwrap_or(0.75),
             }
         } else {
             Self::Replace

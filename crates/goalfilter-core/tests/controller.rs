@@ -33,6 +33,7 @@ fn paper_config() -> Config {
     cfg.observation.beta_per_s = 10.0;
     cfg.observation.switch_rate_per_s = 0.0;
     cfg.observation.feasibility = false;
+    cfg.merge = goalfilter_core::MergePolicy::Replace;
     cfg
 }
 

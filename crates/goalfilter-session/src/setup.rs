@@ -4,7 +4,7 @@
 use std::time::Duration;
 
 use goalfilter_core::Arbitration;
-use goalfilter_core::transition::Stopping;
+use goalfilter_core::transition::{MergePolicy, Stopping};
 use goalfilter_llm::{BuiltinProposer, TransitionJobs, VirtualTransitions};
 use goalfilter_sim::{Scene, SimConfig, World};
 use goalfilter_skills::{
@@ -48,14 +48,16 @@ pub enum Condition {
     OursNoPersistence,
     /// Ours without the feasibility of goals (a pick with the hand full keeps its weight).
     OursNoFeasibility,
+    /// Ours with the paper's merge: a new goal set replaces the belief (no evidence carried).
+    OursReplace,
     /// Ours with the belief as it was before it was fitted: β = 10 /s, no persistence, no
-    /// feasibility.
+    /// feasibility, the paper's replace merge.
     OursUnfitted,
 }
 
 impl Condition {
     /// Every condition, by name.
-    pub const ALL: [Self; 12] = [
+    pub const ALL: [Self; 13] = [
         Self::Ours,
         Self::Teleop,
         Self::Static,
@@ -67,6 +69,7 @@ impl Condition {
         Self::OursNoCorrection,
         Self::OursNoPersistence,
         Self::OursNoFeasibility,
+        Self::OursReplace,
         Self::OursUnfitted,
     ];
 
@@ -89,6 +92,7 @@ impl Condition {
             Self::OursNoCorrection => "ours-no-correction",
             Self::OursNoPersistence => "ours-no-persistence",
             Self::OursNoFeasibility => "ours-no-feasibility",
+            Self::OursReplace => "ours-replace",
             Self::OursUnfitted => "ours-unfitted",
         }
     }
@@ -148,9 +152,11 @@ impl Condition {
             Self::OursNoCorrection => cfg.learn = false,
             Self::OursNoPersistence => cfg.core.observation.switch_rate_per_s = 0.0,
             Self::OursNoFeasibility => cfg.core.observation.feasibility = false,
+            Self::OursReplace => cfg.core.merge = MergePolicy::Replace,
             Self::OursUnfitted => {
                 let o = &mut cfg.core.observation;
                 (o.beta_per_s, o.switch_rate_per_s, o.feasibility) = (10.0, 0.0, false);
+                cfg.core.merge = MergePolicy::Replace;
             }
         }
         cfg

@@ -34,6 +34,33 @@ fn each_ablation_changes_one_thing() {
     assert!(!no_correction.learn && no_correction.transitions);
     let static_set = Condition::OursStaticSet.configure(SessionConfig::default(), &kitchen);
     assert!(!static_set.repropose && static_set.transitions && static_set.learn);
+    // The belief's fitted parts, one at a time, and all of them undone.
+    let with_observation = |o: goalfilter_core::observation::ObservationConfig| {
+        let mut c = ours.clone();
+        c.core.observation = o;
+        c
+    };
+    let no_persistence = Condition::OursNoPersistence.configure(SessionConfig::default(), &kitchen);
+    assert_eq!(no_persistence.core.observation.switch_rate_per_s, 0.0);
+    assert_eq!(
+        with_observation(no_persistence.core.observation.clone()),
+        no_persistence
+    );
+    let no_feasibility = Condition::OursNoFeasibility.configure(SessionConfig::default(), &kitchen);
+    assert!(!no_feasibility.core.observation.feasibility);
+    assert_eq!(
+        with_observation(no_feasibility.core.observation.clone()),
+        no_feasibility
+    );
+    let replace = Condition::OursReplace.configure(SessionConfig::default(), &kitchen);
+    assert_eq!(replace.core.merge, goalfilter_core::MergePolicy::Replace);
+    let unfitted = Condition::OursUnfitted.configure(SessionConfig::default(), &kitchen);
+    let o = &unfitted.core.observation;
+    assert_eq!(
+        (o.beta_per_s, o.switch_rate_per_s, o.feasibility),
+        (10.0, 0.0, false)
+    );
+    assert_eq!(unfitted.core.merge, goalfilter_core::MergePolicy::Replace);
     for c in Condition::ALL {
         assert_eq!(Condition::from_name(c.name()), Some(c));
     }

@@ -441,13 +441,15 @@ mod tests {
                 confidence: 0.8
             }
         );
-        let cfg = FileConfig::parse("m.toml", "[merge]\nrule = \"carry_over\"\n").unwrap();
+        let cfg = FileConfig::parse("m.toml", "[merge]\nposterior_share = 0.5\n").unwrap();
         assert_eq!(
             cfg.merge,
             MergePolicy::CarryOver {
                 posterior_share: 0.5
             }
         );
+        let cfg = FileConfig::parse("r.toml", "[merge]\nrule = \"replace\"\n").unwrap();
+        assert_eq!(cfg.merge, MergePolicy::Replace);
         let cfg = FileConfig::parse("s.toml", "[coverage.stopping]\ntarget = 0.9\n").unwrap();
         assert_eq!(
             cfg.coverage.stopping,

@@ -50,7 +50,8 @@ pub(crate) struct DemoArgs {
     pub(crate) user: String,
     /// The condition: ours (the paper's method), teleop (no assistance), a baseline of the study
     /// (static, casper, oracle), or an ablation of ours: ours-static-set, ours-fixed-n,
-    /// ours-no-cap, ours-no-correction.
+    /// ours-no-cap, ours-no-correction, ours-no-persistence, ours-no-feasibility, ours-replace,
+    /// ours-unfitted.
     #[arg(long, default_value = "ours")]
     pub(crate) condition: String,
     /// Which transition model.

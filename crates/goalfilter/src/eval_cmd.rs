@@ -61,7 +61,8 @@ struct RunArgs {
     #[arg(long, default_value_t = 1)]
     seed: u64,
     /// Conditions, comma-separated, or `all` (the default five and the ablations ours-static-set,
-    /// ours-fixed-n, ours-no-cap, ours-no-correction).
+    /// ours-fixed-n, ours-no-cap, ours-no-correction, ours-no-persistence, ours-no-feasibility,
+    /// ours-replace, ours-unfitted).
     #[arg(long, default_value = "teleop,static,casper,oracle,ours")]
     conditions: String,
     /// Repetitions of an out-of-distribution scene.
