@@ -91,8 +91,8 @@ pub fn write_report(
     rows: &[TrialRow],
     belief: &[BeliefSample],
 ) -> Result<Vec<SummaryRow>> {
-    let summary = summarise(rows, &info.conditions);
-    let analysis = analyse(rows, &info.conditions);
+    let summary = summarise(rows, &info.conditions, info.confident_weight);
+    let analysis = analyse(rows, &info.conditions, info.confident_weight);
     write_json(&dir.join("summary.json"), &summary)?;
     write_json(&dir.join("statistics.json"), &analysis)?;
     let traced = belief.first().map_or_else(String::new, |_| {

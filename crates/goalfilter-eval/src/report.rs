@@ -6,9 +6,7 @@ use std::fmt::Write as _;
 
 use serde::{Deserialize, Serialize};
 
-use crate::summary::{
-    GroupAnalysis, METRICS, MetricAnalysis, PAPER_METRICS, SummaryRow, THRESHOLD,
-};
+use crate::summary::{GroupAnalysis, METRICS, MetricAnalysis, PAPER_METRICS, SummaryRow};
 
 /// What a study was: written to `study.json` beside the results, compared by `eval merge`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -33,6 +31,14 @@ pub struct StudyInfo {
     pub transition_latency_s: f64,
     /// This output's shard (`1/1` for a whole study or a merge).
     pub shard: String,
+    /// The assistance threshold the trials counted a goal recognised at, and the threshold's
+    /// precision is taken at (the session's confident weight; 0.8 in files that predate it).
+    #[serde(default = "default_confident_weight")]
+    pub confident_weight: f64,
+}
+
+fn default_confident_weight() -> f64 {
+    0.8
 }
 
 impl StudyInfo {
@@ -57,6 +63,7 @@ impl StudyInfo {
             period_s: cfg.period.as_secs_f64(),
             transition_latency_s: cfg.transition_latency.as_secs_f64(),
             shard: shard.to_string(),
+            confident_weight: cfg.session.confident_weight,
         }
     }
 }
@@ -183,15 +190,15 @@ fn group_table(
 
 /// Each inferring condition's calibration in `g`, and `ours`' reliability table.
 fn calibration_table(out: &mut String, g: &GroupAnalysis) {
-    if g.calibration.is_empty() {
+    let Some(threshold) = g.calibration.first().map(|c| c.threshold) else {
         return;
-    }
+    };
     let _ = writeln!(
         out,
         "Calibration over every step of every trial with a MAP goal (pooled): the expected \
          calibration error of the MAP weight (ten bins; 0 is perfect) and, above the assistance \
-         threshold ({THRESHOLD}), the share of steps whose MAP goal was right.\n\n\
-         | condition | calibration error | right above {THRESHOLD} |\n|---|---|---|"
+         threshold ({threshold}), the share of steps whose MAP goal was right.\n\n\
+         | condition | calibration error | right above {threshold} |\n|---|---|---|"
     );
     for c in &g.calibration {
         let _ = writeln!(

@@ -116,14 +116,13 @@ pub struct CalibrationAnalysis {
     pub condition: String,
     /// The expected calibration error of the MAP weight.
     pub calibration_error: f64,
-    /// Above the assistance threshold (0.8), the share of steps whose MAP goal was right.
+    /// The assistance threshold (the study's confident weight).
+    pub threshold: f64,
+    /// Above the threshold, the share of steps whose MAP goal was right.
     pub threshold_precision: Option<f64>,
     /// The pooled table.
     pub table: Calibration,
 }
-
-/// The assistance threshold the precision is taken at (the session's confident weight).
-pub const THRESHOLD: f64 = 0.8;
 
 /// One aggregate of `summary.json`: mean and standard error over the trials of a condition in
 /// a scene and repetition.
@@ -178,8 +177,9 @@ pub fn scenes_of(rows: &[TrialRow]) -> Vec<(String, bool)> {
     out
 }
 
-/// Aggregates per scene, repetition and condition (in `conditions`' order).
-pub fn summarise(rows: &[TrialRow], conditions: &[String]) -> Vec<SummaryRow> {
+/// Aggregates per scene, repetition and condition (in `conditions`' order); the threshold's
+/// precision is taken at `threshold`.
+pub fn summarise(rows: &[TrialRow], conditions: &[String], threshold: f64) -> Vec<SummaryRow> {
     let mut out = Vec::new();
     for (scene, ood) in scenes_of(rows) {
         let reps = rows
@@ -233,7 +233,7 @@ pub fn summarise(rows: &[TrialRow], conditions: &[String]) -> Vec<SummaryRow> {
                     log_score: m(10).map(|v| v.0),
                     log_score_se: m(10).map(|v| v.1),
                     calibration_error: calibration.and_then(|c| c.expected_error()),
-                    threshold_precision: calibration.and_then(|c| c.precision_above(THRESHOLD)),
+                    threshold_precision: calibration.and_then(|c| c.precision_above(threshold)),
                 });
             }
         }
@@ -342,8 +342,9 @@ fn participant_mean(
     mean_se(&values(&these, metric)).map(|(m, _)| m)
 }
 
-/// The analysis of every group and metric, conditions in `conditions`' order.
-pub fn analyse(rows: &[TrialRow], conditions: &[String]) -> Vec<GroupAnalysis> {
+/// The analysis of every group and metric, conditions in `conditions`' order; calibration's
+/// threshold precision at `threshold`.
+pub fn analyse(rows: &[TrialRow], conditions: &[String], threshold: f64) -> Vec<GroupAnalysis> {
     let mut participants: Vec<usize> = rows.iter().map(|r| r.participant).collect();
     participants.sort_unstable();
     participants.dedup();
@@ -365,7 +366,8 @@ pub fn analyse(rows: &[TrialRow], conditions: &[String]) -> Vec<GroupAnalysis> {
                     Some(CalibrationAnalysis {
                         condition: c.clone(),
                         calibration_error: table.expected_error()?,
-                        threshold_precision: table.precision_above(THRESHOLD),
+                        threshold,
+                        threshold_precision: table.precision_above(threshold),
                         table,
                     })
                 })
