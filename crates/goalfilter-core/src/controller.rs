@@ -61,6 +61,9 @@ pub struct Controller {
     window: InputWindow,
     a_r: Vec<Twist>,
     cos: Vec<Option<f64>>,
+    /// Per particle: the cosine between the smoothed input and the way to its anchor (the
+    /// progress likelihood's, when `progress_per_m` > 0).
+    anchor_cos: Vec<Option<f64>>,
     /// Per particle: can it be pursued from the state now (see [`Controller::set_possible`])?
     possible: Vec<bool>,
     alignment: Alignment,
@@ -89,6 +92,7 @@ impl Controller {
             window,
             a_r: Vec::new(),
             cos: Vec::new(),
+            anchor_cos: Vec::new(),
             possible: Vec::new(),
             alignment: Alignment::Unknown,
             committed: Commitment::Free,
@@ -154,6 +158,7 @@ impl Controller {
         self.trackers = trackers;
         self.a_r = vec![Twist::ZERO; merged.len()];
         self.cos = vec![None; merged.len()];
+        self.anchor_cos = vec![None; merged.len()];
         self.possible = vec![true; merged.len()];
         self.belief = merged;
         self.alignment = Alignment::Unknown;
@@ -206,6 +211,15 @@ impl Controller {
         let mut map = self
             .belief
             .update(&self.cos, beta, obs.weight_floor, obs.weight_cap);
+        if obs.progress_per_m > 0.0 {
+            // exp(k·|v|·dt·cos) toward each anchor: the distance gained, times k (the constant
+            // the update adds to every exponent cancels in the normalisation).
+            let per_step =
+                obs.progress_per_m * self.smoothed.linear_m_per_s.norm() * dt.as_secs_f64();
+            map = self
+                .belief
+                .update(&self.anchor_cos, per_step, obs.weight_floor, obs.weight_cap);
+        }
         if obs.switch_rate_per_s > 0.0 {
             map = self
                 .belief
@@ -217,6 +231,26 @@ impl Controller {
                 .suppress(&self.possible, obs.weight_floor, obs.weight_cap);
         }
         map
+    }
+
+    /// The cosine between the smoothed input and the way from the hand to each particle's
+    /// anchor (undefined when either is too short to have a direction), for the progress
+    /// likelihood. Allocates nothing.
+    fn anchor_cosines(&mut self, state: &PerceivedState) {
+        let ee_m = state.robot.world_from_ee.position_m;
+        let v = self.smoothed.linear_m_per_s;
+        for ((c, tracker), goal) in self
+            .anchor_cos
+            .iter_mut()
+            .zip(&mut self.trackers)
+            .zip(self.belief.goals())
+        {
+            *c = tracker.anchor_m(state, &goal.object).and_then(|at| {
+                let way = at - ee_m;
+                let size = way.norm() * v.norm();
+                (size > 1e-12 && size.is_finite()).then(|| (way.dot(&v) / size).clamp(-1.0, 1.0))
+            });
+        }
     }
 
     /// One control step. Never allocates, never panics, never blocks.
@@ -268,6 +302,9 @@ impl Controller {
             for (cos, a_r) in self.cos.iter_mut().zip(&self.a_r) {
                 *cos = direction.as_ref().and_then(|d| d.cosine(a_r));
                 any_aligned |= cos.is_some_and(|c| c >= 0.0);
+            }
+            if self.cfg.observation.progress_per_m > 0.0 {
+                self.anchor_cosines(state);
             }
             self.alignment = if any_aligned {
                 Alignment::Aligned

@@ -93,6 +93,14 @@ pub struct ObservationConfig {
     /// make the belief and how long a goal the person left keeps its weight. Not in the paper
     /// (0 there). Default 0.5 /s, fitted with β (see `beta_per_s`).
     pub switch_rate_per_s: f64,
+    /// Evidence from progress (Dragan & Srinivasa 2013, goal prediction from trajectory cost
+    /// with path length as the cost): each update also multiplies a goal's weight by
+    /// `exp(progress_per_m · d)`, `d` the distance the smoothed input moves the hand toward
+    /// where the goal next needs it ([`PlanTracker::anchor_m`](crate::PlanTracker::anchor_m):
+    /// the next grasp or release of its plan, or its object). Unlike the cosine with `a_R`, it
+    /// does not depend on the route the plan takes there, and fast travel says more than a
+    /// nudge. Not in the paper: 0 (off) in `ours`, on in the `ours-progress` condition.
+    pub progress_per_m: f64,
     /// Goals that one gripper cannot pursue from the state now (pick with the hand full, place
     /// with it empty: `SceneFacts::feasible`) get no weight. Not in the paper (off there). On by
     /// default: with the fitted β it raised the accuracy (0.44 → 0.48 in distribution) and the
@@ -120,6 +128,7 @@ impl Default for ObservationConfig {
             weight_cap: 0.95,
             weight_floor: 1e-9,
             switch_rate_per_s: 0.5,
+            progress_per_m: 0.0,
             feasibility: true,
             subspace: CosineSubspace::Linear,
             idle_linear_m_per_s: 1e-3,
@@ -171,6 +180,14 @@ impl ObservationConfig {
             "observation.switch_rate_per_s",
             self.switch_rate_per_s.to_string(),
             "a rate in [0, 100] per second",
+        )?;
+        check(
+            self.progress_per_m.is_finite()
+                && self.progress_per_m >= 0.0
+                && self.progress_per_m <= 10_000.0,
+            "observation.progress_per_m",
+            self.progress_per_m.to_string(),
+            "a number in [0, 10000] per metre",
         )?;
         check(
             !self.max_update_dt.is_zero() && self.max_update_dt <= Duration::from_secs(1),

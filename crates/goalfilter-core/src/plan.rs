@@ -198,6 +198,7 @@ pub struct PlanTracker {
     frame_cache: Option<usize>,
     next_frame_cache: Option<usize>,
     goal_object_cache: Option<usize>,
+    anchor_frame_cache: Option<usize>,
     /// Where the last waypoint passed was, in the world, when it was passed.
     previous_m: Option<Vector3<f64>>,
 }
@@ -308,6 +309,35 @@ impl PlanTracker {
             Some(object) => cfg.steer(ee, &object.world_from_object.position_m, None),
             None => Twist::ZERO,
         }
+    }
+}
+
+impl PlanTracker {
+    /// Where the goal next needs the hand, in the world: the plan's next waypoint that changes
+    /// the gripper (the grasp, the release), else its last; the goal's object without a plan or
+    /// when that waypoint's frame is not perceived. `None` once the plan is finished or when
+    /// nothing is perceived. What the progress likelihood measures progress toward
+    /// ([`ObservationConfig::progress_per_m`](crate::observation::ObservationConfig)).
+    /// Allocates nothing.
+    pub fn anchor_m(
+        &mut self,
+        state: &PerceivedState,
+        goal_object: &ObjectId,
+    ) -> Option<Vector3<f64>> {
+        if let Some(plan) = &self.plan {
+            let rest = plan.waypoints.get(self.current..)?;
+            let gripper = state.robot.gripper;
+            let anchor = rest
+                .iter()
+                .find(|w| w.gripper.is_some_and(|g| g != gripper))
+                .or(rest.last())?;
+            if let Some((at, _)) = resolve(anchor, state, &mut self.anchor_frame_cache) {
+                return Some(at);
+            }
+        }
+        state
+            .find_object(goal_object, &mut self.goal_object_cache)
+            .map(|o| o.world_from_object.position_m)
     }
 }
 

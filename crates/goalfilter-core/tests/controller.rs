@@ -280,3 +280,42 @@ fn full_autonomy_drives_alone_while_the_human_lets_go_until_overridden() {
     }
     assert!(released, "the override never took control back");
 }
+
+#[test]
+fn progress_toward_each_goal_s_next_grasp_updates_as_worked_out_by_hand() {
+    // The progress likelihood alone (β = 0), 30 per metre. Input along +x at 0.1 m/s, ticks
+    // 10 ms apart: the hand moves 1 mm a tick. `ahead` has no plan, so its anchor is its
+    // object, straight ahead (cos 1). `side` has a plan whose next grasp is at (0.5, 0.5, 0),
+    // 45° off the input (cos 1/√2), though its first waypoint lies straight to the side: the
+    // anchor is the grasp, not the route. Each update multiplies the odds ahead:side by
+    // exp(30 · 0.001 · (1 − 1/√2)).
+    let mut cfg = paper_config();
+    cfg.observation.beta_per_s = 0.0;
+    cfg.observation.progress_per_m = 30.0;
+    let mut c = Controller::new(cfg).unwrap();
+    let (ahead, side) = (Goal::new("reach", "ahead"), Goal::new("reach", "side"));
+    c.set_goal_set(&Belief::uniform([ahead, side.clone()]).unwrap());
+    let grasp = Waypoint {
+        gripper: Some(Gripper::Closed),
+        ..Waypoint::world(0.5, 0.5, 0.0)
+    };
+    let plan = Plan::new(vec![Waypoint::world(0.0, 0.5, 0.0), grasp]).unwrap();
+    c.set_plan(&side, Some(plan)).unwrap();
+    let state = scene();
+    for k in 0..=10 {
+        c.tick(&input(10 * k, 0.1, 0.0), &state);
+    }
+    let per_update = 30.0 * 0.001 * (1.0 - std::f64::consts::FRAC_1_SQRT_2);
+    let want = 1.0 / (1.0 + (-10.0 * per_update).exp());
+    let w = weights(&c);
+    assert!((w[0] - want).abs() < 1e-9, "{w:?} against {want}");
+    // Off (the default), the same input leaves the belief where β = 0 puts it: even.
+    let mut off = paper_config();
+    off.observation.beta_per_s = 0.0;
+    let mut c = Controller::new(off).unwrap();
+    c.set_goal_set(&Belief::uniform([Goal::new("reach", "ahead"), side]).unwrap());
+    for k in 0..=10 {
+        c.tick(&input(10 * k, 0.1, 0.0), &state);
+    }
+    assert_eq!(weights(&c), [0.5, 0.5]);
+}

@@ -50,6 +50,15 @@ fn the_papers_tick_allocates_nothing() {
 }
 
 #[test]
+fn the_progress_likelihood_allocates_nothing() {
+    let mut cfg = Config::default();
+    cfg.observation.progress_per_m = 30.0;
+    for n in [1, 8, 64] {
+        ticks_allocate_nothing(n, cfg.clone());
+    }
+}
+
+#[test]
 fn every_arbitration_rule_allocates_nothing() {
     for rule in [
         Arbitration::Teleop,

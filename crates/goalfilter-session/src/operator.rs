@@ -81,6 +81,13 @@ pub struct OperatorConfig {
     pub switch_rate_per_s: f64,
     /// How long it follows the other goal before it changes its mind back. Default 2 s.
     pub switch_for: Duration,
+    /// It moves on to its next goal as soon as the goal at hand holds and its last grasp or
+    /// release is made, rather than first withdrawing to where its own way ended: people run
+    /// the moves of a sequence into one another (co-articulation; Sosnik, Hauptmann, Karni &
+    /// Flash 2004, "When practice leads to co-articulation", Exp. Brain Res. 156:422–438), and
+    /// what a person does after the effect is the next thing they want. Default on; off, the
+    /// goal lasts until the whole way is driven (its true goal then lags what it does).
+    pub moves_on: bool,
     /// Seed of its noise.
     pub seed: u64,
 }
@@ -109,6 +116,7 @@ impl Default for OperatorConfig {
             pause: Duration::from_secs(1),
             switch_rate_per_s: 0.0,
             switch_for: Duration::from_secs(2),
+            moves_on: true,
             seed: 1,
         }
     }
@@ -202,6 +210,22 @@ fn own_way(world: &World, goal: &Goal, travel: Travel) -> Option<Vec<(Waypoint, 
             })
             .collect(),
     )
+}
+
+/// The index of the last waypoint that changes the gripper (waypoints also state it where
+/// nothing changes: the first and the last).
+fn last_grip_change(waypoints: &[(Waypoint, Duration)]) -> Option<usize> {
+    let mut state = None;
+    let mut last = None;
+    for (i, (w, _)) in waypoints.iter().enumerate() {
+        if let Some(g) = w.gripper {
+            if state.is_some_and(|s| s != g) {
+                last = Some(i);
+            }
+            state = Some(g);
+        }
+    }
+    last
 }
 
 impl SimulatedOperator {
@@ -419,7 +443,10 @@ impl SimulatedOperator {
         loop {
             if let Some(a) = &self.attempt {
                 let finished = a.next >= a.waypoints.len();
-                if finished && evaluate(world, &a.goal) == Truth::Holds {
+                // Past its last grasp or release (every waypoint, when its way has none).
+                let acted = last_grip_change(&a.waypoints).is_none_or(|i| a.next > i);
+                let over = finished || (self.cfg.moves_on && acted);
+                if over && evaluate(world, &a.goal) == Truth::Holds {
                     self.done.push((a.goal.clone(), now));
                     self.attempt = None;
                 } else if now.saturating_sub(a.started) > self.cfg.give_up_after {

@@ -53,11 +53,23 @@ pub enum Condition {
     /// Ours with the belief as it was before it was fitted: β = 10 /s, no persistence, no
     /// feasibility, the paper's replace merge.
     OursUnfitted,
+    /// Ours with evidence from progress as well (Dragan & Srinivasa 2013): each goal's weight
+    /// also grows with the distance the human's input moves the hand toward where the goal
+    /// next needs it (`observation.progress_per_m` = [`PROGRESS_PER_M`]).
+    OursProgress,
+    /// The progress likelihood alone, without the paper's cosine (β = 0,
+    /// `progress_per_m` = 2 × [`PROGRESS_PER_M`]): the ablation of [`Condition::OursProgress`].
+    OursProgressOnly,
 }
+
+/// The progress likelihood's strength in `ours-progress`, per metre moved toward a goal's
+/// anchor. Ours: the best predictive log score of the true goal among 10, 30 and 100 per metre
+/// on the default study's scenes with 36 participants (β = 3 /s beside it).
+pub const PROGRESS_PER_M: f64 = 30.0;
 
 impl Condition {
     /// Every condition, by name.
-    pub const ALL: [Self; 13] = [
+    pub const ALL: [Self; 15] = [
         Self::Ours,
         Self::Teleop,
         Self::Static,
@@ -71,6 +83,8 @@ impl Condition {
         Self::OursNoFeasibility,
         Self::OursReplace,
         Self::OursUnfitted,
+        Self::OursProgress,
+        Self::OursProgressOnly,
     ];
 
     /// The condition called `name`.
@@ -94,6 +108,8 @@ impl Condition {
             Self::OursNoFeasibility => "ours-no-feasibility",
             Self::OursReplace => "ours-replace",
             Self::OursUnfitted => "ours-unfitted",
+            Self::OursProgress => "ours-progress",
+            Self::OursProgressOnly => "ours-progress-only",
         }
     }
 
@@ -157,6 +173,11 @@ impl Condition {
                 let o = &mut cfg.core.observation;
                 (o.beta_per_s, o.switch_rate_per_s, o.feasibility) = (10.0, 0.0, false);
                 cfg.core.merge = MergePolicy::Replace;
+            }
+            Self::OursProgress => cfg.core.observation.progress_per_m = PROGRESS_PER_M,
+            Self::OursProgressOnly => {
+                cfg.core.observation.beta_per_s = 0.0;
+                cfg.core.observation.progress_per_m = 2.0 * PROGRESS_PER_M;
             }
         }
         cfg

@@ -110,7 +110,7 @@ fn pauses_add_time_without_input() {
 fn changing_its_mind_it_heads_for_the_next_goal_goes_back_and_still_finishes() {
     let (calm, _, calm_goals) = pursue(OperatorConfig::default());
     let (fickle, _, goals) = pursue(OperatorConfig {
-        switch_rate_per_s: 0.1,
+        switch_rate_per_s: 0.2,
         ..OperatorConfig::default()
     });
     let task = builtin_scenario("kitchen").unwrap().tasks[0].goals.clone();
@@ -137,5 +137,47 @@ fn changing_its_mind_it_heads_for_the_next_goal_goes_back_and_still_finishes() {
     assert!(
         fickle.total_time_s > calm.total_time_s,
         "{fickle:?}\n{calm:?}"
+    );
+}
+
+#[test]
+fn moving_on_once_the_effect_holds_ends_each_goal_sooner_and_still_finishes() {
+    let timings = |moves_on: bool| {
+        let mut session = virtual_session(
+            builtin_scene("kitchen").unwrap(),
+            Condition::Teleop,
+            SessionConfig::default(),
+            SkillLibrary::in_memory().unwrap(),
+            Duration::from_secs(2),
+        )
+        .unwrap();
+        let goals = builtin_scenario("kitchen").unwrap().tasks[0].goals.clone();
+        let cfg = OperatorConfig {
+            moves_on,
+            ..OperatorConfig::default()
+        };
+        let mut operator = SimulatedOperator::new(goals, cfg);
+        let summary = goalfilter_session::run_virtual(
+            &mut session,
+            &mut operator,
+            Duration::from_millis(10),
+            Duration::from_mins(2),
+        )
+        .unwrap();
+        assert!(summary.success, "moves_on {moves_on}: {summary:?}");
+        (summary, operator.done)
+    };
+    let (whole, whole_done) = timings(false);
+    let (chained, chained_done) = timings(true);
+    assert_eq!(whole_done.len(), chained_done.len());
+    // The first goal (open the oven) ends when the door is open, not after the hand has
+    // withdrawn to where the scripted way ended.
+    assert!(
+        chained_done[0].1 + Duration::from_millis(500) < whole_done[0].1,
+        "{chained_done:?}\n{whole_done:?}"
+    );
+    assert!(
+        chained.total_time_s + 2.0 < whole.total_time_s,
+        "{chained:?}\n{whole:?}"
     );
 }

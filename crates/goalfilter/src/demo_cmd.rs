@@ -51,7 +51,7 @@ pub(crate) struct DemoArgs {
     /// The condition: ours (the paper's method), teleop (no assistance), a baseline of the study
     /// (static, casper, oracle), or an ablation of ours: ours-static-set, ours-fixed-n,
     /// ours-no-cap, ours-no-correction, ours-no-persistence, ours-no-feasibility, ours-replace,
-    /// ours-unfitted.
+    /// ours-unfitted; or ours-progress (evidence from progress as well), ours-progress-only.
     #[arg(long, default_value = "ours")]
     pub(crate) condition: String,
     /// Which transition model.
