@@ -52,6 +52,12 @@ fn teleop(cfg: OperatorConfig) -> (Summary, Vec<HumanInput>) {
 }
 
 fn pursue(cfg: OperatorConfig) -> (Summary, Vec<HumanInput>, Vec<Goal>) {
+    let (summary, device) = run_teleop(cfg);
+    (summary, device.1, device.2)
+}
+
+/// The kitchen's first task under teleoperation, with the operator as it ended.
+fn run_teleop(cfg: OperatorConfig) -> (Summary, Watched) {
     let mut session = virtual_session(
         builtin_scene("kitchen").unwrap(),
         Condition::Teleop,
@@ -69,7 +75,7 @@ fn pursue(cfg: OperatorConfig) -> (Summary, Vec<HumanInput>, Vec<Goal>) {
         Duration::from_mins(2),
     )
     .unwrap();
-    (summary, device.1, device.2)
+    (summary, device)
 }
 
 #[test]
@@ -143,29 +149,12 @@ fn changing_its_mind_it_heads_for_the_next_goal_goes_back_and_still_finishes() {
 #[test]
 fn moving_on_once_the_effect_holds_ends_each_goal_sooner_and_still_finishes() {
     let timings = |moves_on: bool| {
-        let mut session = virtual_session(
-            builtin_scene("kitchen").unwrap(),
-            Condition::Teleop,
-            SessionConfig::default(),
-            SkillLibrary::in_memory().unwrap(),
-            Duration::from_secs(2),
-        )
-        .unwrap();
-        let goals = builtin_scenario("kitchen").unwrap().tasks[0].goals.clone();
-        let cfg = OperatorConfig {
+        let (summary, device) = run_teleop(OperatorConfig {
             moves_on,
             ..OperatorConfig::default()
-        };
-        let mut operator = SimulatedOperator::new(goals, cfg);
-        let summary = goalfilter_session::run_virtual(
-            &mut session,
-            &mut operator,
-            Duration::from_millis(10),
-            Duration::from_mins(2),
-        )
-        .unwrap();
+        });
         assert!(summary.success, "moves_on {moves_on}: {summary:?}");
-        (summary, operator.done)
+        (summary, device.0.done)
     };
     let (whole, whole_done) = timings(false);
     let (chained, chained_done) = timings(true);
