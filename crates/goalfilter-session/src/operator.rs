@@ -11,7 +11,9 @@
 //! near where it is heading, it lets go of the stick and watches; while the arm carries on its
 //! way without it, it keeps watching, until its patience ends. It may drive one axis at a time
 //! (a joystick with mode switching, each switch costing a moment) and stop now and then to
-//! think. A goal it cannot finish within a time limit is given up (the trial then fails).
+//! think. A goal it cannot finish within a time limit is given up (the trial then fails). Once a
+//! goal holds and its last grasp or release is made it moves on to the next, from where the hand
+//! is, without first driving the rest of its way (the withdrawal after the effect).
 //!
 //! Every number here is our assumption, not a measurement of people; the evaluation samples them.
 
