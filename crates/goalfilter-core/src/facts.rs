@@ -91,8 +91,9 @@ impl SceneFacts {
         self.objects.iter().find(|o| &o.id == id)
     }
 
-    /// Whether one gripper can pursue `goal` from this state: picking, opening and closing need
-    /// the hand free (or already on that object); placing, stacking, pouring and wiping with a
+    /// Whether one gripper can pursue `goal` from this state: picking needs the hand free (an
+    /// object in hand is picked already); opening and closing need it free or on that object
+    /// (its handle); placing, stacking, pouring and wiping with a
     /// named wiper need that object in hand; wiping a surface needs a wiper in hand. Other
     /// verbs (push, press, and any the model does not know) are always possible. Reads only
     /// what is held and the affordances, never labels.
@@ -100,7 +101,8 @@ impl SceneFacts {
         let held = self.held.as_ref();
         let free_or_on = |id: &ObjectId| held.is_none_or(|h| h == id);
         match (goal.action.as_str(), &goal.target) {
-            ("pick" | "open" | "close", _) => free_or_on(&goal.object),
+            ("pick", _) => held.is_none(),
+            ("open" | "close", _) => free_or_on(&goal.object),
             ("place" | "stack" | "pour", _) | ("wipe", Some(_)) => held == Some(&goal.object),
             ("wipe", None) => held
                 .and_then(|h| self.object(h))
@@ -157,7 +159,7 @@ mod tests {
             assert!(!ok(&facts, g), "{g} with a free hand");
         }
         facts.held = Some(ObjectId::new("mug"));
-        assert!(ok(&facts, "place(mug, oven)") && ok(&facts, "pick(mug)"));
+        assert!(ok(&facts, "place(mug, oven)") && !ok(&facts, "pick(mug)"));
         assert!(!ok(&facts, "pick(sponge)") && !ok(&facts, "open(oven)"));
         assert!(!ok(&facts, "wipe(oven)"), "a mug is no wiper");
         facts.held = Some(ObjectId::new("sponge"));
