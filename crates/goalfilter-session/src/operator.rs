@@ -445,8 +445,15 @@ impl SimulatedOperator {
         loop {
             if let Some(a) = &self.attempt {
                 let finished = a.next >= a.waypoints.len();
-                // Past its last grasp or release (every waypoint, when its way has none).
-                let acted = last_grip_change(&a.waypoints).is_none_or(|i| a.next > i);
+                // Its last grasp or release made (at once, not after it has stayed there), or
+                // none to make.
+                let gripper = self.gripper;
+                let acted = last_grip_change(&a.waypoints).is_none_or(|i| {
+                    a.next > i
+                        || (a.next == i
+                            && a.arrived.is_some()
+                            && a.waypoints[i].0.gripper == Some(gripper))
+                });
                 let over = finished || (self.cfg.moves_on && acted);
                 if over && evaluate(world, &a.goal) == Truth::Holds {
                     self.done.push((a.goal.clone(), now));

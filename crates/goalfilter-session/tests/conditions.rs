@@ -183,9 +183,10 @@ fn the_oracle_is_told_the_true_goal_and_static_keeps_every_object() {
     });
     assert_eq!(summary.transitions, 0);
     assert!(summary.assisted_time_s > 0.0, "{summary:?}");
-    // Measured at this commit: accuracy 0.82 (by object), half the goals recognised.
+    // Measured: accuracy 0.59 (by object), three goals of four recognised (0.82 and half before
+    // the operator moved on once a goal held, its grasp or release made).
     assert!(
-        summary.goal_accuracy.is_some_and(|a| a >= 0.6),
+        summary.goal_accuracy.is_some_and(|a| a >= 0.5),
         "{summary:?}"
     );
     assert!(

@@ -68,15 +68,16 @@ fn the_operator_completes_the_kitchen_scenario_with_and_without_assistance() {
     // Grasps and doors past half-way between completions asked for goal sets too.
     assert!(ours.scene_changes > 0, "{ours:?}");
     // Inference that would catch a regression. Measured with the operator that moves on once a
-    // goal holds (its true goal no longer lags what it does) and no weight for picking what is
-    // in hand: accuracy 0.50, recognition 0.36 (a pick is no longer "recognised" at the moment
-    // its grasp leaves it the only pick possible), true goal in the set 0.70, 3.5 MAP changes
-    // per goal, calibration error 0.22, right above 0.8 76 % of the time. (With the operator
-    // that first withdrew to where its own way ended: 0.69, 0.71, 0.82, 3.5, 0.08 and 88 %; the
-    // unfitted belief then gave 0.49, 0.79, 0.70, 7.6, 0.25 and 68 %.)
+    // goal holds and its last grasp or release is made (its true goal no longer lags what it
+    // does) and no weight for picking what is in hand: accuracy 0.43, recognition 0.43 (a pick
+    // is no longer "recognised" at the moment its grasp leaves it the only pick possible), true
+    // goal in the set about 0.70, 3.4 MAP changes per goal, calibration error 0.23, right above
+    // 0.8 75 % of the time. (With the operator that first withdrew to where its own way ended:
+    // 0.69, 0.71, 0.82, 3.5, 0.08 and 88 %; the unfitted belief then gave 0.49, 0.79, 0.70,
+    // 7.6, 0.25 and 68 %.)
     let i = &ours.inference;
-    assert!(ours.goal_accuracy.is_some_and(|a| a >= 0.40), "{ours:?}");
-    assert!(i.goal_recognition.is_some_and(|r| r >= 0.30), "{i:?}");
+    assert!(ours.goal_accuracy.is_some_and(|a| a >= 0.35), "{ours:?}");
+    assert!(i.goal_recognition.is_some_and(|r| r >= 0.35), "{i:?}");
     assert!(i.truth_in_set.is_some_and(|s| s >= 0.65), "{i:?}");
     assert!(i.map_changes_per_goal.is_some_and(|c| c <= 5.0), "{i:?}");
     assert!(i.calibration_error.is_some_and(|e| e < 0.3), "{i:?}");
