@@ -70,12 +70,13 @@ pub struct ObservationConfig {
     /// (1 s at 1 kHz with room to spare).
     pub window_capacity: usize,
     /// Inference temperature per second of input. The paper gives no value. Fitted (issue 16)
-    /// with the switching rate below: on the built-in scenes' simulated trials (12
-    /// participants, seed 1, `scripts/fit_belief.py`), β = 3 /s with 0.5 switches per second
-    /// gave the best predictive log-likelihood of the true goal over β ∈ {2, 3, 5, 8, 10} ×
-    /// rate ∈ {0, 0.2, 0.5, 1}, with and without feasibility. The earlier 10 /s counted the
-    /// same smoothed evidence about a hundred times a second: its weights reached the cap in
-    /// half a second and were right only 65 % of the time above 0.8.
+    /// with the switching rate below, by the predictive log-likelihood of the true goal on the
+    /// built-in scenes' simulated trials (`scripts/fit_belief.py`): first β = 3 /s (12
+    /// participants, β ∈ {2, 3, 5, 8, 10} × rate ∈ {0, 0.2, 0.5, 1}); refitted at 5 /s with 0.5
+    /// switches per second (24 participants, β ∈ {2, 3, 5} × rate ∈ {0.2, 0.5, 1}) once the
+    /// simulated participants moved on when a goal held. The earlier 10 /s counted the same
+    /// smoothed evidence about a hundred times a second: its weights reached the cap in half a
+    /// second and were right only 65 % of the time above 0.8.
     pub beta_per_s: f64,
     /// Longest time step one update may use, so a stall does not turn into one huge jump.
     /// Default 50 ms.
@@ -123,7 +124,7 @@ impl Default for ObservationConfig {
         Self {
             smoothing_window: Duration::from_secs(1),
             window_capacity: 2048,
-            beta_per_s: 3.0,
+            beta_per_s: 5.0,
             max_update_dt: Duration::from_millis(50),
             weight_cap: 0.95,
             weight_floor: 1e-9,

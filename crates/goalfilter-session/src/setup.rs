@@ -64,7 +64,9 @@ pub enum Condition {
 
 /// The progress likelihood's strength in `ours-progress`, per metre moved toward a goal's
 /// anchor. Ours: the best predictive log score of the true goal among 10, 30 and 100 per metre
-/// on the default study's scenes with 36 participants (β = 3 /s beside it).
+/// on the default study's scenes with 36 participants, with β = 3 /s beside it; beside the
+/// refitted β = 5 /s, 10 and 30 change the log score little (−1.63 and −1.68 against −1.61 in
+/// distribution, −2.13 and −2.08 against −2.14 out of it).
 pub const PROGRESS_PER_M: f64 = 30.0;
 
 impl Condition {

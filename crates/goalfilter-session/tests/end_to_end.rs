@@ -68,29 +68,28 @@ fn the_operator_completes_the_kitchen_scenario_with_and_without_assistance() {
     // Grasps and doors past half-way between completions asked for goal sets too.
     assert!(ours.scene_changes > 0, "{ours:?}");
     // Inference that would catch a regression. Measured with the operator that moves on once a
-    // goal holds and its last grasp or release is made (its true goal no longer lags what it
-    // does) and no weight for picking what is in hand: accuracy 0.43, recognition 0.43 (a pick
-    // is no longer "recognised" at the moment its grasp leaves it the only pick possible), true
-    // goal in the set about 0.70, 3.4 MAP changes per goal, calibration error 0.23, right above
-    // 0.8 75 % of the time. (With the operator that first withdrew to where its own way ended:
-    // 0.69, 0.71, 0.82, 3.5, 0.08 and 88 %; the unfitted belief then gave 0.49, 0.79, 0.70,
-    // 7.6, 0.25 and 68 %.)
+    // goal holds and its last grasp or release is made, no weight for picking what is in hand,
+    // β refitted at 5 /s: accuracy 0.66, recognition 0.57, true goal in the set 0.82, 3.1 MAP
+    // changes per goal, calibration error 0.13, right above 0.8 87 % of the time. (With the
+    // operator that first withdrew to where its own way ended, β = 3 /s: 0.69, 0.71, 0.82, 3.5,
+    // 0.08 and 88 %, recognition inflated by picks "recognised" at their grasp; the unfitted
+    // belief then gave 0.49, 0.79, 0.70, 7.6, 0.25 and 68 %.)
     let i = &ours.inference;
-    assert!(ours.goal_accuracy.is_some_and(|a| a >= 0.35), "{ours:?}");
-    assert!(i.goal_recognition.is_some_and(|r| r >= 0.35), "{i:?}");
-    assert!(i.truth_in_set.is_some_and(|s| s >= 0.65), "{i:?}");
-    assert!(i.map_changes_per_goal.is_some_and(|c| c <= 5.0), "{i:?}");
-    assert!(i.calibration_error.is_some_and(|e| e < 0.3), "{i:?}");
-    assert!(i.threshold_precision.is_some_and(|p| p >= 0.65), "{i:?}");
+    assert!(ours.goal_accuracy.is_some_and(|a| a >= 0.55), "{ours:?}");
+    assert!(i.goal_recognition.is_some_and(|r| r >= 0.45), "{i:?}");
+    assert!(i.truth_in_set.is_some_and(|s| s >= 0.75), "{i:?}");
+    assert!(i.map_changes_per_goal.is_some_and(|c| c <= 4.0), "{i:?}");
+    assert!(i.calibration_error.is_some_and(|e| e < 0.2), "{i:?}");
+    assert!(i.threshold_precision.is_some_and(|p| p >= 0.78), "{i:?}");
     assert_eq!((teleop.transitions, teleop.goals_recognised), (0, 0));
 }
 
 /// Three operators (seeds 1–3): each is as successful with assistance as without, and together
-/// they need no more than 5 % more control time with it. (Measured: 224.2 s against 219.6 s
-/// over the three, 598.9 against 577.2 s over seeds 1–8. Before the operator moved on once a
-/// goal held, assistance saved 2–10 %: with the next goal started at once, the goal set of the
-/// goal just done is still in force for a transition's latency. Making assistance save effort
-/// is issue 17's.)
+/// they need no more than 5 % more control time with it. (Measured: 214.6 s against 216.4 s over
+/// the three; 224.2 against 219.6 s at β = 3 /s. Before the operator moved on once a goal held,
+/// assistance saved 2–10 %: with the next goal started at once, the goal set of the goal just
+/// done is still in force for a transition's latency. Making assistance save effort is issue
+/// 17's.)
 #[test]
 fn assistance_keeps_success_and_control_time_in_the_kitchen() {
     let (mut ours_s, mut teleop_s) = (0.0, 0.0);
