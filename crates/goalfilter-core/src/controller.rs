@@ -245,7 +245,7 @@ impl Controller {
             .zip(&mut self.trackers)
             .zip(self.belief.goals())
         {
-            *c = tracker.anchor_m(state, &goal.object).and_then(|at| {
+            *c = tracker.anchor_m(state, goal.destination()).and_then(|at| {
                 let way = at - ee_m;
                 let size = way.norm() * v.norm();
                 (size > 1e-12 && size.is_finite()).then(|| (way.dot(&v) / size).clamp(-1.0, 1.0))
@@ -288,7 +288,7 @@ impl Controller {
             .zip(self.belief.goals())
             .zip(self.a_r.iter_mut())
         {
-            *a_r = tracker.assistive_action(state, &goal.object, &self.cfg.tracker);
+            *a_r = tracker.assistive_action(state, goal.destination(), &self.cfg.tracker);
             // One test for six numbers: NaN and ±∞ survive into the sum of squares.
             let size = a_r.linear_m_per_s.norm_squared() + a_r.angular_rad_per_s.norm_squared();
             if !size.is_finite() {

@@ -97,6 +97,13 @@ impl Goal {
             ..Self::new(action, object)
         }
     }
+
+    /// Where the goal is done: its target when it has one (the object goes there: place, pour,
+    /// stack, wipe with a named wiper), else its object. What the straight-line assistance of a
+    /// goal without a plan heads for.
+    pub fn destination(&self) -> &ObjectId {
+        self.target.as_ref().unwrap_or(&self.object)
+    }
 }
 
 impl fmt::Display for Goal {

@@ -254,13 +254,14 @@ impl PlanTracker {
             .is_some_and(|p| self.current >= p.waypoints.len())
     }
 
-    /// This tick's assistive action for a goal whose object is `goal_object`.
+    /// This tick's assistive action for a goal done at `goal_object` ([`crate::Goal::destination`]:
+    /// its target when it has one, else its object).
     ///
     /// Advances past every waypoint already reached (position within tolerance, orientation within
     /// tolerance when given, gripper as expected) or passed (see
     /// [`TrackerConfig::skip_passed`]), then steers toward the next one. A finished
     /// plan gives zero; a waypoint whose frame object is not perceived, or no plan at all, gives
-    /// the straight line toward the goal's object; an object not perceived at all gives zero.
+    /// the straight line toward `goal_object`; an object not perceived at all gives zero.
     /// Allocates nothing.
     #[allow(clippy::inline_always)] // Measured: inlined into the tick, ~4 % fewer instructions.
     #[inline(always)]
@@ -314,9 +315,9 @@ impl PlanTracker {
 
 impl PlanTracker {
     /// Where the goal next needs the hand, in the world: the plan's next waypoint that changes
-    /// the gripper (the grasp, the release), else its last; the goal's object without a plan or
-    /// when that waypoint's frame is not perceived. `None` once the plan is finished or when
-    /// nothing is perceived. What the progress likelihood measures progress toward
+    /// the gripper (the grasp, the release), else its last; `goal_object` (where the goal is
+    /// done, [`crate::Goal::destination`]) without a plan or when that waypoint's frame is not
+    /// perceived. `None` once the plan is finished or when nothing is perceived. What the progress likelihood measures progress toward
     /// ([`ObservationConfig::progress_per_m`](crate::observation::ObservationConfig)).
     /// Allocates nothing.
     pub fn anchor_m(

@@ -319,3 +319,18 @@ fn progress_toward_each_goal_s_next_grasp_updates_as_worked_out_by_hand() {
     }
     assert_eq!(weights(&c), [0.5, 0.5]);
 }
+
+#[test]
+fn without_a_plan_a_goal_with_a_target_heads_for_the_target() {
+    // place(behind, ahead): the object is (taken to be) in hand; the straight line goes to
+    // where it must be put, not to the object itself.
+    let mut c = Controller::new(paper_config()).unwrap();
+    let place = Goal::with_target("place", "behind", "ahead");
+    c.set_goal_set(&Belief::uniform([place, Goal::new("reach", "side")]).unwrap());
+    c.tick(&input(0, 0.1, 0.0), &scene());
+    let a_r = c.assistive_actions()[0].linear_m_per_s;
+    assert!(
+        a_r.x > 0.0 && a_r.y.abs() < 1e-12 && a_r.z.abs() < 1e-12,
+        "{a_r:?}"
+    );
+}
