@@ -98,7 +98,7 @@ pub struct ObservationConfig {
     /// with path length as the cost): each update also multiplies a goal's weight by
     /// `exp(progress_per_m · d)`, `d` the distance the smoothed input moves the hand toward
     /// where the goal next needs it ([`PlanTracker::anchor_m`](crate::PlanTracker::anchor_m):
-    /// the next grasp or release of its plan, or its object). Unlike the cosine with `a_R`, it
+    /// the next grasp or release of its plan, else where the goal is done). Unlike the cosine with `a_R`, it
     /// does not depend on the route the plan takes there, and fast travel says more than a
     /// nudge. Not in the paper: 0 (off) in `ours`, on in the `ours-progress` condition.
     pub progress_per_m: f64,

@@ -6,7 +6,7 @@
 
 use std::time::Duration;
 
-use goalfilter_core::{Goal, HumanInput};
+use goalfilter_core::{Goal, Gripper, HumanInput};
 use goalfilter_session::{
     Condition, DeviceView, InputDevice, OperatorConfig, SessionConfig, SimulatedOperator, Summary,
     virtual_session,
@@ -169,4 +169,28 @@ fn moving_on_once_the_effect_holds_ends_each_goal_sooner_and_still_finishes() {
         chained.total_time_s + 2.0 < whole.total_time_s,
         "{chained:?}\n{whole:?}"
     );
+}
+
+#[test]
+fn a_goal_ending_in_a_release_is_over_the_moment_the_gripper_opens() {
+    // The kitchen's first task: open(oven) ends when its handle is let go, place(bread, oven)
+    // when the bread is. (A pick ends later, when the bread is lifted: its predicate says so.)
+    let (summary, device) = run_teleop(OperatorConfig::default());
+    assert!(summary.success, "{summary:?}");
+    let releases: Vec<Duration> = device
+        .1
+        .windows(2)
+        .filter(|w| w[0].gripper == Gripper::Closed && w[1].gripper == Gripper::Open)
+        .map(|w| w[1].t)
+        .collect();
+    for (goal, at) in &device.0.done {
+        if goal.action.as_str() == "open" || goal.action.as_str() == "place" {
+            let release = releases.iter().rev().find(|r| *r <= at).unwrap();
+            let after = at.saturating_sub(*release);
+            assert!(
+                after <= Duration::from_millis(20),
+                "{goal}: {after:?} after the release"
+            );
+        }
+    }
 }
