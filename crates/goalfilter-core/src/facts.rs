@@ -91,18 +91,30 @@ impl SceneFacts {
         self.objects.iter().find(|o| &o.id == id)
     }
 
-    /// Whether one gripper can pursue `goal` from this state: picking needs the hand free (an
-    /// object in hand is picked already); opening and closing need it free or on that object
-    /// (its handle); placing, stacking, pouring and wiping with a
-    /// named wiper need that object in hand; wiping a surface needs a wiper in hand. Other
-    /// verbs (push, press, and any the model does not know) are always possible. Reads only
-    /// what is held and the affordances, never labels.
+    /// Whether one gripper can pursue `goal` from this state, by what is held and what the
+    /// goal's object affords (never by labels):
+    ///
+    /// - picking needs the hand free (an object in hand is picked already) and a graspable
+    ///   object;
+    /// - opening and closing need an object with a joint, and the hand free or on that object
+    ///   (its handle);
+    /// - pushing needs the hand free (the closed, empty fingers push) and a loose rigid object
+    ///   (a fixture or a cabinet does not slide);
+    /// - pressing needs a button;
+    /// - placing, stacking, pouring and wiping with a named wiper need that object in hand;
+    ///   wiping a surface needs a wiper in hand.
+    ///
+    /// Any other verb, and any goal whose object the facts do not know, is possible.
     pub fn feasible(&self, goal: &crate::Goal) -> bool {
         let held = self.held.as_ref();
         let free_or_on = |id: &ObjectId| held.is_none_or(|h| h == id);
+        let object = self.object(&goal.object);
+        let affords = |f: fn(&ObjectFacts) -> bool| object.is_none_or(f);
         match (goal.action.as_str(), &goal.target) {
-            ("pick", _) => held.is_none(),
-            ("open" | "close", _) => free_or_on(&goal.object),
+            ("pick", _) => held.is_none() && affords(|o| o.affordances.graspable),
+            ("open" | "close", _) => free_or_on(&goal.object) && affords(|o| o.joint.is_some()),
+            ("push", _) => held.is_none() && affords(|o| o.kind == ObjectKind::Rigid),
+            ("press", _) => affords(|o| o.affordances.button),
             ("place" | "stack" | "pour", _) | ("wipe", Some(_)) => held == Some(&goal.object),
             ("wipe", None) => held
                 .and_then(|h| self.object(h))
@@ -138,17 +150,45 @@ mod tests {
             wiper: true,
             ..grasp
         };
+        let oven = ObjectFacts {
+            kind: ObjectKind::Articulated,
+            joint: Some((JointKind::Revolute, 0.0)),
+            ..object("oven", Affordances::default())
+        };
+        let button = Affordances {
+            button: true,
+            ..Affordances::default()
+        };
+        let switch = ObjectFacts {
+            kind: ObjectKind::Fixture,
+            ..object("switch", button)
+        };
         let mut facts = SceneFacts {
-            objects: vec![
-                object("mug", grasp),
-                object("sponge", wiper),
-                object("oven", Affordances::default()),
-            ],
+            objects: vec![object("mug", grasp), object("sponge", wiper), oven, switch],
             held: None,
         };
         let ok = |facts: &SceneFacts, g: &str| facts.feasible(&g.parse().unwrap());
-        for g in ["pick(mug)", "open(oven)", "push(mug)", "press(oven)"] {
+        for g in [
+            "pick(mug)",
+            "open(oven)",
+            "push(mug)",
+            "press(switch)",
+            "stir(mug)",
+            "pick(vase)",
+        ] {
             assert!(ok(&facts, g), "{g} with a free hand");
+        }
+        // What the objects do not afford: no grasp on an oven, no joint on a mug, a cabinet or a
+        // wall switch does not slide, a mug is no button.
+        for g in [
+            "pick(oven)",
+            "open(mug)",
+            "close(switch)",
+            "push(oven)",
+            "push(switch)",
+            "press(mug)",
+        ] {
+            assert!(!ok(&facts, g), "{g} is not afforded");
         }
         for g in [
             "place(mug, oven)",
@@ -160,6 +200,8 @@ mod tests {
         }
         facts.held = Some(ObjectId::new("mug"));
         assert!(ok(&facts, "place(mug, oven)") && !ok(&facts, "pick(mug)"));
+        // The closed, empty fingers push; a button can be pressed with the hand full.
+        assert!(!ok(&facts, "push(sponge)") && ok(&facts, "press(switch)"));
         assert!(!ok(&facts, "pick(sponge)") && !ok(&facts, "open(oven)"));
         assert!(!ok(&facts, "wipe(oven)"), "a mug is no wiper");
         facts.held = Some(ObjectId::new("sponge"));

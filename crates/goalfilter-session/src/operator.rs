@@ -7,13 +7,16 @@
 //! orientations, gripper changes). Then it steers the arm toward one waypoint after another with
 //! a speed-limited P law on what it saw a reaction time ago, with seeded direction noise and a
 //! smallest push it gives the stick (fine corrections are nudges), closing or opening the gripper
-//! where its plan changes it. It trusts the robot: now and then, and often in the fine phase
+//! where its plan changes it — once it sees the hand at rest on the spot, never on the fly. It
+//! trusts the robot: now and then, and often in the fine phase
 //! near where it is heading, it lets go of the stick and watches; while the arm carries on its
 //! way without it, it keeps watching, until its patience ends. It may drive one axis at a time
 //! (a joystick with mode switching, each switch costing a moment) and stop now and then to
 //! think. A goal it cannot finish within a time limit is given up (the trial then fails). Once a
 //! goal holds and its last grasp or release is made it moves on to the next, from where the hand
-//! is, without first driving the rest of its way (the withdrawal after the effect).
+//! is, without first driving the rest of its way (the withdrawal after the effect). A goal that
+//! needs its object in hand (place, stack, pour) when the object is not — it fell, or was let
+//! go short of the spot — starts with picking it up again.
 //!
 //! Every number here is our assumption, not a measurement of people; the evaluation samples them.
 
@@ -22,7 +25,7 @@ use std::time::Duration;
 
 use goalfilter_core::compress::{CompressionConfig, TrajectorySample, compress, compress_indices};
 use goalfilter_core::{Goal, Gripper, HumanInput, Pose, Twist, Waypoint};
-use goalfilter_sim::{ScriptedOperator, Travel, Truth, World, evaluate};
+use goalfilter_sim::{Held, ScriptedOperator, Travel, Truth, World, evaluate};
 use nalgebra::Vector3;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -31,6 +34,10 @@ use crate::device::{DeviceView, InputDevice};
 
 /// How the simulated operator behaves.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[allow(
+    clippy::struct_excessive_bools,
+    reason = "independent switches of behaviour, each documented, that the evaluation sweeps"
+)]
 pub struct OperatorConfig {
     /// Top speed it drives at. Default 0.15 m/s.
     pub speed_m_per_s: f64,
@@ -90,6 +97,17 @@ pub struct OperatorConfig {
     /// what a person does after the effect is the next thing they want. Default on; off, the
     /// goal lasts until the whole way is driven (its true goal then lags what it does).
     pub moves_on: bool,
+    /// It closes or opens the gripper only once it sees the hand at rest on the spot, not
+    /// while the hand still moves: the grasp closes as the hand's transport ends (Jeannerod
+    /// 1984, "The timing of natural prehension movements", J. Motor Behav. 16:235–254), and a
+    /// release made on the fly drops the object short of or past where it should go. Near
+    /// such a spot it stops and looks; what it sees a reaction time later is where the hand
+    /// came to rest, and it corrects from there if that is off. Default on.
+    pub grips_at_rest: bool,
+    /// How often it picks an object up again that a goal needs in hand (place, stack, pour)
+    /// when the object is not in hand (it fell, or was let go short of the spot), before it
+    /// gives the goal up: a person who drops a block picks it up again. Default 2.
+    pub repicks: usize,
     /// Seed of its noise.
     pub seed: u64,
 }
@@ -119,6 +137,8 @@ impl Default for OperatorConfig {
             switch_rate_per_s: 0.0,
             switch_for: Duration::from_secs(2),
             moves_on: true,
+            grips_at_rest: true,
+            repicks: 2,
             seed: 1,
         }
     }
@@ -136,6 +156,43 @@ struct Attempt {
     arrived: Option<Duration>,
     /// It has already started over once.
     retried: bool,
+}
+
+impl Attempt {
+    /// Moves past the waypoints it has reached (and stayed at as long as it would): within
+    /// 1 cm, or as close as it gets when something holds the hand (a door's handle keeps it on
+    /// the door's arc): no progress for a second. `gripper` becomes what the waypoints passed
+    /// set. Where the gripper changes, it first stops until it sees the hand at rest there
+    /// (`at_rest`, with `grips_at_rest`): true while it waits for that.
+    fn advance(&mut self, ee: &Pose, now: Duration, gripper: &mut Gripper, at_rest: bool) -> bool {
+        while let Some((w, dwell)) = self.waypoints.get(self.next) {
+            let distance = (w.position_m - ee.position_m).norm();
+            if distance < self.best.0 - 1e-3 {
+                self.best = (distance, now);
+            }
+            let turned = w
+                .orientation
+                .is_none_or(|q| q.angle_to(&ee.orientation) < 0.1);
+            let stuck = now.saturating_sub(self.best.1) > Duration::from_secs(1);
+            if !((distance < 0.01 && turned) || stuck) {
+                return false;
+            }
+            if w.gripper.is_some_and(|g| g != *gripper) && !at_rest && !stuck {
+                return true;
+            }
+            if let Some(g) = w.gripper {
+                *gripper = g;
+            }
+            let arrived = *self.arrived.get_or_insert(now);
+            if now.saturating_sub(arrived) < *dwell {
+                return false;
+            }
+            self.next += 1;
+            self.best = (f64::INFINITY, now);
+            self.arrived = None;
+        }
+        false
+    }
 }
 
 /// A change of mind: the goal it left for a while, and when it goes back to it.
@@ -170,6 +227,26 @@ pub struct SimulatedOperator {
     pub done: Vec<(Goal, Duration)>,
     /// Goals it gave up.
     pub given_up: Vec<Goal>,
+    /// Where it has seen the hand over the last [`REST_WINDOW`], oldest first.
+    track: VecDeque<(Duration, Vector3<f64>)>,
+    /// The goal it last picked an object up again for, and how often.
+    repicked: Option<(Goal, usize)>,
+}
+
+/// How long the hand must have been seen still to be at rest, and how still: 1 mm in 0.1 s
+/// (1 cm/s, below the gentlest push the operator gives the stick).
+const REST_WINDOW: Duration = Duration::from_millis(100);
+const REST_M: f64 = 1e-3;
+
+/// Whether `goal` needs its object in hand while it is done.
+fn needs_in_hand(goal: &Goal) -> bool {
+    matches!(goal.action.as_str(), "place" | "stack" | "pour")
+}
+
+/// Whether the hand holds `goal`'s object in `world`.
+fn holds_object(world: &World, goal: &Goal) -> bool {
+    let index = world.scene().index_of(&goal.object);
+    matches!(world.held(), Held::Object { index: i, .. } if Some(i) == index)
 }
 
 /// How the operator would do `goal` from `world`'s state: the scripted operator's path,
@@ -248,7 +325,39 @@ impl SimulatedOperator {
             seen: VecDeque::with_capacity(256),
             done: Vec::new(),
             given_up: Vec::new(),
+            track: VecDeque::new(),
+            repicked: None,
         }
+    }
+
+    /// Whether the hand, as it sees it, has stayed still over the last [`REST_WINDOW`].
+    fn sees_at_rest(&self, now: Duration) -> bool {
+        let (Some((first, _)), Some((_, last))) = (self.track.front(), self.track.back()) else {
+            return false;
+        };
+        now.saturating_sub(*first) >= REST_WINDOW
+            && self.track.iter().all(|(_, p)| (p - last).norm() < REST_M)
+    }
+
+    /// Puts `goal` back and picks its object up first, when the goal needs it in hand, the
+    /// hand does not hold it, and it has not done so too often for this goal already. True
+    /// when it did.
+    fn pick_up_again(&mut self, world: &World, goal: &Goal) -> bool {
+        if !needs_in_hand(goal) || holds_object(world, goal) {
+            return false;
+        }
+        let count = match &self.repicked {
+            Some((g, n)) if g == goal => *n,
+            _ => 0,
+        };
+        if count >= self.cfg.repicks {
+            return false;
+        }
+        self.repicked = Some((goal.clone(), count + 1));
+        self.todo.push_front(goal.clone());
+        self.todo
+            .push_front(Goal::new("pick", goal.object.as_str()));
+        true
     }
 
     /// The hand as it perceives it at `now`: as it was `perception_delay` ago.
@@ -262,7 +371,16 @@ impl SimulatedOperator {
         {
             self.seen.pop_front();
         }
-        self.seen.front().map_or(world_from_ee, |(_, p)| *p)
+        let seen = self.seen.front().map_or(world_from_ee, |(_, p)| *p);
+        self.track.push_back((now, seen.position_m));
+        while self
+            .track
+            .get(1)
+            .is_some_and(|(t, _)| now.saturating_sub(*t) >= REST_WINDOW)
+        {
+            self.track.pop_front();
+        }
+        seen
     }
 
     /// Paused, or switching the joystick's mode: no input (`Some`), and the time does not count
@@ -455,15 +573,20 @@ impl SimulatedOperator {
                             && a.waypoints[i].0.gripper == Some(gripper))
                 });
                 let over = finished || (self.cfg.moves_on && acted);
-                if over && evaluate(world, &a.goal) == Truth::Holds {
-                    self.done.push((a.goal.clone(), now));
+                let (goal, started, retried) = (a.goal.clone(), a.started, a.retried);
+                let holds = evaluate(world, &goal) == Truth::Holds;
+                if over && holds {
+                    self.done.push((goal, now));
                     self.attempt = None;
-                } else if now.saturating_sub(a.started) > self.cfg.give_up_after {
-                    self.given_up.push(a.goal.clone());
+                } else if !holds && self.pick_up_again(world, &goal) {
+                    // The object fell or was let go short of the spot: pick it up again.
                     self.attempt = None;
-                } else if finished && !a.retried {
+                } else if now.saturating_sub(started) > self.cfg.give_up_after {
+                    self.given_up.push(goal);
+                    self.attempt = None;
+                } else if finished && !retried {
                     // Its way did not do it (the arm went elsewhere): once more from here.
-                    if let Some(waypoints) = own_way(world, &a.goal, self.cfg.travel) {
+                    if let Some(waypoints) = own_way(world, &goal, self.cfg.travel) {
                         let a = self.attempt.as_mut()?;
                         a.waypoints = waypoints;
                         a.next = 0;
@@ -475,6 +598,9 @@ impl SimulatedOperator {
                 }
             }
             let goal = self.todo.pop_front()?;
+            if self.pick_up_again(world, &goal) {
+                continue;
+            }
             match own_way(world, &goal, self.cfg.travel) {
                 Some(waypoints) => {
                     self.attempt = Some(Attempt {
@@ -502,6 +628,7 @@ impl InputDevice for SimulatedOperator {
     fn poll(&mut self, view: &DeviceView<'_>) -> Option<HumanInput> {
         let now = view.now;
         let ee = self.perceive(now, view.world.world_from_ee());
+        let at_rest = !self.cfg.grips_at_rest || self.sees_at_rest(now);
         if let Some(still) = self.resting(now) {
             return Some(still);
         }
@@ -515,31 +642,15 @@ impl InputDevice for SimulatedOperator {
                 gripper,
             });
         };
-        // Past the waypoints it has reached (and stayed at as long as it would): within 1 cm, or
-        // as close as it gets when something holds the hand (a door's handle keeps it on the
-        // door's arc): no progress for a second.
-        while let Some((w, dwell)) = a.waypoints.get(a.next) {
-            let distance = (w.position_m - ee.position_m).norm();
-            if distance < a.best.0 - 1e-3 {
-                a.best = (distance, now);
-            }
-            let turned = w
-                .orientation
-                .is_none_or(|q| q.angle_to(&ee.orientation) < 0.1);
-            let stuck = now.saturating_sub(a.best.1) > Duration::from_secs(1);
-            if !((distance < 0.01 && turned) || stuck) {
-                break;
-            }
-            if let Some(g) = w.gripper {
-                gripper = g;
-            }
-            let arrived = *a.arrived.get_or_insert(now);
-            if now.saturating_sub(arrived) < *dwell {
-                break;
-            }
-            a.next += 1;
-            a.best = (f64::INFINITY, now);
-            a.arrived = None;
+        let settling = a.advance(&ee, now, &mut gripper, at_rest);
+        if settling {
+            self.gripper = gripper;
+            self.last_poll = Some(now);
+            return Some(HumanInput {
+                t: now,
+                twist: Twist::ZERO,
+                gripper,
+            });
         }
         let (w, _) = a.waypoints.get(a.next).or(a.waypoints.last())?;
         let w = w.clone();

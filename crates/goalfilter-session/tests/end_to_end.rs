@@ -68,25 +68,28 @@ fn the_operator_completes_the_kitchen_scenario_with_and_without_assistance() {
     // Grasps and doors past half-way between completions asked for goal sets too.
     assert!(ours.scene_changes > 0, "{ours:?}");
     // Inference that would catch a regression. Measured with the operator that moves on once a
-    // goal holds and its last grasp or release is made, no weight for picking what is in hand,
-    // β refitted at 5 /s: accuracy 0.66, recognition 0.57, true goal in the set 0.82, 3.1 MAP
-    // changes per goal, calibration error 0.13, right above 0.8 87 % of the time. (With the
+    // goal holds and its last grasp or release is made and grips only with the hand at rest, no
+    // weight for picking what is in hand or for what the objects do not afford, β refitted at
+    // 5 /s: accuracy 0.66, recognition 0.64, true goal in the set 0.87, 2.6 MAP changes per
+    // goal, calibration error 0.16, right above 0.8 79 % of the time. (Before the operator
+    // gripped at rest and before the affordances: 0.66, 0.57, 0.82, 3.1, 0.13 and 87 %. With the
     // operator that first withdrew to where its own way ended, β = 3 /s: 0.69, 0.71, 0.82, 3.5,
     // 0.08 and 88 %, recognition inflated by picks "recognised" at their grasp; the unfitted
     // belief then gave 0.49, 0.79, 0.70, 7.6, 0.25 and 68 %.)
     let i = &ours.inference;
     assert!(ours.goal_accuracy.is_some_and(|a| a >= 0.55), "{ours:?}");
-    assert!(i.goal_recognition.is_some_and(|r| r >= 0.45), "{i:?}");
-    assert!(i.truth_in_set.is_some_and(|s| s >= 0.75), "{i:?}");
-    assert!(i.map_changes_per_goal.is_some_and(|c| c <= 4.0), "{i:?}");
+    assert!(i.goal_recognition.is_some_and(|r| r >= 0.55), "{i:?}");
+    assert!(i.truth_in_set.is_some_and(|s| s >= 0.8), "{i:?}");
+    assert!(i.map_changes_per_goal.is_some_and(|c| c <= 3.5), "{i:?}");
     assert!(i.calibration_error.is_some_and(|e| e < 0.2), "{i:?}");
-    assert!(i.threshold_precision.is_some_and(|p| p >= 0.78), "{i:?}");
+    assert!(i.threshold_precision.is_some_and(|p| p >= 0.75), "{i:?}");
     assert_eq!((teleop.transitions, teleop.goals_recognised), (0, 0));
 }
 
 /// Three operators (seeds 1–3): each is as successful with assistance as without, and together
-/// they need no more than 5 % more control time with it. (Measured: 214.6 s against 216.4 s over
-/// the three; 224.2 against 219.6 s at β = 3 /s. Before the operator moved on once a goal held,
+/// they need no more than 5 % more control time with it. (Measured: 225.4 s against 238.6 s over
+/// the three; 214.6 against 216.4 s before the operator gripped at rest and before the
+/// affordances; 224.2 against 219.6 s at β = 3 /s. Before the operator moved on once a goal held,
 /// assistance saved 2–10 %: with the next goal started at once, the goal set of the goal just
 /// done is still in force for a transition's latency. Making assistance save effort is issue
 /// 17's.)

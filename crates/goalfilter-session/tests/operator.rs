@@ -13,9 +13,16 @@ use goalfilter_session::{
 };
 use goalfilter_sim::{builtin_scenario, builtin_scene};
 use goalfilter_skills::SkillLibrary;
+use nalgebra::Vector3;
 
-/// Wraps the operator to keep every input it gives and the goals it pursued, in turn.
-struct Watched(SimulatedOperator, Vec<HumanInput>, Vec<Goal>);
+/// Wraps the operator to keep every input it gives, the goals it pursued, in turn, and where
+/// the hand was at each input.
+struct Watched(
+    SimulatedOperator,
+    Vec<HumanInput>,
+    Vec<Goal>,
+    Vec<Vector3<f64>>,
+);
 
 impl InputDevice for Watched {
     fn name(&self) -> &'static str {
@@ -24,6 +31,9 @@ impl InputDevice for Watched {
 
     fn poll(&mut self, view: &DeviceView<'_>) -> Option<HumanInput> {
         let input = self.0.poll(view);
+        if input.is_some() {
+            self.3.push(view.world.world_from_ee().position_m);
+        }
         self.1.extend(input);
         if let Some(g) = self.0.true_goal()
             && self.2.last() != Some(g)
@@ -58,16 +68,26 @@ fn pursue(cfg: OperatorConfig) -> (Summary, Vec<HumanInput>, Vec<Goal>) {
 
 /// The kitchen's first task under teleoperation, with the operator as it ended.
 fn run_teleop(cfg: OperatorConfig) -> (Summary, Watched) {
+    let goals = builtin_scenario("kitchen").unwrap().tasks[0].goals.clone();
+    run_in("kitchen", goals, cfg)
+}
+
+/// `goals` in a built-in scene under teleoperation, for at most two minutes.
+fn run_in(scene: &str, goals: Vec<Goal>, cfg: OperatorConfig) -> (Summary, Watched) {
     let mut session = virtual_session(
-        builtin_scene("kitchen").unwrap(),
+        builtin_scene(scene).unwrap(),
         Condition::Teleop,
         SessionConfig::default(),
         SkillLibrary::in_memory().unwrap(),
         Duration::from_secs(2),
     )
     .unwrap();
-    let goals = builtin_scenario("kitchen").unwrap().tasks[0].goals.clone();
-    let mut device = Watched(SimulatedOperator::new(goals, cfg), Vec::new(), Vec::new());
+    let mut device = Watched(
+        SimulatedOperator::new(goals, cfg),
+        Vec::new(),
+        Vec::new(),
+        Vec::new(),
+    );
     let summary = goalfilter_session::run_virtual(
         &mut session,
         &mut device,
@@ -193,4 +213,63 @@ fn a_goal_ending_in_a_release_is_over_the_moment_the_gripper_opens() {
             );
         }
     }
+}
+
+/// A quick operator who sees late (0.2 m/s, 0.3 s): its P law overshoots the spot.
+fn quick_and_late(grips_at_rest: bool) -> OperatorConfig {
+    OperatorConfig {
+        speed_m_per_s: 0.2,
+        perception_delay: Duration::from_millis(300),
+        trusts: false,
+        grips_at_rest,
+        repicks: 0,
+        ..OperatorConfig::default()
+    }
+}
+
+fn stack_red_on_blue() -> Vec<Goal> {
+    builtin_scenario("storage").unwrap().tasks[1].goals.clone()
+}
+
+#[test]
+fn it_grasps_and_lets_go_only_with_the_hand_at_rest_so_a_quick_operator_stacks_the_block() {
+    let (summary, device) = run_in("storage", stack_red_on_blue(), quick_and_late(true));
+    assert!(summary.success, "{summary:?} {:?}", device.0.given_up);
+    // Each change of the gripper comes after 0.1 s in which the hand moved less than 1 mm
+    // (inputs every 10 ms).
+    let mut changes = 0;
+    for i in 1..device.1.len() {
+        if device.1[i].gripper != device.1[i - 1].gripper {
+            changes += 1;
+            let back = i.saturating_sub(10);
+            let moved = (device.3[i] - device.3[back]).norm();
+            assert!(moved < 2e-3, "moved {moved} m before the change at {i}");
+        }
+    }
+    assert_eq!(changes, 2, "a grasp and a release");
+    // Letting go on the fly, the same operator drops the block past the blue one.
+    let (hasty, device) = run_in("storage", stack_red_on_blue(), quick_and_late(false));
+    assert!(!hasty.success, "{hasty:?} {:?}", device.0.done);
+}
+
+#[test]
+fn a_goal_that_needs_the_object_in_hand_starts_by_picking_it_up() {
+    // Stacking the red block when it is on the table: a pick first, then the stack.
+    let stack = stack_red_on_blue()[1].clone();
+    let (summary, device) = run_in("storage", vec![stack.clone()], OperatorConfig::default());
+    assert!(summary.success, "{summary:?}");
+    let done: Vec<Goal> = device.0.done.iter().map(|(g, _)| g.clone()).collect();
+    assert_eq!(done, vec![Goal::new("pick", "block_red"), stack.clone()]);
+    assert_eq!(device.2, done, "its true goal is the pick while it picks");
+    // Without picking things up again it does not get the stack done.
+    let (summary, _) = run_in(
+        "storage",
+        vec![stack],
+        OperatorConfig {
+            repicks: 0,
+            give_up_after: Duration::from_secs(10),
+            ..OperatorConfig::default()
+        },
+    );
+    assert!(!summary.success, "{summary:?}");
 }
