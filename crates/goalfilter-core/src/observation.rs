@@ -103,9 +103,12 @@ pub struct ObservationConfig {
     /// nudge. Not in the paper: 0 (off) in `ours`, on in the `ours-progress` condition.
     pub progress_per_m: f64,
     /// Goals that one gripper cannot pursue from the state now (pick with the hand full, place
-    /// with it empty: `SceneFacts::feasible`) get no weight. Not in the paper (off there). On by
-    /// default: with the fitted β it raised the accuracy (0.44 → 0.48 in distribution) and the
-    /// per-goal recognition (0.42 → 0.66) and cut the MAP changes per goal (8.7 → 7.6).
+    /// with it empty) or that their object does not afford (pick a fixture, open what has no
+    /// joint, push with the hand full, press what is no button: `SceneFacts::feasible`) get no
+    /// weight. Not in the paper (off there). On by default: with the fitted β it raised the
+    /// accuracy (0.44 → 0.48 in distribution) and the per-goal recognition (0.42 → 0.66) and cut
+    /// the MAP changes per goal (8.7 → 7.6); the affordances raised the accuracy out of
+    /// distribution (0.38 → 0.45).
     pub feasibility: bool,
     /// What part of the twist the cosine compares. Default: linear only.
     pub subspace: CosineSubspace,

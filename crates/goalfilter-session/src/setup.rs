@@ -46,7 +46,8 @@ pub enum Condition {
     OursNoCorrection,
     /// Ours without goal persistence (no switching rate: the paper's update alone).
     OursNoPersistence,
-    /// Ours without the feasibility of goals (a pick with the hand full keeps its weight).
+    /// Ours without the feasibility of goals (a pick with the hand full, or of an oven, keeps
+    /// its weight).
     OursNoFeasibility,
     /// Ours with the paper's merge: a new goal set replaces the belief (no evidence carried).
     OursReplace,
