@@ -8,9 +8,9 @@
 //! a speed-limited P law on what it saw a reaction time ago, with seeded direction noise and a
 //! smallest push it gives the stick (fine corrections are nudges), closing or opening the gripper
 //! where its plan changes it — once it sees the hand at rest on the spot, never on the fly. It
-//! trusts the robot: now and then, and often in the fine phase
-//! near where it is heading, it lets go of the stick and watches; while the arm carries on its
-//! way without it, it keeps watching, until its patience ends. It may drive one axis at a time
+//! trusts the robot: now and then, and often in the fine phase near where it is heading, it
+//! lets go of the stick and watches; while the arm carries on its way without it, it keeps
+//! watching, until its patience ends. It may drive one axis at a time
 //! (a joystick with mode switching, each switch costing a moment) and stop now and then to
 //! think. A goal it cannot finish within a time limit is given up (the trial then fails). Once a
 //! goal holds and its last grasp or release is made it moves on to the next, from where the hand

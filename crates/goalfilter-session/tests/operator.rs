@@ -235,8 +235,8 @@ fn stack_red_on_blue() -> Vec<Goal> {
 fn it_grasps_and_lets_go_only_with_the_hand_at_rest_so_a_quick_operator_stacks_the_block() {
     let (summary, device) = run_in("storage", stack_red_on_blue(), quick_and_late(true));
     assert!(summary.success, "{summary:?} {:?}", device.0.given_up);
-    // Each change of the gripper comes after 0.1 s in which the hand moved less than 1 mm
-    // (inputs every 10 ms).
+    // Each change of the gripper comes after 0.1 s in which the hand moved less than 2 mm
+    // (inputs every 10 ms; it waits until it sees 1 mm in 0.1 s, a perception delay late).
     let mut changes = 0;
     for i in 1..device.1.len() {
         if device.1[i].gripper != device.1[i - 1].gripper {
