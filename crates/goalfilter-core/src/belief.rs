@@ -8,12 +8,19 @@ use crate::goal::Goal;
 pub struct ParticleIndex(pub usize);
 
 /// The particle set `G_t` with weights `w_t`. Goals are distinct; weights are finite, non-negative
-/// and sum to one (an empty belief has no weights at all). Goals and weights are kept in two
-/// parallel vectors so the per-tick update runs over a dense slice of `f64`.
+/// and sum, with [`Belief::outside`], to one (an empty belief has no weights at all). Goals and
+/// weights are kept in two parallel vectors so the per-tick update runs over a dense slice of
+/// `f64`.
+///
+/// `outside` is the probability that the person's goal is none of the set's — the open world of
+/// a goal set that was sampled, not enumerated. It is 0 in the paper's closed world (every
+/// constructor starts there; [`Belief::with_outside`] opens it). In the update it is a goal
+/// whose alignment is always 0, as an unknown goal's is on average.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Belief {
     goals: Vec<Goal>,
     weights: Vec<f64>,
+    outside: f64,
 }
 
 /// Largest exponent step one update may take; keeps `exp` far inside f64's range.
@@ -108,9 +115,40 @@ impl Belief {
                 reason: "every weight is zero".to_owned(),
             });
         }
-        let mut belief = Self { goals, weights };
+        let mut belief = Self {
+            goals,
+            weights,
+            outside: 0.0,
+        };
         belief.scale_to_one(total, 0.0);
         Ok(belief)
+    }
+
+    /// This belief with `share` of the probability on a goal outside the set (clamped to
+    /// [0, 1); not a finite number counts as 0), the goals keeping their proportions. An empty
+    /// belief stays closed.
+    #[must_use]
+    pub fn with_outside(mut self, share: f64) -> Self {
+        let share = if share.is_finite() {
+            share.clamp(0.0, 1.0 - 1e-12)
+        } else {
+            0.0
+        };
+        let total: f64 = self.weights.iter().sum();
+        if self.goals.is_empty() || !(total.is_finite() && total > 0.0) {
+            return self;
+        }
+        let scale = (1.0 - share) / total;
+        for w in &mut self.weights {
+            *w *= scale;
+        }
+        self.outside = share;
+        self
+    }
+
+    /// The probability that the person's goal is none of the set's (0 in a closed world).
+    pub fn outside(&self) -> f64 {
+        self.outside
     }
 
     /// Equal weights over distinct goals.
@@ -126,7 +164,7 @@ impl Belief {
         &self.goals
     }
 
-    /// The weights, in particle order; they sum to one.
+    /// The weights, in particle order; with [`Belief::outside`] they sum to one.
     pub fn weights(&self) -> &[f64] {
         &self.weights
     }
@@ -198,49 +236,66 @@ impl Belief {
         // the default 10 /s), where a short polynomial is exact to rounding and, unlike a libm
         // call, is inlined into the loop.
         let weights = &mut self.weights;
-        let total = if 2.0 * beta <= 1.0 / 32.0 {
+        let mut total = if 2.0 * beta <= 1.0 / 32.0 {
             multiply_by_likelihoods(weights, cos, beta, exp_taylor::<7>)
         } else if 2.0 * beta <= 0.25 {
             multiply_by_likelihoods(weights, cos, beta, exp_taylor::<13>)
         } else {
             multiply_by_likelihoods(weights, cos, beta, f64::exp)
         };
+        if self.outside > 0.0 {
+            // A goal outside the set aligns with the input as a random direction does: cos 0.
+            self.outside *= (-beta).exp();
+            total += self.outside;
+        }
         let map = self.scale_to_one(total, floor)?;
         Some(self.cap_at(map, cap))
     }
 
     /// Takes the weight of every particle `possible` says no to (it cannot be pursued from the
-    /// state now) down to `floor` and gives it to the others in proportion; `cap` is kept. When
-    /// no particle is possible nothing changes. Returns the MAP particle. Allocates nothing.
+    /// state now) down to `floor`; `cap` is kept. In a closed world (`open` false) their weight
+    /// goes to the others in proportion, and when no particle is possible nothing changes. In an
+    /// open world it goes outside the set: a person whose goal has become impossible — often
+    /// because they reached it — now pursues one the set was not proposed for. Returns the MAP
+    /// particle. Allocates nothing.
     pub fn suppress(
         &mut self,
         possible: &[bool],
         floor: f64,
         cap: f64,
+        open: bool,
     ) -> Option<(ParticleIndex, f64)> {
         let allowed = |i: usize| possible.get(i).copied().unwrap_or(true);
-        if (0..self.weights.len()).all(allowed) || !(0..self.weights.len()).any(allowed) {
+        let none = !(0..self.weights.len()).any(allowed);
+        if (0..self.weights.len()).all(allowed) || (none && !open) {
             return self.map();
         }
-        let mut total = 0.0;
+        let mut total = self.outside;
+        let mut removed = 0.0;
         for (i, w) in self.weights.iter_mut().enumerate() {
             if !allowed(i) {
+                removed += *w;
                 *w = 0.0;
             }
             total += *w;
+        }
+        if open {
+            self.outside += removed;
+            total += removed;
         }
         let map = self.scale_to_one(total, floor)?;
         Some(self.cap_at(map, cap))
     }
 
     /// One step of a hidden Markov model whose goal switches with probability `share` to any
-    /// goal of the set alike: `w_i ← (1 − share)·w_i + share/N`. Keeps the weights summing to
-    /// one and under a cap they were under; returns the MAP particle. Allocates nothing.
+    /// goal of the set alike: `w_i ← (1 − share)·w_i + share·(1 − outside)/N` (the share
+    /// outside the set stays). Keeps the weights summing to one and under a cap they were
+    /// under; returns the MAP particle. Allocates nothing.
     pub fn forget(&mut self, share: f64) -> Option<(ParticleIndex, f64)> {
         if share.is_finite() && share > 0.0 && !self.weights.is_empty() {
             let share = share.min(1.0);
             #[allow(clippy::cast_precision_loss)] // goal sets are small
-            let even = share / self.weights.len() as f64;
+            let even = share * (1.0 - self.outside) / self.weights.len() as f64;
             for w in &mut self.weights {
                 *w = (1.0 - share) * *w + even;
             }
@@ -268,13 +323,15 @@ impl Belief {
         let rest: f64 = (self.weights.iter().enumerate())
             .filter(|&(i, _)| i != m)
             .map(|(_, w)| w)
-            .sum();
+            .sum::<f64>()
+            + self.outside;
         let others_total = 1.0 - cap;
         if rest > 0.0 {
             let scale = others_total / rest;
             for w in &mut self.weights {
                 *w *= scale;
             }
+            self.outside *= scale;
         } else {
             let even = others_total / (n - 1) as f64;
             for w in &mut self.weights {
@@ -285,7 +342,7 @@ impl Belief {
         (ParticleIndex(m), cap)
     }
 
-    /// Divides by `total` (the weights' sum), raises each weight to at least `floor` and
+    /// Divides by `total` (the sum of the weights and `outside`), raises each weight to at least `floor` and
     /// renormalises; returns the MAP particle (`None` when empty). A degenerate sum (zero or not
     /// finite) resets the weights to uniform, which is all the filter knows when its numbers have
     /// gone bad.
@@ -293,10 +350,12 @@ impl Belief {
         if !(total.is_finite() && total > 0.0) {
             let uniform = 1.0 / self.weights.len() as f64;
             self.weights.fill(uniform);
+            self.outside = 0.0;
             return self.map();
         }
         let inverse = 1.0 / total;
-        let mut floored_total = 0.0;
+        self.outside *= inverse;
+        let mut floored_total = self.outside;
         let mut raised = false;
         let mut best: Option<(ParticleIndex, f64)> = None;
         for (i, w) in self.weights.iter_mut().enumerate() {
@@ -316,6 +375,7 @@ impl Belief {
         for w in &mut self.weights {
             *w *= inverse;
         }
+        self.outside *= inverse;
         best.map(|(i, w)| (i, w * inverse))
     }
 
@@ -352,16 +412,76 @@ mod tests {
         assert_close(&weights(&b), &[0.61, 0.13, 0.13, 0.13], 1e-12);
         assert_eq!(b.forget(f64::NAN), b.map());
         // a is impossible: its weight goes to the others in proportion (0.13 each of 0.39).
-        let (map, w) = b.suppress(&[false, true, true, true], 0.0, 0.95).unwrap();
+        let (map, w) = b
+            .suppress(&[false, true, true, true], 0.0, 0.95, false)
+            .unwrap();
         assert!(map.0 > 0 && (w - 1.0 / 3.0).abs() < 1e-12);
         assert_close(&weights(&b), &[0.0, 1.0 / 3.0, 1.0 / 3.0, 1.0 / 3.0], 1e-12);
         // Nothing possible: nothing changes. The cap holds after a suppression.
         let before = weights(&b);
-        b.suppress(&[false; 4], 0.0, 0.95);
+        b.suppress(&[false; 4], 0.0, 0.95, false);
         assert_eq!(weights(&b), before);
         let mut two = Belief::uniform(goals(&["a", "b"])).unwrap();
-        two.suppress(&[true, false], 1e-9, 0.95);
+        two.suppress(&[true, false], 1e-9, 0.95, false);
         assert_close(&weights(&two), &[0.95, 0.05], 1e-9);
+    }
+
+    #[test]
+    fn an_open_world_keeps_a_share_outside_the_set_by_hand() {
+        let sum = |b: &Belief| b.weights().iter().sum::<f64>() + b.outside();
+        // Prior (0.5, 0.3, 0.2) with 0.1 outside: the goals keep their proportions.
+        let mut b = Belief::from_weights(goals(&["a", "b", "c"]).into_iter().zip([5.0, 3.0, 2.0]))
+            .unwrap()
+            .with_outside(0.1);
+        assert_close(&weights(&b), &[0.45, 0.27, 0.18], 1e-12);
+        assert!((b.outside() - 0.1).abs() < 1e-12);
+        // cos = (1, 0, −1), β = 0.5: factors e⁰, e^−0.5, e^−1 and, for the outside, e^−0.5.
+        // 0.45, 0.163763, 0.066218, 0.060653; sum 0.740635 → (0.607587, 0.221112, 0.089407,
+        // 0.081893).
+        b.update(&[Some(1.0), Some(0.0), Some(-1.0)], 0.5, 0.0, 1.0);
+        assert_close(&weights(&b), &[0.607_587, 0.221_112, 0.089_407], 2e-6);
+        assert!((b.outside() - 0.081_893).abs() < 2e-6, "{b:?}");
+        // Forgetting mixes the goals toward uniform and leaves the outside alone.
+        let outside = b.outside();
+        b.forget(0.3);
+        assert!((b.outside() - outside).abs() < 1e-15 && (sum(&b) - 1.0).abs() < 1e-12);
+        // A goal that became impossible gives its weight to the outside in an open world…
+        let (before_a, before_b) = (weights(&b)[0], weights(&b)[1]);
+        let (map, w) = b.suppress(&[false, true, true], 0.0, 0.95, true).unwrap();
+        assert_eq!(map, ParticleIndex(1));
+        assert!((w - before_b).abs() < 1e-12);
+        assert!((b.outside() - (outside + before_a)).abs() < 1e-12);
+        // …and the cap's excess goes, in proportion, to the other goals and the outside.
+        let mut c = Belief::from_weights(goals(&["a", "b"]).into_iter().zip([0.97, 0.01]))
+            .unwrap()
+            .with_outside(0.02);
+        c.apply_cap(0.5);
+        assert!((weights(&c)[0] - 0.5).abs() < 1e-12);
+        assert!(
+            (c.outside() - 2.0 * weights(&c)[1]).abs() < 1e-12 && (sum(&c) - 1.0).abs() < 1e-12
+        );
+        // With nothing possible, everything is outside; a closed world stays closed.
+        let mut d = Belief::uniform(goals(&["a", "b"]))
+            .unwrap()
+            .with_outside(0.5);
+        d.suppress(&[false, false], 0.0, 0.95, true);
+        assert_eq!((weights(&d), d.outside()), (vec![0.0, 0.0], 1.0));
+        let mut e = Belief::uniform(goals(&["a", "b"])).unwrap();
+        e.update(&[Some(1.0), Some(-1.0)], 1.0, 0.0, 1.0);
+        e.suppress(&[true, false], 0.0, 0.95, true);
+        assert!(
+            e.outside() > 0.0,
+            "the impossible goal's weight went outside"
+        );
+        assert_eq!(Belief::uniform(goals(&["a"])).unwrap().outside(), 0.0);
+        assert_eq!(Belief::default().with_outside(0.5).outside(), 0.0);
+        assert_eq!(
+            Belief::uniform(goals(&["a"]))
+                .unwrap()
+                .with_outside(f64::NAN)
+                .outside(),
+            0.0
+        );
     }
 
     fn assert_close(got: &[f64], want: &[f64], tol: f64) {

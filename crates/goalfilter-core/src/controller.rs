@@ -144,7 +144,10 @@ impl Controller {
         if prior.is_empty() {
             return;
         }
-        let merged = self.cfg.merge.merge(&self.belief, prior);
+        let mut merged = self.cfg.merge.merge(&self.belief, prior);
+        if !self.cfg.observation.open_world {
+            merged = merged.with_outside(0.0);
+        }
         let trackers = merged
             .goals()
             .iter()
@@ -165,6 +168,12 @@ impl Controller {
         self.committed = Commitment::Free;
     }
 
+    /// Per particle: can it be pursued from the state now, as last told by
+    /// [`Controller::set_possible`] (all true until then).
+    pub fn possible(&self) -> &[bool] {
+        &self.possible
+    }
+
     /// Says which goals can be pursued from the state now (`possible(goal)`, e.g.
     /// [`crate::facts::SceneFacts::feasible`]); the others get no weight (the floor) until a
     /// later call allows them again, when
@@ -178,8 +187,12 @@ impl Controller {
             *p = possible(goal);
         }
         let obs = &self.cfg.observation;
-        self.belief
-            .suppress(&self.possible, obs.weight_floor, obs.weight_cap);
+        self.belief.suppress(
+            &self.possible,
+            obs.weight_floor,
+            obs.weight_cap,
+            obs.open_world,
+        );
     }
 
     /// Holds assistance back (α = 0, the human's input passes unchanged) while `suspended`;
@@ -226,9 +239,12 @@ impl Controller {
                 .forget(-(-obs.switch_rate_per_s * dt.as_secs_f64()).exp_m1());
         }
         if obs.feasibility && self.possible.iter().any(|p| !p) {
-            map = self
-                .belief
-                .suppress(&self.possible, obs.weight_floor, obs.weight_cap);
+            map = self.belief.suppress(
+                &self.possible,
+                obs.weight_floor,
+                obs.weight_cap,
+                obs.open_world,
+            );
         }
         map
     }

@@ -100,7 +100,7 @@ impl SceneFacts {
     ///   (its handle);
     /// - pushing needs the hand free (the closed, empty fingers push) and a loose rigid object
     ///   (a fixture or a cabinet does not slide);
-    /// - pressing needs a button;
+    /// - pressing needs a button, and the hand not on a handle (it moves with the door);
     /// - placing, stacking, pouring and wiping with a named wiper need that object in hand;
     ///   wiping a surface needs a wiper in hand.
     ///
@@ -114,7 +114,11 @@ impl SceneFacts {
             ("pick", _) => held.is_none() && affords(|o| o.affordances.graspable),
             ("open" | "close", _) => free_or_on(&goal.object) && affords(|o| o.joint.is_some()),
             ("push", _) => held.is_none() && affords(|o| o.kind == ObjectKind::Rigid),
-            ("press", _) => affords(|o| o.affordances.button),
+            // A hand on a door's or drawer's handle moves with it: it lets go before it presses.
+            ("press", _) => {
+                held.is_none_or(|h| self.object(h).is_none_or(|h| h.joint.is_none()))
+                    && affords(|o| o.affordances.button)
+            }
             ("place" | "stack" | "pour", _) | ("wipe", Some(_)) => held == Some(&goal.object),
             ("wipe", None) => held
                 .and_then(|h| self.object(h))
@@ -209,5 +213,9 @@ mod tests {
         // A handle counts as its object: the oven's door can be closed while its handle is held.
         facts.held = Some(ObjectId::new("oven"));
         assert!(ok(&facts, "close(oven)") && !ok(&facts, "pick(mug)"));
+        assert!(
+            !ok(&facts, "press(switch)"),
+            "the hand lets go of the handle first"
+        );
     }
 }

@@ -110,6 +110,12 @@ pub struct ObservationConfig {
     /// the MAP changes per goal (8.7 → 7.6); the affordances raised the accuracy out of
     /// distribution (0.38 → 0.45).
     pub feasibility: bool,
+    /// The goal set may not hold the person's goal: a new set puts `1 − coverage` (the
+    /// Good–Turing estimate of the proposals not yet seen) outside it, and a goal that becomes
+    /// impossible gives its weight to the outside rather than to the goals left
+    /// ([`Belief::outside`](crate::Belief::outside)). Not in the paper (a closed world there).
+    /// Default on.
+    pub open_world: bool,
     /// What part of the twist the cosine compares. Default: linear only.
     pub subspace: CosineSubspace,
     /// Below this linear speed (and the angular one below) the human counts as idle and the
@@ -134,6 +140,7 @@ impl Default for ObservationConfig {
             switch_rate_per_s: 0.5,
             progress_per_m: 0.0,
             feasibility: true,
+            open_world: true,
             subspace: CosineSubspace::Linear,
             idle_linear_m_per_s: 1e-3,
             idle_angular_rad_per_s: 1e-3,

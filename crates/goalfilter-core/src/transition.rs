@@ -499,7 +499,7 @@ impl MergePolicy {
                     *w = (1.0 - posterior_share) * *w + posterior_share * old.unwrap_or(0.0);
                 }
                 Belief::from_weights(merged.iter().map(|(g, w)| (g.clone(), w)))
-                    .unwrap_or_else(|_| prior.clone())
+                    .map_or_else(|_| prior.clone(), |b| b.with_outside(prior.outside()))
             }
         }
     }

@@ -334,3 +334,30 @@ fn without_a_plan_a_goal_with_a_target_heads_for_the_target() {
         "{a_r:?}"
     );
 }
+
+#[test]
+fn an_open_world_counts_the_outside_as_a_goal_at_right_angles_and_a_closed_one_drops_it() {
+    // Open: 0.2 outside, input along +x; per update the odds ahead:outside grow by
+    // exp(β·dt·(1 + 1)) / exp(β·dt·(0 + 1)) = e^0.1, as against a goal at right angles.
+    let state = scene();
+    let prior = Belief::uniform([Goal::new("reach", "ahead"), Goal::new("reach", "behind")])
+        .unwrap()
+        .with_outside(0.2);
+    let mut c = Controller::new(paper_config()).unwrap();
+    c.set_goal_set(&prior);
+    assert!((c.belief().outside() - 0.2).abs() < 1e-12);
+    c.tick(&input(0, 0.1, 0.0), &state);
+    c.tick(&input(10, 0.1, 0.0), &state);
+    let (ahead, outside) = (weights(&c)[0], c.belief().outside());
+    assert!(
+        ((ahead / outside) / (0.4 / 0.2) - 0.1_f64.exp()).abs() < 1e-12,
+        "{ahead} {outside}"
+    );
+    // Closed (the paper's world): the same prior installs with nothing outside.
+    let mut cfg = paper_config();
+    cfg.observation.open_world = false;
+    let mut closed = Controller::new(cfg).unwrap();
+    closed.set_goal_set(&prior);
+    assert_eq!(closed.belief().outside(), 0.0);
+    assert_eq!(weights(&closed), [0.5, 0.5]);
+}

@@ -294,6 +294,8 @@ pub struct Session {
     marks: Vec<GoalMarks>,
     /// The scene's discrete state when it was last looked at, and when.
     scene_signature: (String, Option<Duration>),
+    /// The scene's discrete state when the controller was last told which goals are possible.
+    possible_signature: String,
     rejected_in_episode: Vec<Goal>,
     last_step: Option<Duration>,
     last_input: Option<HumanInput>,
@@ -345,6 +347,7 @@ impl Session {
             episode: None,
             marks: Vec::new(),
             scene_signature: (String::new(), None),
+            possible_signature: String::new(),
             rejected_in_episode: Vec::new(),
             last_step: None,
             last_input: None,
@@ -437,8 +440,6 @@ impl Session {
             return;
         }
         self.controller.set_goal_set(prior);
-        let facts = facts(self.world());
-        self.controller.set_possible(|g| facts.feasible(g));
         self.marks = self
             .controller
             .belief()
@@ -449,7 +450,16 @@ impl Session {
                 ..GoalMarks::default()
             })
             .collect();
+        self.refresh_possible();
         self.replan(now);
+    }
+
+    /// Tells the controller which goals the scene's facts allow now
+    /// ([`SceneFacts::feasible`](goalfilter_core::facts::SceneFacts::feasible)).
+    fn refresh_possible(&mut self) {
+        let facts = facts(self.world());
+        self.controller.set_possible(|g| facts.feasible(g));
+        self.possible_signature = watch::signature(&facts);
     }
 
     /// The person names their goal (`None`: they have none now). With [`GoalSource::Told`] a
@@ -497,7 +507,11 @@ impl Session {
                     self.stats.first_transition_failure = Some(e.to_string());
                 }
             }
-            self.install(&answer.outcome.set.prior, now);
+            let set = &answer.outcome.set;
+            // What the proposals have not covered is a goal outside the set (with
+            // `open_world`; the controller closes it otherwise).
+            let prior = set.prior.clone().with_outside(1.0 - set.coverage);
+            self.install(&prior, now);
         }
         let periodic = self.cfg.turns == Turns::Together || !self.assisting;
         let due = periodic

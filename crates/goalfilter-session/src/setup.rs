@@ -49,10 +49,13 @@ pub enum Condition {
     /// Ours without the feasibility of goals (a pick with the hand full, or of an oven, keeps
     /// its weight).
     OursNoFeasibility,
+    /// Ours in the paper's closed world: no probability outside the goal set, and the weight of
+    /// a goal that becomes impossible goes to the goals left.
+    OursClosedWorld,
     /// Ours with the paper's merge: a new goal set replaces the belief (no evidence carried).
     OursReplace,
     /// Ours with the belief as it was before it was fitted: β = 10 /s, no persistence, no
-    /// feasibility, the paper's replace merge.
+    /// feasibility, the closed world, the paper's replace merge.
     OursUnfitted,
     /// Ours with evidence from progress as well (Dragan & Srinivasa 2013): each goal's weight
     /// also grows with the distance the human's input moves the hand toward where the goal
@@ -72,7 +75,7 @@ pub const PROGRESS_PER_M: f64 = 30.0;
 
 impl Condition {
     /// Every condition, by name.
-    pub const ALL: [Self; 15] = [
+    pub const ALL: [Self; 16] = [
         Self::Ours,
         Self::Teleop,
         Self::Static,
@@ -84,6 +87,7 @@ impl Condition {
         Self::OursNoCorrection,
         Self::OursNoPersistence,
         Self::OursNoFeasibility,
+        Self::OursClosedWorld,
         Self::OursReplace,
         Self::OursUnfitted,
         Self::OursProgress,
@@ -109,6 +113,7 @@ impl Condition {
             Self::OursNoCorrection => "ours-no-correction",
             Self::OursNoPersistence => "ours-no-persistence",
             Self::OursNoFeasibility => "ours-no-feasibility",
+            Self::OursClosedWorld => "ours-closed-world",
             Self::OursReplace => "ours-replace",
             Self::OursUnfitted => "ours-unfitted",
             Self::OursProgress => "ours-progress",
@@ -159,6 +164,8 @@ impl Condition {
                     max_alpha: 0.5,
                 };
                 cfg.goals = GoalSource::Told;
+                // Told, the goal is never outside the set.
+                cfg.core.observation.open_world = false;
                 cfg.transitions = false;
             }
             Self::OursStaticSet => cfg.repropose = false,
@@ -171,10 +178,12 @@ impl Condition {
             Self::OursNoCorrection => cfg.learn = false,
             Self::OursNoPersistence => cfg.core.observation.switch_rate_per_s = 0.0,
             Self::OursNoFeasibility => cfg.core.observation.feasibility = false,
+            Self::OursClosedWorld => cfg.core.observation.open_world = false,
             Self::OursReplace => cfg.core.merge = MergePolicy::Replace,
             Self::OursUnfitted => {
                 let o = &mut cfg.core.observation;
                 (o.beta_per_s, o.switch_rate_per_s, o.feasibility) = (10.0, 0.0, false);
+                o.open_world = false;
                 cfg.core.merge = MergePolicy::Replace;
             }
             Self::OursProgress => cfg.core.observation.progress_per_m = PROGRESS_PER_M,

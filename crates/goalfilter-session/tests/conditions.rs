@@ -52,13 +52,21 @@ fn each_ablation_changes_one_thing() {
         with_observation(no_feasibility.core.observation.clone()),
         no_feasibility
     );
+    let closed = Condition::OursClosedWorld.configure(SessionConfig::default(), &kitchen);
+    assert!(!closed.core.observation.open_world);
+    assert_eq!(with_observation(closed.core.observation.clone()), closed);
     let replace = Condition::OursReplace.configure(SessionConfig::default(), &kitchen);
     assert_eq!(replace.core.merge, goalfilter_core::MergePolicy::Replace);
     let unfitted = Condition::OursUnfitted.configure(SessionConfig::default(), &kitchen);
     let o = &unfitted.core.observation;
     assert_eq!(
-        (o.beta_per_s, o.switch_rate_per_s, o.feasibility),
-        (10.0, 0.0, false)
+        (
+            o.beta_per_s,
+            o.switch_rate_per_s,
+            o.feasibility,
+            o.open_world
+        ),
+        (10.0, 0.0, false, false)
     );
     assert_eq!(unfitted.core.merge, goalfilter_core::MergePolicy::Replace);
     for c in Condition::ALL {
@@ -241,4 +249,42 @@ fn the_fixed_n_ablation_runs_a_fixed_number_of_proposals_and_ours_runs_to_covera
     assert!(fixed.iter().all(|&n| n == 20), "{fixed:?}");
     let ours = processed(Condition::Ours);
     assert!(ours.iter().any(|&n| n != 20), "{ours:?}");
+}
+
+#[test]
+fn the_goals_possible_follow_the_scene_within_a_scene_check() {
+    // Whether or not a transition was asked for at the moment the scene changed (that used to
+    // hide the change from the feasibility check until the next goal set arrived).
+    let period = SessionConfig::default().scene_check_period;
+    let (mut since, mut last_held, mut checked) = (Duration::ZERO, None, 0);
+    let mut t = Duration::ZERO;
+    let summary = watch(Condition::Ours, &mut |_, session| {
+        t += Duration::from_millis(10);
+        let facts = goalfilter_sim::facts(session.world());
+        if facts.held != last_held {
+            (since, last_held) = (t, facts.held.clone());
+        }
+        if t.saturating_sub(since) <= period + Duration::from_millis(20) {
+            return;
+        }
+        let controller = session.controller();
+        for (goal, &possible) in controller
+            .belief()
+            .goals()
+            .iter()
+            .zip(controller.possible())
+        {
+            assert_eq!(
+                possible,
+                facts.feasible(goal),
+                "{goal} at {t:?} with {:?} held since {since:?}",
+                facts.held
+            );
+            checked += usize::from(!possible);
+        }
+    });
+    assert!(
+        checked > 100,
+        "{checked} impossible goals seen: {summary:?}"
+    );
 }

@@ -15,7 +15,8 @@ use goalfilter_session::{Condition, InlineSkills, SessionConfig, session, skill_
 use goalfilter_sim::builtin_scene;
 use goalfilter_skills::{SkillLibrary, load_starter_skills};
 
-/// Virtual transitions that keep a copy of every prior they hand out.
+/// Virtual transitions that keep a copy of every prior they hand out, as the session installs
+/// it: with what the proposals did not cover outside the set.
 struct Spy {
     inner: VirtualTransitions,
     priors: Rc<RefCell<Vec<Belief>>>,
@@ -28,9 +29,10 @@ impl TransitionJobs for Spy {
 
     fn poll(&mut self, now: Duration) -> Option<TransitionAnswer> {
         let answer = self.inner.poll(now)?;
+        let set = &answer.outcome.set;
         self.priors
             .borrow_mut()
-            .push(answer.outcome.set.prior.clone());
+            .push(set.prior.clone().with_outside(1.0 - set.coverage));
         Some(answer)
     }
 
@@ -82,6 +84,7 @@ fn a_goal_set_is_merged_once_under_carry_over() {
             let once = merge.merge(&before, &prior);
             let now = session.controller().belief();
             assert_eq!(now.goals(), once.goals());
+            assert!((now.outside() - once.outside()).abs() < 1e-12);
             for (a, b) in now.weights().iter().zip(once.weights()) {
                 assert!((a - b).abs() < 1e-12, "{now:?} vs merged once {once:?}");
             }

@@ -50,8 +50,8 @@ pub(crate) struct DemoArgs {
     pub(crate) user: String,
     /// The condition: ours (the paper's method), teleop (no assistance), a baseline of the study
     /// (static, casper, oracle), or an ablation of ours: ours-static-set, ours-fixed-n,
-    /// ours-no-cap, ours-no-correction, ours-no-persistence, ours-no-feasibility, ours-replace,
-    /// ours-unfitted; or ours-progress (evidence from progress as well), ours-progress-only.
+    /// ours-no-cap, ours-no-correction, ours-no-persistence, ours-no-feasibility,
+    /// ours-closed-world, ours-replace, ours-unfitted; or ours-progress (evidence from progress as well), ours-progress-only.
     #[arg(long, default_value = "ours")]
     pub(crate) condition: String,
     /// Which transition model.

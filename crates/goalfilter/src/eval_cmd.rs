@@ -62,8 +62,8 @@ struct RunArgs {
     seed: u64,
     /// Conditions, comma-separated, or `all` (the default five and the ablations ours-static-set,
     /// ours-fixed-n, ours-no-cap, ours-no-correction, ours-no-persistence, ours-no-feasibility,
-    /// ours-replace, ours-unfitted; and ours-progress, ours-progress-only: evidence from
-    /// progress, with and without the cosine).
+    /// ours-closed-world, ours-replace, ours-unfitted; and ours-progress, ours-progress-only:
+    /// evidence from progress, with and without the cosine).
     #[arg(long, default_value = "teleop,static,casper,oracle,ours")]
     conditions: String,
     /// Repetitions of an out-of-distribution scene.

@@ -141,12 +141,14 @@ impl Session {
         }
         let now_facts = facts(self.world());
         let signature = signature(&now_facts);
-        if self.scene_signature.1.is_some() && signature != self.scene_signature.0 {
-            self.controller.set_possible(|g| now_facts.feasible(g));
-            if !self.trigger {
-                self.trigger = true;
-                self.stats.scene_changes += 1;
-            }
+        if signature != self.possible_signature {
+            // Whatever the transitions saw: the goals possible follow the scene itself.
+            self.refresh_possible();
+        }
+        if self.scene_signature.1.is_some() && signature != self.scene_signature.0 && !self.trigger
+        {
+            self.trigger = true;
+            self.stats.scene_changes += 1;
         }
         self.scene_signature = (signature, Some(now));
     }

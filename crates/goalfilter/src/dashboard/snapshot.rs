@@ -104,6 +104,8 @@ pub(crate) struct Snapshot {
     pub goals: Vec<GoalView>,
     /// Index of the MAP goal in `goals`.
     pub map: Option<usize>,
+    /// The probability that the person's goal is none of `goals` (0 in a closed world).
+    pub outside: f64,
     /// The weight above which the robot helps.
     pub confident_weight: f64,
     /// The MAP goal's remaining waypoints, in the world frame.
@@ -297,6 +299,7 @@ impl Snapshot {
             view.weight = w;
         }
         self.map = map.map(|i| i.0);
+        self.outside = belief.outside();
         self.confident_weight = session.cfg.confident_weight;
         fill_plan(&mut self.plan_m, session, map);
         self.alpha = report.alpha;
@@ -343,6 +346,7 @@ impl Snapshot {
                 },
             ],
             map: Some(0),
+            outside: 0.0,
             confident_weight: 0.8,
             plan_m: Vec::new(),
             alpha: 0.0,
@@ -436,7 +440,8 @@ pub(crate) mod tests {
         assert_eq!(oven.open, Some(0.0), "the oven starts closed");
         assert!(!s.goals.is_empty(), "a goal set arrived");
         let total: f64 = s.goals.iter().map(|g| g.weight).sum();
-        assert!((total - 1.0).abs() < 1e-9);
+        assert!(s.outside > 0.0, "a sampled set leaves a share outside");
+        assert!((total + s.outside - 1.0).abs() < 1e-9);
         let map = s.map.unwrap();
         let best = s.goals.iter().map(|g| g.weight).fold(0.0, f64::max);
         assert_eq!(s.goals[map].weight, best, "map is the heaviest goal");
@@ -493,6 +498,7 @@ pub(crate) mod tests {
             "gripper_closed",
             "goals",
             "map",
+            "outside",
             "confident_weight",
             "plan_m",
             "alpha",
