@@ -67,34 +67,33 @@ fn the_operator_completes_the_kitchen_scenario_with_and_without_assistance() {
     assert!(ours.transitions >= 14, "{ours:?}");
     // Grasps and doors past half-way between completions asked for goal sets too.
     assert!(ours.scene_changes > 0, "{ours:?}");
-    // Inference that would catch a regression. Measured with the operator that moves on once a
-    // goal holds and its last grasp or release is made and grips only with the hand at rest, no
-    // weight for picking what is in hand or for what the objects do not afford, β refitted at
-    // 5 /s: accuracy 0.66, recognition 0.64, true goal in the set 0.87, 2.6 MAP changes per
-    // goal, calibration error 0.16, right above 0.8 79 % of the time. (Before the operator
-    // gripped at rest and before the affordances: 0.66, 0.57, 0.82, 3.1, 0.13 and 87 %. With the
-    // operator that first withdrew to where its own way ended, β = 3 /s: 0.69, 0.71, 0.82, 3.5,
-    // 0.08 and 88 %, recognition inflated by picks "recognised" at their grasp; the unfitted
-    // belief then gave 0.49, 0.79, 0.70, 7.6, 0.25 and 68 %.)
+    // Inference that would catch a regression. Measured with the open world (a share of the
+    // belief outside the set; an impossible goal's weight goes there): accuracy 0.65,
+    // recognition 0.57, true goal in the set 0.83, 3.1 MAP changes per goal, calibration error
+    // 0.14, right above 0.8 97 % of the time. (In the closed world, with the operator that moves
+    // on once a goal holds and grips only with the hand at rest, β refitted at 5 /s: 0.66, 0.64,
+    // 0.87, 2.6, 0.16 and 79 %. With the operator that first withdrew to where its own way
+    // ended, β = 3 /s: 0.69, 0.71, 0.82, 3.5, 0.08 and 88 %, recognition inflated by picks
+    // "recognised" at their grasp; the unfitted belief then gave 0.49, 0.79, 0.70, 7.6, 0.25
+    // and 68 %.)
     let i = &ours.inference;
     assert!(ours.goal_accuracy.is_some_and(|a| a >= 0.55), "{ours:?}");
     assert!(i.goal_recognition.is_some_and(|r| r >= 0.55), "{i:?}");
     assert!(i.truth_in_set.is_some_and(|s| s >= 0.8), "{i:?}");
     assert!(i.map_changes_per_goal.is_some_and(|c| c <= 3.5), "{i:?}");
     assert!(i.calibration_error.is_some_and(|e| e < 0.2), "{i:?}");
-    assert!(i.threshold_precision.is_some_and(|p| p >= 0.75), "{i:?}");
+    assert!(i.threshold_precision.is_some_and(|p| p >= 0.9), "{i:?}");
     assert_eq!((teleop.transitions, teleop.goals_recognised), (0, 0));
 }
 
 /// Three operators (seeds 1–3): each is as successful with assistance as without, and together
-/// they need no more than 5 % more control time with it. (Measured: 225.4 s against 238.6 s over
-/// the three; 214.6 against 216.4 s before the operator gripped at rest and before the
-/// affordances; 224.2 against 219.6 s at β = 3 /s. Before the operator moved on once a goal held,
-/// assistance saved 2–10 %: with the next goal started at once, the goal set of the goal just
-/// done is still in force for a transition's latency. Making assistance save effort is issue
-/// 17's.)
+/// they need at least 5 % less control time with it. (Measured: 207.1 s against 238.6 s over the
+/// three, −13 %; 225.4 s against 238.6 s in the closed world, whose confident help toward wrong
+/// goals the operators undid; 214.6 against 216.4 s before the operator gripped at rest and
+/// before the affordances. Before the operator moved on once a goal held, assistance saved
+/// 2–10 %.)
 #[test]
-fn assistance_keeps_success_and_control_time_in_the_kitchen() {
+fn assistance_keeps_success_and_saves_control_time_in_the_kitchen() {
     let (mut ours_s, mut teleop_s) = (0.0, 0.0);
     for seed in 1..=3 {
         let ours = trial(Condition::Ours, seed);
@@ -104,7 +103,7 @@ fn assistance_keeps_success_and_control_time_in_the_kitchen() {
         teleop_s += teleop.control_time_s;
     }
     assert!(
-        ours_s < 1.05 * teleop_s,
+        ours_s < 0.95 * teleop_s,
         "ours {ours_s:.1} s vs teleop {teleop_s:.1} s of control"
     );
 }
