@@ -47,6 +47,9 @@ try {
   const first = await read();
   const goal = /^[a-z_]+\([a-z_]+(, [a-z_]+)?\)$/;
   if (!first.every(r => goal.test(r.goal))) fail("goal bars without goal names: " + JSON.stringify(first));
+  // The share outside the set (the belief's open world) has a bar of its own.
+  const other = await page.textContent("#goals .other .name");
+  if (other !== "none of these") fail("no bar for the share outside the set: " + other);
   const kitchen = ["oven", "microwave", "bread", "mug", "sponge", "plate", "coffee_pot"];
   if (!first.some(r => kitchen.some(o => r.goal.includes(o)))) fail("no kitchen goal: " + JSON.stringify(first));
   // Weights move as the simulated operator drives.

@@ -236,16 +236,21 @@ impl Belief {
         // the default 10 /s), where a short polynomial is exact to rounding and, unlike a libm
         // call, is inlined into the loop.
         let weights = &mut self.weights;
-        let mut total = if 2.0 * beta <= 1.0 / 32.0 {
-            multiply_by_likelihoods(weights, cos, beta, exp_taylor::<7>)
+        let (mut total, neutral) = if 2.0 * beta <= 1.0 / 32.0 {
+            let total = multiply_by_likelihoods(weights, cos, beta, exp_taylor::<7>);
+            (total, exp_taylor::<7>(-beta))
         } else if 2.0 * beta <= 0.25 {
-            multiply_by_likelihoods(weights, cos, beta, exp_taylor::<13>)
+            let total = multiply_by_likelihoods(weights, cos, beta, exp_taylor::<13>);
+            (total, exp_taylor::<13>(-beta))
         } else {
-            multiply_by_likelihoods(weights, cos, beta, f64::exp)
+            (
+                multiply_by_likelihoods(weights, cos, beta, f64::exp),
+                (-beta).exp(),
+            )
         };
         if self.outside > 0.0 {
             // A goal outside the set aligns with the input as a random direction does: cos 0.
-            self.outside *= (-beta).exp();
+            self.outside *= neutral;
             total += self.outside;
         }
         let map = self.scale_to_one(total, floor)?;
@@ -342,8 +347,8 @@ impl Belief {
         (ParticleIndex(m), cap)
     }
 
-    /// Divides by `total` (the sum of the weights and `outside`), raises each weight to at least `floor` and
-    /// renormalises; returns the MAP particle (`None` when empty). A degenerate sum (zero or not
+    /// Divides by `total` (the sum of the weights and `outside`), raises each weight to at least
+    /// `floor` and renormalises; returns the MAP particle (`None` when empty). A degenerate sum (zero or not
     /// finite) resets the weights to uniform, which is all the filter knows when its numbers have
     /// gone bad.
     fn scale_to_one(&mut self, total: f64, floor: f64) -> Option<(ParticleIndex, f64)> {
