@@ -317,7 +317,8 @@ impl PlanTracker {
     /// Where the goal next needs the hand, in the world: the plan's next waypoint that changes
     /// the gripper (the grasp, the release), else its last; `goal_object` (where the goal is
     /// done, [`crate::Goal::destination`]) without a plan or when that waypoint's frame is not
-    /// perceived. `None` once the plan is finished or when nothing is perceived. What the progress likelihood measures progress toward
+    /// perceived. `None` once the plan is finished or when nothing is perceived. What the
+    /// progress likelihood measures progress toward
     /// ([`ObservationConfig::progress_per_m`](crate::observation::ObservationConfig)).
     /// Allocates nothing.
     pub fn anchor_m(

@@ -450,16 +450,17 @@ impl Session {
                 ..GoalMarks::default()
             })
             .collect();
-        self.refresh_possible();
+        let facts = facts(self.world());
+        let signature = watch::signature(&facts);
+        self.refresh_possible(&facts, signature);
         self.replan(now);
     }
 
-    /// Tells the controller which goals the scene's facts allow now
-    /// ([`SceneFacts::feasible`](goalfilter_core::facts::SceneFacts::feasible)).
-    fn refresh_possible(&mut self) {
-        let facts = facts(self.world());
+    /// Tells the controller which goals `facts` (the scene now, whose discrete state is
+    /// `signature`) allow ([`SceneFacts::feasible`](goalfilter_core::facts::SceneFacts::feasible)).
+    fn refresh_possible(&mut self, facts: &goalfilter_core::facts::SceneFacts, signature: String) {
         self.controller.set_possible(|g| facts.feasible(g));
-        self.possible_signature = watch::signature(&facts);
+        self.possible_signature = signature;
     }
 
     /// The person names their goal (`None`: they have none now). With [`GoalSource::Told`] a

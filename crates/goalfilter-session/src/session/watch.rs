@@ -143,7 +143,7 @@ impl Session {
         let signature = signature(&now_facts);
         if signature != self.possible_signature {
             // Whatever the transitions saw: the goals possible follow the scene itself.
-            self.refresh_possible();
+            self.refresh_possible(&now_facts, signature.clone());
         }
         if self.scene_signature.1.is_some() && signature != self.scene_signature.0 && !self.trigger
         {
