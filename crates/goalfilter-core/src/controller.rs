@@ -322,7 +322,10 @@ impl Controller {
             if self.cfg.observation.progress_per_m > 0.0 {
                 self.anchor_cosines(state);
             }
-            self.alignment = if any_aligned {
+            // Without goals nothing can be aligned, and that says nothing about a goal set.
+            self.alignment = if self.belief.is_empty() {
+                Alignment::Unknown
+            } else if any_aligned {
                 Alignment::Aligned
             } else {
                 Alignment::NoneAligned

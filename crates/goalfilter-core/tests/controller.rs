@@ -157,6 +157,24 @@ fn the_gate_closes_when_every_goal_is_behind_the_human() {
 }
 
 #[test]
+fn without_goals_nothing_is_none_aligned() {
+    // Before the first goal set arrives the human drives on their own: that no goal agrees with
+    // them says nothing about a goal set, so it must not reach the transition model as "none
+    // aligned" (it did, and the second set was asked for broadened, 2 s in).
+    let state = scene();
+    let mut c = Controller::new(paper_config()).unwrap();
+    for k in 0..200 {
+        let cmd = c.tick(&input(10 * k, 0.1, 0.0), &state);
+        assert_eq!(cmd.alignment, Alignment::Unknown, "tick {k}");
+        assert_eq!(cmd.twist, Twist::linear(0.1, 0.0, 0.0));
+    }
+    // Once there are goals, one behind the human is none aligned at once.
+    c.set_goal_set(&Belief::uniform([Goal::new("reach", "behind")]).unwrap());
+    let cmd = c.tick(&input(2000, 0.1, 0.0), &state);
+    assert_eq!(cmd.alignment, Alignment::NoneAligned);
+}
+
+#[test]
 fn an_idle_human_leaves_the_belief_alone_and_the_gripper_is_always_theirs() {
     let state = scene();
     let mut c = controller(&["ahead", "side"]);
