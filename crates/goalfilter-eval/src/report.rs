@@ -6,7 +6,10 @@ use std::fmt::Write as _;
 
 use serde::{Deserialize, Serialize};
 
-use crate::summary::{GroupAnalysis, METRICS, MetricAnalysis, PAPER_METRICS, SummaryRow};
+use crate::summary::{
+    GroupAnalysis, INFERENCE_METRICS, METRICS, MetricAnalysis, PAPER_METRICS, PHASE_METRICS,
+    SummaryRow,
+};
 
 /// What a study was: written to `study.json` beside the results, compared by `eval merge`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -360,7 +363,14 @@ pub fn report(
             let _ = writeln!(out, "## In distribution: {}\n", g.group.scenes.join(", "));
         }
         group_table(&mut out, g, &info.conditions, 0..PAPER_METRICS);
-        if g.metrics[PAPER_METRICS..]
+        out.push_str(
+            "Where the control time goes, by what the participant was doing while it drove: \
+             travelling, the fine alignment within the fine radius of where it headed, moving a \
+             door or drawer by its handle, and correcting the arm after it saw the arm go astray \
+             (until the arm moved its way again).\n\n",
+        );
+        group_table(&mut out, g, &info.conditions, PHASE_METRICS);
+        if g.metrics[INFERENCE_METRICS]
             .iter()
             .any(|m| m.by_condition.iter().any(|(_, v)| v.is_some()))
         {
@@ -372,7 +382,7 @@ pub fn report(
                  at all, and the log score (over the steps whose set held \
                  the true goal, the mean natural log of its weight; 0 is certain and right).\n\n",
             );
-            group_table(&mut out, g, &info.conditions, PAPER_METRICS..METRICS.len());
+            group_table(&mut out, g, &info.conditions, INFERENCE_METRICS);
             calibration_table(&mut out, g);
         }
         if g.group.ood {

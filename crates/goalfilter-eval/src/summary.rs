@@ -23,11 +23,16 @@ pub struct Metric {
     pub higher_is_better: bool,
 }
 
-/// How many of [`METRICS`] are the paper's (the rest are the inference measures).
+/// How many of [`METRICS`] are the paper's.
 pub const PAPER_METRICS: usize = 5;
+/// Where in [`METRICS`] the inference measures are.
+pub const INFERENCE_METRICS: std::ops::Range<usize> = PAPER_METRICS..11;
+/// Where in [`METRICS`] the control time by phase is.
+pub const PHASE_METRICS: std::ops::Range<usize> = 11..15;
 
-/// The paper's objective measures, in its order, then the inference measures of issue 16.
-pub const METRICS: [Metric; 11] = [
+/// The paper's objective measures, in its order, then the inference measures, then the control
+/// time by phase.
+pub const METRICS: [Metric; 15] = [
     Metric {
         name: "success_rate",
         label: "success",
@@ -94,6 +99,30 @@ pub const METRICS: [Metric; 11] = [
         of: |r| r.log_score,
         higher_is_better: true,
     },
+    Metric {
+        name: "control_travel_s",
+        label: "travel (s)",
+        of: |r| Some(r.control_travel_s),
+        higher_is_better: false,
+    },
+    Metric {
+        name: "control_fine_s",
+        label: "fine alignment (s)",
+        of: |r| Some(r.control_fine_s),
+        higher_is_better: false,
+    },
+    Metric {
+        name: "control_articulated_s",
+        label: "doors and drawers (s)",
+        of: |r| Some(r.control_articulated_s),
+        higher_is_better: false,
+    },
+    Metric {
+        name: "control_correction_s",
+        label: "corrections (s)",
+        of: |r| Some(r.control_correction_s),
+        higher_is_better: false,
+    },
 ];
 
 /// The reliability table pooled over `rows` (those of conditions that infer), if any has one.
@@ -156,6 +185,14 @@ pub struct SummaryRow {
     pub truth_in_set_se: Option<f64>,
     pub log_score: Option<f64>,
     pub log_score_se: Option<f64>,
+    pub control_travel_s: f64,
+    pub control_travel_s_se: f64,
+    pub control_fine_s: f64,
+    pub control_fine_s_se: f64,
+    pub control_articulated_s: f64,
+    pub control_articulated_s_se: f64,
+    pub control_correction_s: f64,
+    pub control_correction_s_se: f64,
     /// Over this row's trials pooled.
     pub calibration_error: Option<f64>,
     /// Over this row's trials pooled.
@@ -232,6 +269,14 @@ pub fn summarise(rows: &[TrialRow], conditions: &[String], threshold: f64) -> Ve
                     truth_in_set_se: m(9).map(|v| v.1),
                     log_score: m(10).map(|v| v.0),
                     log_score_se: m(10).map(|v| v.1),
+                    control_travel_s: m(11).map_or(0.0, |v| v.0),
+                    control_travel_s_se: m(11).map_or(0.0, |v| v.1),
+                    control_fine_s: m(12).map_or(0.0, |v| v.0),
+                    control_fine_s_se: m(12).map_or(0.0, |v| v.1),
+                    control_articulated_s: m(13).map_or(0.0, |v| v.0),
+                    control_articulated_s_se: m(13).map_or(0.0, |v| v.1),
+                    control_correction_s: m(14).map_or(0.0, |v| v.0),
+                    control_correction_s_se: m(14).map_or(0.0, |v| v.1),
                     calibration_error: calibration.and_then(|c| c.expected_error()),
                     threshold_precision: calibration.and_then(|c| c.precision_above(threshold)),
                 });

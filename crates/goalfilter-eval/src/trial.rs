@@ -107,6 +107,18 @@ pub struct TrialRow {
     pub log_score: Option<f64>,
     /// Share of the steps with a goal set whose set held the true goal.
     pub truth_in_set: Option<f64>,
+    /// Control time travelling (farther than the fine radius from where it heads), s.
+    #[serde(default)]
+    pub control_travel_s: f64,
+    /// Control time in fine alignment near a place, s.
+    #[serde(default)]
+    pub control_fine_s: f64,
+    /// Control time moving a door or drawer by its handle, s.
+    #[serde(default)]
+    pub control_articulated_s: f64,
+    /// Control time correcting the arm after seeing it go astray, s.
+    #[serde(default)]
+    pub control_correction_s: f64,
 }
 
 /// The ordering of rows in `trials.csv`: by participant, condition order, scene, repetition,
@@ -290,6 +302,10 @@ pub fn run_chain(
     Ok(rows)
 }
 
+#[allow(
+    clippy::too_many_lines,
+    reason = "one line per column of trials.csv, in its order"
+)]
 fn run_trial(
     cfg: &StudyConfig,
     spec: &TrialSpec<'_>,
@@ -347,6 +363,7 @@ fn run_trial(
     }
     let p = &spec.participant.operator;
     let (i, infers) = (&summary.inference, condition.infers());
+    let phases = summary.control_by_phase.unwrap_or_default();
     Ok(TrialRow {
         study_seed: cfg.seed,
         participant: spec.participant.index,
@@ -389,6 +406,10 @@ fn run_trial(
         map_changes_per_goal: i.map_changes_per_goal.filter(|_| infers),
         log_score: i.log_score.filter(|_| infers),
         truth_in_set: i.truth_in_set.filter(|_| infers),
+        control_travel_s: phases.travel_s,
+        control_fine_s: phases.fine_s,
+        control_articulated_s: phases.articulated_s,
+        control_correction_s: phases.correction_s,
         calibration: if infers {
             i.calibration.to_cell()
         } else {

@@ -19,6 +19,56 @@ pub struct DeviceView<'a> {
     pub arm_twist: Twist,
 }
 
+/// What the person was doing while they drove, as a simulated participant knows it: where the
+/// control time goes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ControlPhase {
+    /// On the way to a place, farther than the fine radius from it.
+    Travel,
+    /// Near the place it heads for: the slow, precise end of a movement.
+    Fine,
+    /// Moving a door or drawer by its handle.
+    Articulated,
+    /// Taking over after it saw the arm go astray, until the arm moves its way again.
+    Correction,
+}
+
+impl ControlPhase {
+    /// Every phase, in the order of [`ControlByPhase`]'s fields.
+    pub const ALL: [Self; 4] = [
+        Self::Travel,
+        Self::Fine,
+        Self::Articulated,
+        Self::Correction,
+    ];
+}
+
+/// Control time split by [`ControlPhase`], seconds.
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize)]
+pub struct ControlByPhase {
+    /// Travelling.
+    pub travel_s: f64,
+    /// Fine alignment near a place.
+    pub fine_s: f64,
+    /// Moving a joint by its handle.
+    pub articulated_s: f64,
+    /// Correcting the arm after a wrong pull.
+    pub correction_s: f64,
+}
+
+impl ControlByPhase {
+    /// Adds `dt_s` to `phase`.
+    pub fn add(&mut self, phase: ControlPhase, dt_s: f64) {
+        *match phase {
+            ControlPhase::Travel => &mut self.travel_s,
+            ControlPhase::Fine => &mut self.fine_s,
+            ControlPhase::Articulated => &mut self.articulated_s,
+            ControlPhase::Correction => &mut self.correction_s,
+        } += dt_s;
+    }
+}
+
 /// A source of human input.
 pub trait InputDevice {
     /// A short name for logs.
@@ -48,6 +98,12 @@ pub trait InputDevice {
     /// The goal the person is working on, when the device knows it (simulated operators only;
     /// the session never sees it — only the metrics do).
     fn true_goal(&self) -> Option<&Goal> {
+        None
+    }
+
+    /// What the person was doing at the last sample, when the device knows it (simulated
+    /// operators only; for the measures, never for the session).
+    fn control_phase(&self) -> Option<ControlPhase> {
         None
     }
 }

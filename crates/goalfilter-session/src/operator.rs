@@ -18,6 +18,12 @@
 //! needs its object in hand (place, stack, pour) when the object is not — it fell, or was let
 //! go short of the spot — starts with picking it up again.
 //!
+//! It knows what it is doing while it drives ([`ControlPhase`], for the measures only):
+//! travelling, the fine alignment within the fine radius of the waypoint it heads for, moving a
+//! door or drawer by its handle, or correcting — from when it takes over because the arm, let
+//! go, moved somewhere other than its way (an arm that merely stopped is driven on, not
+//! corrected) until the arm moves its way again.
+//!
 //! Every number here is our assumption, not a measurement of people; the evaluation samples them.
 
 use std::collections::VecDeque;
@@ -30,7 +36,7 @@ use nalgebra::Vector3;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use crate::device::{DeviceView, InputDevice};
+use crate::device::{ControlPhase, DeviceView, InputDevice};
 
 /// How the simulated operator behaves.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -231,6 +237,10 @@ pub struct SimulatedOperator {
     track: VecDeque<(Duration, Vector3<f64>)>,
     /// The goal it last picked an object up again for, and how often.
     repicked: Option<(Goal, usize)>,
+    /// It took over after seeing the arm go astray, and the arm has not moved its way since.
+    correcting: bool,
+    /// What it was doing at its last sample.
+    phase: ControlPhase,
 }
 
 /// How long the hand must have been seen still to be at rest, and how still: 1 mm in 0.1 s
@@ -317,6 +327,8 @@ impl SimulatedOperator {
             attempt: None,
             gripper: Gripper::Open,
             watching: None,
+            correcting: false,
+            phase: ControlPhase::Travel,
             last_poll: None,
             idle_until: None,
             mode: None,
@@ -407,18 +419,24 @@ impl SimulatedOperator {
     /// the arm does not, or its patience ends, it takes over again. True while it watches.
     fn watches(&mut self, now: Duration, dt_s: f64, arm: Twist, error: &Vector3<f64>) -> bool {
         let arm = arm.linear_m_per_s;
-        let agrees =
-            arm.norm() > 0.005 && arm.dot(error) / (arm.norm() * error.norm()) > self.cfg.trust_cos;
+        let moves = arm.norm() > 0.005;
+        let agrees = moves && arm.dot(error) / (arm.norm() * error.norm()) > self.cfg.trust_cos;
         if let Some((started, until)) = self.watching {
             let watched = now.saturating_sub(started);
             if (watched >= self.cfg.reaction && !agrees) || watched >= self.cfg.patience {
                 self.watching = None;
+                // An arm that stopped when let go needs driving on; one that moved elsewhere
+                // needs correcting.
+                self.correcting = moves && !agrees;
                 return false;
             }
             if now >= until {
                 self.watching = Some((started, now + self.cfg.trust_hold));
             }
             return true;
+        }
+        if agrees {
+            self.correcting = false;
         }
         let rate = if error.norm() < self.cfg.fine_radius_m {
             self.cfg.fine_trust_rate_per_s
@@ -700,6 +718,15 @@ impl InputDevice for SimulatedOperator {
         if self.cfg.trusts && size > 1e-3 && self.watches(now, dt_s, view.arm_twist, &error) {
             return Some(still);
         }
+        self.phase = if self.correcting {
+            ControlPhase::Correction
+        } else if matches!(view.world.held(), Held::Handle { .. }) {
+            ControlPhase::Articulated
+        } else if error.norm() < self.cfg.fine_radius_m {
+            ControlPhase::Fine
+        } else {
+            ControlPhase::Travel
+        };
         Some(HumanInput {
             t: now,
             twist: Twist {
@@ -724,5 +751,9 @@ impl InputDevice for SimulatedOperator {
 
     fn true_goal(&self) -> Option<&Goal> {
         self.attempt.as_ref().map(|a| &a.goal)
+    }
+
+    fn control_phase(&self) -> Option<ControlPhase> {
+        Some(self.phase)
     }
 }

@@ -53,6 +53,8 @@ pub struct Summary {
     pub total_time_s: f64,
     /// Steps with non-idle human input, in seconds.
     pub control_time_s: f64,
+    /// The control time by what the person was doing (`null` when the device cannot tell).
+    pub control_by_phase: Option<crate::ControlByPhase>,
     /// Fraction of assisted-or-inferring time in which the MAP goal was the device's true goal
     /// (`null` when the device does not know its goal, or there was no such time).
     pub goal_accuracy: Option<f64>,
@@ -207,6 +209,7 @@ pub fn run(
     let mut poll_max = Duration::ZERO;
     let mut interrupted = false;
     let mut tally = InferenceTally::new(session.cfg.confident_weight);
+    let mut by_phase: Option<crate::ControlByPhase> = None;
     while now < limit && !device.finished() {
         if pacer.interrupted() {
             interrupted = true;
@@ -226,6 +229,13 @@ pub fn run(
         let cost = pacer.elapsed().saturating_sub(started);
         costs_ns.push(nanos(cost));
         arm = report.sent.twist;
+        if report.human_active
+            && let Some(phase) = device.control_phase()
+        {
+            by_phase
+                .get_or_insert_with(Default::default)
+                .add(phase, period.as_secs_f64());
+        }
         tally.observe(&observation(
             (now, period),
             device.true_goal(),
@@ -260,6 +270,7 @@ pub fn run(
         ended,
         total_time_s: now.as_secs_f64(),
         control_time_s: s.control_steps as f64 * period_s,
+        control_by_phase: by_phase,
         goal_accuracy: tally.accuracy(),
         assist_inference_ratio: (s.inferring_steps > 0)
             .then(|| s.assisted_steps as f64 / s.inferring_steps as f64),

@@ -273,3 +273,81 @@ fn a_goal_that_needs_the_object_in_hand_starts_by_picking_it_up() {
     );
     assert!(!summary.success, "{summary:?}");
 }
+
+#[test]
+fn control_time_splits_into_travel_fine_alignment_and_doors_and_only_a_wrong_pull_is_corrected() {
+    use goalfilter_session::{ControlPhase, run_virtual};
+    // The oven task under teleoperation: every driven step has one phase, a door is driven by
+    // its handle, and an arm that only ever does what the stick says is never corrected.
+    let goals = builtin_scenario("kitchen").unwrap().tasks[0].goals.clone();
+    let mut session = virtual_session(
+        builtin_scene("kitchen").unwrap(),
+        Condition::Teleop,
+        SessionConfig::default(),
+        SkillLibrary::in_memory().unwrap(),
+        Duration::from_secs(2),
+    )
+    .unwrap();
+    let mut operator = SimulatedOperator::new(goals.clone(), OperatorConfig::default());
+    let period = Duration::from_millis(10);
+    let s = run_virtual(&mut session, &mut operator, period, Duration::from_mins(2)).unwrap();
+    assert!(s.success);
+    let p = s
+        .control_by_phase
+        .expect("a simulated operator knows its phase");
+    let sum = p.travel_s + p.fine_s + p.articulated_s + p.correction_s;
+    assert!(
+        (sum - s.control_time_s).abs() < 1e-9,
+        "{p:?} against {}",
+        s.control_time_s
+    );
+    assert!(
+        p.travel_s > 1.0 && p.fine_s > 0.5 && p.articulated_s > 0.5,
+        "{p:?}"
+    );
+    assert_eq!(p.correction_s, 0.0);
+
+    // By hand: an operator that lets go at every chance, and an arm that, let go, moves back
+    // the way the stick last pushed it. It takes over and is correcting until the arm moves its
+    // way again (here: as the stick says).
+    let world = goalfilter_sim::World::new(
+        builtin_scene("kitchen").unwrap(),
+        goalfilter_sim::SimConfig::default(),
+    );
+    let cfg = OperatorConfig {
+        trust_rate_per_s: 1000.0,
+        fine_trust_rate_per_s: 1000.0,
+        ..OperatorConfig::default()
+    };
+    let mut operator = SimulatedOperator::new(goals, cfg);
+    let (mut pushed, mut arm) = (goalfilter_core::Twist::ZERO, goalfilter_core::Twist::ZERO);
+    let mut seen = Vec::new();
+    for k in 0..200u32 {
+        let view = DeviceView {
+            now: period * k,
+            world: &world,
+            arm_twist: arm,
+        };
+        let input = operator.poll(&view).unwrap();
+        let driving = input.twist.linear_m_per_s.norm() > 1e-3;
+        if driving {
+            pushed = input.twist;
+            seen.push(operator.control_phase().unwrap());
+            arm = input.twist;
+        } else {
+            arm = goalfilter_core::Twist {
+                linear_m_per_s: -pushed.linear_m_per_s,
+                angular_rad_per_s: pushed.angular_rad_per_s,
+            };
+        }
+    }
+    let corrected = seen
+        .iter()
+        .filter(|&&p| p == ControlPhase::Correction)
+        .count();
+    assert!(corrected > 0, "never corrected: {seen:?}");
+    assert!(
+        corrected < seen.len(),
+        "a correction ends once the arm moves its way: {seen:?}"
+    );
+}

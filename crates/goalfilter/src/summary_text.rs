@@ -122,6 +122,7 @@ mod tests {
             ended: Ending::TimeLimit,
             total_time_s: 10.0,
             control_time_s: 8.0,
+            control_by_phase: None,
             goal_accuracy: None,
             assist_inference_ratio: None,
             assisted_time_s: 0.0,
