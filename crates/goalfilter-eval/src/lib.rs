@@ -59,6 +59,7 @@ pub mod runner;
 pub mod stats;
 pub mod study;
 pub mod summary;
+pub mod sweep;
 pub mod trial;
 
 pub use error::{EvalError, Result};

@@ -16,6 +16,7 @@ use crate::summary::{GroupAnalysis, SummaryRow};
 use crate::trial::BeliefSample;
 
 mod calibration;
+mod sweep;
 
 static FONT: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
 static REGISTER: Once = Once::new();
@@ -539,6 +540,15 @@ pub fn draw_all(
         names.push("belief");
     }
     Ok(names)
+}
+
+/// Draws `sweep.svg` and `sweep.png` into `dir`: each condition's control-time saving against
+/// teleop's over the values of `param`.
+///
+/// # Errors
+/// [`EvalError::Plot`] naming the file.
+pub fn draw_sweep(dir: &Path, param: &str, points: &[crate::sweep::SweepPoint]) -> Result<()> {
+    render(dir, "sweep", &sweep::Sweep::of(param, points))
 }
 
 #[cfg(test)]

@@ -32,6 +32,11 @@ pub struct ParticipantModel {
     pub switch_rate_per_s: RangeInclusive<f64>,
     /// How long they follow the other goal before going back. Default 1–3 s.
     pub switch_for_s: RangeInclusive<f64>,
+    /// Their trust in the arm at the start of a condition, 0 (sceptical) to 1 (trusting); it
+    /// then follows what they see of the arm, from trial to trial of the condition
+    /// (`OperatorConfig::reliance`). Default 0.5 for everyone (neutral: the let-go rates and
+    /// patience as drawn); `eval --sweep reliance=…` varies it.
+    pub reliance: RangeInclusive<f64>,
 }
 
 impl Default for ParticipantModel {
@@ -46,6 +51,7 @@ impl Default for ParticipantModel {
             patience_s: 1.0..=3.0,
             switch_rate_per_s: 0.0..=0.03,
             switch_for_s: 1.0..=3.0,
+            reliance: 0.5..=0.5,
         }
     }
 }
@@ -100,6 +106,7 @@ pub fn population(n: usize, study_seed: u64, model: &ParticipantModel) -> Vec<Pa
                 patience: secs(&mut rng, &model.patience_s),
                 switch_rate_per_s: draw(&mut rng, &model.switch_rate_per_s),
                 switch_for: secs(&mut rng, &model.switch_for_s),
+                reliance: draw(&mut rng, &model.reliance),
                 seed,
                 ..OperatorConfig::default()
             };

@@ -107,6 +107,13 @@ pub struct TrialRow {
     pub log_score: Option<f64>,
     /// Share of the steps with a goal set whose set held the true goal.
     pub truth_in_set: Option<f64>,
+    /// The participant's trust in the arm when the trial began (0–1; carried from the
+    /// condition's trial before).
+    #[serde(default)]
+    pub reliance: f64,
+    /// Its trust when the trial ended.
+    #[serde(default)]
+    pub trust_end: f64,
     /// Control time travelling (farther than the fine radius from where it heads), s.
     #[serde(default)]
     pub control_travel_s: f64,
@@ -267,6 +274,8 @@ pub fn run_chain(
         t.remove();
     }
     let mut rows = Vec::with_capacity(order.len() * scene.repetitions);
+    // Trust in the arm follows what the participant saw of it, trial after trial.
+    let mut trust = participant.operator.reliance;
     for repetition in 1..=scene.repetitions {
         for &task_index in &order {
             let spec = TrialSpec {
@@ -296,7 +305,9 @@ pub fn run_chain(
             );
             let tracing = traced(&cfg.conditions) == here;
             let sink = if tracing { trace.as_deref_mut() } else { None };
-            rows.push(run_trial(cfg, &spec, library, sink)?);
+            let row = run_trial(cfg, &spec, library, trust, sink)?;
+            trust = row.trust_end;
+            rows.push(row);
         }
     }
     Ok(rows)
@@ -310,6 +321,7 @@ fn run_trial(
     cfg: &StudyConfig,
     spec: &TrialSpec<'_>,
     library: SkillLibrary,
+    trust: f64,
     mut trace: Option<&mut Vec<BeliefSample>>,
 ) -> Result<TrialRow> {
     let session_error = |source| EvalError::Session {
@@ -333,6 +345,7 @@ fn run_trial(
     .map_err(session_error)?;
     let operator_cfg = OperatorConfig {
         seed,
+        reliance: trust,
         ..spec.participant.operator
     };
     let mut operator = SimulatedOperator::new(task.goals.clone(), operator_cfg);
@@ -406,6 +419,8 @@ fn run_trial(
         map_changes_per_goal: i.map_changes_per_goal.filter(|_| infers),
         log_score: i.log_score.filter(|_| infers),
         truth_in_set: i.truth_in_set.filter(|_| infers),
+        reliance: trust,
+        trust_end: operator.trust(),
         control_travel_s: phases.travel_s,
         control_fine_s: phases.fine_s,
         control_articulated_s: phases.articulated_s,

@@ -110,6 +110,24 @@ pub struct OperatorConfig {
     /// such a spot it stops and looks; what it sees a reaction time later is where the hand
     /// came to rest, and it corrects from there if that is off. Default on.
     pub grips_at_rest: bool,
+    /// Its trust in the arm when it starts, from 0 (sceptical: it never lets go) to 1
+    /// (trusting): it lets go `2·trust` times as often as `trust_rate_per_s` and
+    /// `fine_trust_rate_per_s` say, and watches at most `2·trust` times `patience`, so at 0.5
+    /// it behaves as those say. Trust then follows what it sees (Lee & See 2004, "Trust in
+    /// automation: designing for appropriate reliance", Human Factors 46:50–80: reliance is
+    /// calibrated by the automation's observed performance): see `trust_gain` and
+    /// `trust_loss`. Default 0.5.
+    pub reliance: f64,
+    /// Each hold the arm carries on its way without it, trust moves this share of the way to 1.
+    /// Default 0.05.
+    pub trust_gain: f64,
+    /// Each time it sees the arm go astray and takes over, trust loses this share: faults cut
+    /// trust more than as much good performance builds it, and it recovers slowly (Lee & Moray
+    /// 1992, "Trust, control strategies and allocation of function in human-machine systems",
+    /// Ergonomics 35:1243–1270; Desai et al. 2013, "Impact of robot failures and feedback on
+    /// real-time trust", HRI). An arm that merely stops when let go changes nothing. Default
+    /// 0.3.
+    pub trust_loss: f64,
     /// How often it picks an object up again that a goal needs in hand (place, stack, pour)
     /// when the object is not in hand (it fell, or was let go short of the spot), before it
     /// gives the goal up: a person who drops a block picks it up again. Default 2.
@@ -145,6 +163,9 @@ impl Default for OperatorConfig {
             moves_on: true,
             grips_at_rest: true,
             repicks: 2,
+            reliance: 0.5,
+            trust_gain: 0.05,
+            trust_loss: 0.3,
             seed: 1,
         }
     }
@@ -241,6 +262,8 @@ pub struct SimulatedOperator {
     correcting: bool,
     /// What it was doing at its last sample.
     phase: ControlPhase,
+    /// Its trust in the arm now, 0–1 (starts at `reliance`).
+    trust: f64,
 }
 
 /// How long the hand must have been seen still to be at rest, and how still: 1 mm in 0.1 s
@@ -329,6 +352,7 @@ impl SimulatedOperator {
             watching: None,
             correcting: false,
             phase: ControlPhase::Travel,
+            trust: cfg.reliance.clamp(0.0, 1.0),
             last_poll: None,
             idle_until: None,
             mode: None,
@@ -421,16 +445,24 @@ impl SimulatedOperator {
         let arm = arm.linear_m_per_s;
         let moves = arm.norm() > 0.005;
         let agrees = moves && arm.dot(error) / (arm.norm() * error.norm()) > self.cfg.trust_cos;
+        let reliance = 2.0 * self.trust;
         if let Some((started, until)) = self.watching {
             let watched = now.saturating_sub(started);
-            if (watched >= self.cfg.reaction && !agrees) || watched >= self.cfg.patience {
+            if (watched >= self.cfg.reaction && !agrees)
+                || watched >= self.cfg.patience.mul_f64(reliance)
+            {
                 self.watching = None;
                 // An arm that stopped when let go needs driving on; one that moved elsewhere
-                // needs correcting.
+                // needs correcting, and is trusted less.
                 self.correcting = moves && !agrees;
+                if self.correcting {
+                    self.trust *= 1.0 - self.cfg.trust_loss;
+                }
                 return false;
             }
             if now >= until {
+                // A hold through which the arm carried on its way.
+                self.trust += self.cfg.trust_gain * (1.0 - self.trust);
                 self.watching = Some((started, now + self.cfg.trust_hold));
             }
             return true;
@@ -438,11 +470,12 @@ impl SimulatedOperator {
         if agrees {
             self.correcting = false;
         }
-        let rate = if error.norm() < self.cfg.fine_radius_m {
-            self.cfg.fine_trust_rate_per_s
-        } else {
-            self.cfg.trust_rate_per_s
-        };
+        let rate = reliance
+            * if error.norm() < self.cfg.fine_radius_m {
+                self.cfg.fine_trust_rate_per_s
+            } else {
+                self.cfg.trust_rate_per_s
+            };
         let try_now: f64 = self.rng.random();
         if try_now < rate * dt_s {
             self.watching = Some((now, now + self.cfg.trust_hold));
@@ -493,6 +526,11 @@ impl SimulatedOperator {
             ang[k - 3] = angular[k - 3];
         }
         Some((lin, ang))
+    }
+
+    /// Its trust in the arm now, 0–1: what the next trial with the same arm starts from.
+    pub fn trust(&self) -> f64 {
+        self.trust
     }
 
     /// True when every goal was completed.

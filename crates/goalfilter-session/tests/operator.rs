@@ -307,40 +307,47 @@ fn control_time_splits_into_travel_fine_alignment_and_doors_and_only_a_wrong_pul
     );
     assert_eq!(p.correction_s, 0.0);
 
-    // By hand: an operator that lets go at every chance, and an arm that, let go, moves back
-    // the way the stick last pushed it. It takes over and is correcting until the arm moves its
-    // way again (here: as the stick says).
-    let world = goalfilter_sim::World::new(
-        builtin_scene("kitchen").unwrap(),
-        goalfilter_sim::SimConfig::default(),
-    );
-    let cfg = OperatorConfig {
-        trust_rate_per_s: 1000.0,
-        fine_trust_rate_per_s: 1000.0,
-        ..OperatorConfig::default()
-    };
-    let mut operator = SimulatedOperator::new(goals, cfg);
-    let (mut pushed, mut arm) = (goalfilter_core::Twist::ZERO, goalfilter_core::Twist::ZERO);
-    let mut seen = Vec::new();
-    for k in 0..200u32 {
-        let view = DeviceView {
-            now: period * k,
-            world: &world,
-            arm_twist: arm,
+    // By hand: an operator that lets go at every chance, and an arm that, let go, carries on
+    // the way the stick last pushed it, or moves back against it. Going astray, it takes over
+    // and is correcting until the arm moves its way again (here: as the stick says), and it
+    // trusts the arm less; carried on its way, it trusts it more and corrects nothing.
+    let by_hand = |astray: bool| {
+        let world = goalfilter_sim::World::new(
+            builtin_scene("kitchen").unwrap(),
+            goalfilter_sim::SimConfig::default(),
+        );
+        let cfg = OperatorConfig {
+            trust_rate_per_s: 1000.0,
+            fine_trust_rate_per_s: 1000.0,
+            // The stick's own direction noise would make the arm's carrying on look astray.
+            noise: 0.0,
+            ..OperatorConfig::default()
         };
-        let input = operator.poll(&view).unwrap();
-        let driving = input.twist.linear_m_per_s.norm() > 1e-3;
-        if driving {
-            pushed = input.twist;
-            seen.push(operator.control_phase().unwrap());
-            arm = input.twist;
-        } else {
-            arm = goalfilter_core::Twist {
-                linear_m_per_s: -pushed.linear_m_per_s,
-                angular_rad_per_s: pushed.angular_rad_per_s,
+        let mut operator = SimulatedOperator::new(goals.clone(), cfg);
+        let (mut pushed, mut arm) = (goalfilter_core::Twist::ZERO, goalfilter_core::Twist::ZERO);
+        let mut seen = Vec::new();
+        for k in 0..1000u32 {
+            let view = DeviceView {
+                now: period * k,
+                world: &world,
+                arm_twist: arm,
             };
+            let input = operator.poll(&view).unwrap();
+            if input.twist.linear_m_per_s.norm() > 1e-3 {
+                pushed = input.twist;
+                seen.push(operator.control_phase().unwrap());
+                arm = input.twist;
+            } else {
+                let sign = if astray { -1.0 } else { 1.0 };
+                arm = goalfilter_core::Twist {
+                    linear_m_per_s: sign * pushed.linear_m_per_s,
+                    angular_rad_per_s: pushed.angular_rad_per_s,
+                };
+            }
         }
-    }
+        (seen, operator.trust())
+    };
+    let (seen, trust) = by_hand(true);
     let corrected = seen
         .iter()
         .filter(|&&p| p == ControlPhase::Correction)
@@ -349,5 +356,21 @@ fn control_time_splits_into_travel_fine_alignment_and_doors_and_only_a_wrong_pul
     assert!(
         corrected < seen.len(),
         "a correction ends once the arm moves its way: {seen:?}"
+    );
+    assert!(
+        trust < 0.1,
+        "an arm that keeps going astray is not trusted: {trust}"
+    );
+    let (seen, trust) = by_hand(false);
+    // Only where its way turns (a waypoint it cannot reach, the hand being held still here, is
+    // passed by) does the arm carrying on the old way look astray.
+    let corrected_carrying_on = seen
+        .iter()
+        .filter(|&&p| p == ControlPhase::Correction)
+        .count();
+    assert!(4 * corrected_carrying_on < corrected, "{seen:?}");
+    assert!(
+        trust > 0.6,
+        "an arm that carries on is trusted more: {trust}"
     );
 }

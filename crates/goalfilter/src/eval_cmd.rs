@@ -6,7 +6,7 @@ use std::time::Instant;
 use anyhow::{Context, Result, bail};
 use goalfilter_eval::{
     Shard, StudyConfig, StudyInfo, SummaryRow, builtin_scenes, load_scenes, merge, run_study,
-    trial_count, write_report, write_run,
+    sweep, trial_count, write_report, write_run,
 };
 use goalfilter_session::Condition;
 use indicatif::{ProgressBar, ProgressStyle};
@@ -84,6 +84,14 @@ struct RunArgs {
     /// assumption of an LLM's latency).
     #[arg(long, default_value_t = 2.0)]
     transition_latency_s: f64,
+    /// Run the study once per value of one participant parameter, everyone given that value
+    /// (`PARAM=V1,V2,…`, e.g. `reliance=0,0.25,0.5,0.75,1`): each run in `OUT/PARAM=V/`, and
+    /// each condition's control-time saving against teleop over the values in `OUT/sweep.md`,
+    /// `sweep.json` and `sweep.svg`/`.png`. Parameters: `reliance`, `speed_m_per_s`, `noise`,
+    /// `reaction_s`, `pause_rate_per_s`, `one_axis_share`, `fine_trust_rate_per_s`,
+    /// `patience_s`, `switch_rate_per_s`, `switch_for_s`.
+    #[arg(long)]
+    sweep: Option<String>,
 }
 
 fn conditions(text: &str) -> Result<Vec<Condition>> {
@@ -152,7 +160,43 @@ fn run_study_cmd(args: &RunArgs) -> Result<()> {
         Some(dir) => load_scenes(dir, cfg.ood_repetitions)?,
         None => builtin_scenes(cfg.ood_repetitions)?,
     };
-    let total = trial_count(&cfg, &scenes, shard);
+    if let Some(text) = &args.sweep {
+        if shard.count > 1 {
+            bail!("eval: --sweep runs whole studies; it does not combine with --shard");
+        }
+        let (param, values) = sweep::parse(text)?;
+        let mut points = Vec::new();
+        for value in values {
+            let mut at = cfg.clone();
+            sweep::set(&mut at.model, &param, value);
+            let dir = out.join(format!("{param}={value}"));
+            eprintln!("goalfilter eval: {param} = {value}");
+            let rows = study(args, &at, &scenes, shard, &dir)?;
+            points.extend(sweep::points(value, &rows, &names(&at)));
+        }
+        sweep::write(out, &param, &points)?;
+        print!("{}", sweep::table(&param, &points));
+        println!("\nThe sweep: {}", out.join("sweep.md").display());
+        return Ok(());
+    }
+    study(args, &cfg, &scenes, shard, out)?;
+    Ok(())
+}
+
+fn names(cfg: &StudyConfig) -> Vec<String> {
+    cfg.conditions.iter().map(|c| c.name().to_owned()).collect()
+}
+
+/// One study into `out`, with a progress bar; prints the summary (or, sharded, where it went).
+fn study(
+    args: &RunArgs,
+    cfg: &StudyConfig,
+    scenes: &[goalfilter_eval::StudyScene],
+    shard: Shard,
+    out: &Path,
+) -> Result<Vec<goalfilter_eval::TrialRow>> {
+    let cfg = cfg.clone();
+    let total = trial_count(&cfg, scenes, shard);
     let bar = ProgressBar::new(total as u64);
     if let Ok(style) =
         ProgressStyle::with_template("{elapsed_precise} [{bar:40}] {pos}/{len} trials, {eta} left")
@@ -165,10 +209,10 @@ fn run_study_cmd(args: &RunArgs) -> Result<()> {
         pool = pool.num_threads(jobs);
     }
     let pool = pool.build().context("eval: starting the worker threads")?;
-    let result = pool.install(|| run_study(&cfg, &scenes, shard, &|n| bar.inc(n as u64)))?;
+    let result = pool.install(|| run_study(&cfg, scenes, shard, &|n| bar.inc(n as u64)))?;
     bar.finish_and_clear();
     let elapsed = started.elapsed().as_secs_f64();
-    let info = StudyInfo::of(&cfg, &scenes, shard, command_line());
+    let info = StudyInfo::of(&cfg, scenes, shard, command_line());
     write_run(out, &info, &result.rows, &result.belief)?;
     if shard.count > 1 {
         eprintln!(
@@ -178,7 +222,7 @@ fn run_study_cmd(args: &RunArgs) -> Result<()> {
             pool.current_num_threads(),
             out.display()
         );
-        return Ok(());
+        return Ok(result.rows);
     }
     let summary = write_report(out, &info, &result.rows, &result.belief)?;
     eprintln!(
@@ -186,7 +230,10 @@ fn run_study_cmd(args: &RunArgs) -> Result<()> {
         result.rows.len(),
         pool.current_num_threads()
     );
-    finish(out, &summary, args.json)
+    if args.sweep.is_none() {
+        finish(out, &summary, args.json)?;
+    }
+    Ok(result.rows)
 }
 
 fn run_merge(args: &MergeArgs) -> Result<()> {

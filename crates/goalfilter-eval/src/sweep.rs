@@ -1,0 +1,216 @@
+//! `eval --sweep PARAM=V1,V2,…`: the study run once per value of one participant parameter,
+//! everyone given that value, and each condition's control-time saving against teleop's over
+//! the values (`sweep.json`, `sweep.md`, `sweep.svg`/`.png`). The question it answers: does
+//! the assistance still help — and does it do no harm — for people unlike the default ones
+//! (sceptical or trusting, slow or quick, precise or not)?
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use serde::Serialize;
+
+use crate::error::{EvalError, Result};
+use crate::population::ParticipantModel;
+use crate::summary::groups_of;
+use crate::trial::TrialRow;
+
+/// The participant parameters a sweep can set, with what each means.
+pub const SWEEPABLE: [(&str, &str); 10] = [
+    (
+        "reliance",
+        "trust in the arm at the start, 0 (sceptical) to 1 (trusting)",
+    ),
+    ("speed_m_per_s", "top speed at the stick, m/s"),
+    ("noise", "direction noise relative to speed"),
+    ("reaction_s", "reaction (perception) delay, s"),
+    ("pause_rate_per_s", "pauses to think per second of driving"),
+    ("one_axis_share", "share driving one axis at a time, 0 to 1"),
+    (
+        "fine_trust_rate_per_s",
+        "let-gos per second in the fine phase",
+    ),
+    ("patience_s", "longest watch while the arm carries on, s"),
+    ("switch_rate_per_s", "changes of mind per second of driving"),
+    ("switch_for_s", "how long a change of mind lasts, s"),
+];
+
+/// Reads `PARAM=V1,V2,…`.
+///
+/// # Errors
+/// [`EvalError::Settings`] naming what is wrong and what was expected.
+pub fn parse(text: &str) -> Result<(String, Vec<f64>)> {
+    let bad = |problem: String| EvalError::Settings {
+        field: "--sweep",
+        problem,
+    };
+    let (name, values) = text
+        .split_once('=')
+        .ok_or_else(|| bad(format!("{text:?}: expected PARAM=V1,V2,…")))?;
+    let name = name.trim();
+    if !SWEEPABLE.iter().any(|(n, _)| *n == name) {
+        return Err(bad(format!(
+            "unknown parameter {name:?}; expected one of {}",
+            SWEEPABLE.map(|(n, _)| n).join(", ")
+        )));
+    }
+    let values = values
+        .split(',')
+        .map(|v| {
+            v.trim()
+                .parse::<f64>()
+                .ok()
+                .filter(|v| v.is_finite() && *v >= 0.0)
+                .ok_or_else(|| bad(format!("{name}: {v:?} is not a number ≥ 0")))
+        })
+        .collect::<Result<Vec<_>>>()?;
+    if values.len() < 2 {
+        return Err(bad(format!("{name}: expected at least two values")));
+    }
+    if (name == "reliance" || name == "one_axis_share")
+        && let Some(v) = values.iter().find(|v| **v > 1.0)
+    {
+        return Err(bad(format!("{name}: {v} is above 1")));
+    }
+    Ok((name.to_owned(), values))
+}
+
+/// Gives everyone `value` for `name` (one of [`SWEEPABLE`], as [`parse`] checked).
+pub fn set(model: &mut ParticipantModel, name: &str, value: f64) {
+    let range = match name {
+        "reliance" => &mut model.reliance,
+        "speed_m_per_s" => &mut model.speed_m_per_s,
+        "noise" => &mut model.noise,
+        "reaction_s" => &mut model.reaction_s,
+        "pause_rate_per_s" => &mut model.pause_rate_per_s,
+        "fine_trust_rate_per_s" => &mut model.fine_trust_rate_per_s,
+        "patience_s" => &mut model.patience_s,
+        "switch_rate_per_s" => &mut model.switch_rate_per_s,
+        "switch_for_s" => &mut model.switch_for_s,
+        "one_axis_share" => {
+            model.one_axis_share = value;
+            return;
+        }
+        _ => return,
+    };
+    *range = value..=value;
+}
+
+/// One condition in one analysis group at one value.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SweepPoint {
+    /// The parameter's value.
+    pub value: f64,
+    /// "in distribution" or the out-of-distribution scene.
+    pub group: String,
+    /// The condition.
+    pub condition: String,
+    /// Mean over the group's trials.
+    pub success_rate: f64,
+    /// Mean over the group's trials, s.
+    pub total_time_s: f64,
+    /// Mean over the group's trials, s.
+    pub control_time_s: f64,
+    /// `1 − control / teleop's control` (`null` without teleop among the conditions).
+    pub control_saving: Option<f64>,
+}
+
+/// The points of one study, run at `value`.
+pub fn points(value: f64, rows: &[TrialRow], conditions: &[String]) -> Vec<SweepPoint> {
+    let mut out = Vec::new();
+    for g in groups_of(rows) {
+        let mean = |c: &str, f: fn(&TrialRow) -> f64| {
+            let these: Vec<f64> = rows
+                .iter()
+                .filter(|r| r.condition == c && g.scenes.contains(&r.scene))
+                .map(f)
+                .collect();
+            (!these.is_empty()).then(|| these.iter().sum::<f64>() / these.len() as f64)
+        };
+        let teleop = mean("teleop", |r| r.control_time_s).filter(|t| *t > 0.0);
+        for c in conditions {
+            let Some(control_time_s) = mean(c, |r| r.control_time_s) else {
+                continue;
+            };
+            out.push(SweepPoint {
+                value,
+                group: g.name.clone(),
+                condition: c.clone(),
+                success_rate: mean(c, |r| f64::from(u8::from(r.success))).unwrap_or(0.0),
+                total_time_s: mean(c, |r| r.total_time_s).unwrap_or(0.0),
+                control_time_s,
+                control_saving: teleop.map(|t| 1.0 - control_time_s / t),
+            });
+        }
+    }
+    out
+}
+
+/// The sweep as a Markdown table, one row per value, group and condition.
+pub fn table(param: &str, points: &[SweepPoint]) -> String {
+    let mut out = format!(
+        "# goalfilter: the study over {param}\n\nEveryone given each value in turn; means over \
+         the group's trials. Saving: 1 − control time / teleop's.\n\n| {param} | group | \
+         condition | success | total time (s) | control time (s) | saving |\n\
+         |---|---|---|---|---|---|---|\n"
+    );
+    for p in points {
+        let saving = p
+            .control_saving
+            .map_or_else(|| "–".to_owned(), |s| format!("{:+.0} %", 100.0 * s));
+        let _ = writeln!(
+            out,
+            "| {} | {} | {} | {:.2} | {:.1} | {:.1} | {saving} |",
+            p.value, p.group, p.condition, p.success_rate, p.total_time_s, p.control_time_s
+        );
+    }
+    out
+}
+
+/// Writes `sweep.json`, `sweep.md` and the plot into `dir`.
+///
+/// # Errors
+/// [`EvalError::Io`] or [`EvalError::Plot`] naming the file.
+pub fn write(dir: &Path, param: &str, points: &[SweepPoint]) -> Result<()> {
+    let io = |path: &Path| {
+        let path = path.to_owned();
+        move |source| EvalError::Io { path, source }
+    };
+    let json = dir.join("sweep.json");
+    let text = serde_json::to_string_pretty(points).map_err(|e| EvalError::Results {
+        path: json.clone(),
+        problem: e.to_string(),
+    })?;
+    std::fs::write(&json, text).map_err(io(&json))?;
+    let md = dir.join("sweep.md");
+    std::fs::write(&md, table(param, points)).map_err(io(&md))?;
+    crate::plots::draw_sweep(dir, param, points)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_sweep_names_a_known_parameter_and_two_values_or_more() {
+        assert_eq!(
+            parse("reliance=0, 0.5,1").unwrap(),
+            ("reliance".to_owned(), vec![0.0, 0.5, 1.0])
+        );
+        for bad in [
+            "reliance",
+            "trustiness=0,1",
+            "reliance=0.5",
+            "reliance=0,x",
+            "reliance=0,1.5",
+            "noise=0,NaN",
+            "speed_m_per_s=-1,1",
+        ] {
+            let e = parse(bad).unwrap_err().to_string();
+            assert!(e.starts_with("study settings: --sweep:"), "{bad}: {e}");
+        }
+        let mut m = ParticipantModel::default();
+        set(&mut m, "reliance", 0.25);
+        set(&mut m, "one_axis_share", 1.0);
+        assert_eq!((m.reliance, m.one_axis_share), (0.25..=0.25, 1.0));
+    }
+}
