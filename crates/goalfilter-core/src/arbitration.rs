@@ -54,6 +54,25 @@ pub enum Arbitration {
         /// Alignment below which the human's input overrides the commitment.
         override_cos: f64,
     },
+    /// Ours (`ours-plus`): while the human drives, α = `max_alpha` × confidence × agreement —
+    /// the MAP weight's share of the way from `confidence` to 1, times the alignment's share of
+    /// the way from `agree_cos` to 1 — so the robot helps more the surer it is and the more
+    /// closely the human follows its plan. When the human lets go while the goal is confident
+    /// and they were following its plan (cos ≥ `carry_cos` on their last input), the robot
+    /// carries on along it alone (α = 1) until they move again; input that disagrees with the
+    /// plan is blended by its agreement (none below `agree_cos`) from its first tick, and input
+    /// against every goal closes the gate. The gripper stays the human's.
+    AgreeAndCarry {
+        /// MAP weight above which the robot helps. Default 0.8 (the paper's threshold).
+        confidence: f64,
+        /// Largest α while the human drives. Default 0.6.
+        max_alpha: f64,
+        /// Alignment below which the robot does not blend in. Default 0.5.
+        agree_cos: f64,
+        /// Alignment of the last input with the plan at or above which letting go hands the
+        /// motion to the robot. Default 0.8.
+        carry_cos: f64,
+    },
 }
 
 impl Default for Arbitration {
@@ -80,6 +99,8 @@ struct ArbitrationKeys {
     midpoint_cos: Option<f64>,
     commit_confidence: Option<f64>,
     override_cos: Option<f64>,
+    agree_cos: Option<f64>,
+    carry_cos: Option<f64>,
 }
 
 const ARBITRATION_KEYS: crate::tagged::VariantKeys = &[
@@ -94,6 +115,10 @@ const ARBITRATION_KEYS: crate::tagged::VariantKeys = &[
         &["steepness", "midpoint_cos", "max_alpha"],
     ),
     ("full_autonomy", &["commit_confidence", "override_cos"]),
+    (
+        "agree_and_carry",
+        &["confidence", "max_alpha", "agree_cos", "carry_cos"],
+    ),
 ];
 
 impl<'de> serde::Deserialize<'de> for Arbitration {
@@ -115,6 +140,8 @@ impl<'de> serde::Deserialize<'de> for Arbitration {
                 ("midpoint_cos", k.midpoint_cos.is_some()),
                 ("commit_confidence", k.commit_confidence.is_some()),
                 ("override_cos", k.override_cos.is_some()),
+                ("agree_cos", k.agree_cos.is_some()),
+                ("carry_cos", k.carry_cos.is_some()),
             ],
         )
         .map_err(serde::de::Error::custom)?;
@@ -149,6 +176,17 @@ impl<'de> serde::Deserialize<'de> for Arbitration {
                 commit_confidence: k.commit_confidence.unwrap_or(commit_confidence),
                 override_cos: k.override_cos.unwrap_or(override_cos),
             },
+            Some(Self::AgreeAndCarry {
+                confidence,
+                max_alpha,
+                agree_cos,
+                carry_cos,
+            }) => Self::AgreeAndCarry {
+                confidence: k.confidence.unwrap_or(confidence),
+                max_alpha: k.max_alpha.unwrap_or(max_alpha),
+                agree_cos: k.agree_cos.unwrap_or(agree_cos),
+                carry_cos: k.carry_cos.unwrap_or(carry_cos),
+            },
         })
     }
 }
@@ -158,7 +196,9 @@ impl Arbitration {
     /// out of a config file: `threshold` the paper's α = 0.1 above 0.8; `linear_ramp` from 0 at
     /// 0.5 to 0.5 at 0.9 (ours); `cosine_sigmoid` steepness 10 about cos 0.5 up to 0.5 (ours,
     /// the `oracle` condition's); `full_autonomy` committing at 0.8 and overridden below cos 0
-    /// (ours, the `casper` condition's). `None` for a name that is no rule.
+    /// (ours, the `casper` condition's); `agree_and_carry` helping above 0.8 up to α = 0.6,
+    /// blending from cos 0.5, carrying on when let go after following at cos 0.8 (ours, the
+    /// `ours-plus` condition's). `None` for a name that is no rule.
     pub fn defaults_of(rule: &str) -> Option<Self> {
         Some(match rule {
             "teleop" => Self::Teleop,
@@ -176,6 +216,12 @@ impl Arbitration {
             "full_autonomy" => Self::FullAutonomy {
                 commit_confidence: 0.8,
                 override_cos: 0.0,
+            },
+            "agree_and_carry" => Self::AgreeAndCarry {
+                confidence: 0.8,
+                max_alpha: 0.6,
+                agree_cos: 0.5,
+                carry_cos: 0.8,
             },
             _ => return None,
         })
@@ -218,6 +264,17 @@ impl Arbitration {
                     field,
                     value: v.to_string(),
                     expected: "a number in [0, 1]",
+                })
+            }
+        };
+        let cosine = |v: f64, field: &'static str| {
+            if (-1.0..=1.0).contains(&v) {
+                Ok(())
+            } else {
+                Err(Error::Config {
+                    field,
+                    value: v.to_string(),
+                    expected: "a cosine in [-1, 1]",
                 })
             }
         };
@@ -271,13 +328,24 @@ impl Arbitration {
                 override_cos,
             } => {
                 unit(commit_confidence, "arbitration.commit_confidence")?;
-                if (-1.0..=1.0).contains(&override_cos) {
+                cosine(override_cos, "arbitration.override_cos")
+            }
+            Self::AgreeAndCarry {
+                confidence,
+                max_alpha,
+                agree_cos,
+                carry_cos,
+            } => {
+                unit(confidence, "arbitration.confidence")?;
+                unit(max_alpha, "arbitration.max_alpha")?;
+                cosine(carry_cos, "arbitration.carry_cos")?;
+                if (-1.0..1.0).contains(&agree_cos) {
                     Ok(())
                 } else {
                     Err(Error::Config {
-                        field: "arbitration.override_cos",
-                        value: override_cos.to_string(),
-                        expected: "a cosine in [-1, 1]",
+                        field: "arbitration.agree_cos",
+                        value: agree_cos.to_string(),
+                        expected: "a cosine in [-1, 1)",
                     })
                 }
             }
@@ -355,13 +423,48 @@ impl Arbitration {
                     _ => Blend::default(),
                 }
             }
+            Self::AgreeAndCarry {
+                confidence,
+                max_alpha,
+                agree_cos,
+                carry_cos,
+            } => {
+                if !input.human_active {
+                    // Let go: carry on along the plan the human was following, if they were.
+                    return match *committed {
+                        Commitment::To(c) => Blend {
+                            assisted: Some(c),
+                            alpha: 1.0,
+                        },
+                        _ => Blend::default(),
+                    };
+                }
+                let Some(k) = input.selected else {
+                    // The gate closed: input against every goal hands control back at once.
+                    *committed = Commitment::Free;
+                    return Blend::default();
+                };
+                let sure = ((input.selected_weight - confidence) / (1.0 - confidence)).max(0.0);
+                let cos = input.selected_cos;
+                let agree = cos.map_or(0.0, |c| ((c - agree_cos) / (1.0 - agree_cos)).max(0.0));
+                let following =
+                    input.selected_weight > confidence && cos.is_some_and(|c| c >= carry_cos);
+                *committed = if following {
+                    Commitment::To(k)
+                } else {
+                    Commitment::Free
+                };
+                selected(max_alpha * sure.min(1.0) * agree.min(1.0))
+            }
         }
     }
 }
 
 /// The memory of [`Arbitration::FullAutonomy`]: whether the robot has committed to a goal, and
 /// whether the human has overridden that commitment (the robot then does not commit again until
-/// the goal set changes: it waits for a new inference, as CASPER does).
+/// the goal set changes: it waits for a new inference, as CASPER does). For
+/// [`Arbitration::AgreeAndCarry`], `To` is the goal the human was following at their last
+/// input, which the robot carries on along when they let go.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Commitment {
     /// Not committed.
@@ -467,6 +570,62 @@ mod tests {
         let again = rule.decide(&input(0.99, Some(1.0)), &mut memory, |_| Some(1.0));
         assert_eq!(again.alpha, 0.0);
         assert_eq!(memory, Commitment::Overridden);
+    }
+
+    #[test]
+    fn agree_and_carry_helps_by_confidence_and_agreement_and_carries_on_when_let_go() {
+        let rule = Arbitration::defaults_of("agree_and_carry").unwrap();
+        rule.validate().unwrap();
+        let mut memory = Commitment::Free;
+        let mut decide = |weight, cos: Option<f64>, active| {
+            let i = ArbitrationInput {
+                human_active: active,
+                ..input(weight, cos)
+            };
+            rule.decide(&i, &mut memory, |_| cos)
+        };
+        // Not confident: nothing, however well the human follows.
+        assert_eq!(decide(0.8, Some(1.0), true).alpha, 0.0);
+        // By hand: 0.6 × (0.9 − 0.8) / 0.2 × (0.75 − 0.5) / 0.5 = 0.6 × 0.5 × 0.5.
+        let b = decide(0.9, Some(0.75), true);
+        assert!((b.alpha - 0.15).abs() < 1e-12, "{b:?}");
+        assert_eq!(b.assisted, Some(ParticleIndex(0)));
+        // Following at cos 0.75 < 0.8 is not enough to hand the motion over: let go, it stops.
+        assert_eq!(decide(0.9, Some(0.75), false), Blend::default());
+        // Confident and following closely: α = 0.6 × 0.75 × 0.9, and let go, it carries on alone.
+        let b = decide(0.95, Some(0.95), true);
+        assert!((b.alpha - 0.6 * 0.75 * 0.9).abs() < 1e-12, "{b:?}");
+        for _ in 0..3 {
+            let carried = decide(0.95, Some(0.95), false);
+            assert_eq!(carried.alpha, 1.0);
+            assert_eq!(carried.assisted, Some(ParticleIndex(0)));
+        }
+        // The first input against the plan gets nothing, and letting go again carries nothing.
+        assert_eq!(decide(0.95, Some(0.3), true).alpha, 0.0);
+        assert_eq!(decide(0.95, Some(0.3), false), Blend::default());
+        // Input against every goal (the gate closed: nothing selected) hands back at once too.
+        decide(0.95, Some(0.95), true);
+        let gated = ArbitrationInput {
+            selected: None,
+            ..input(0.95, Some(-0.5))
+        };
+        assert_eq!(
+            rule.decide(&gated, &mut memory, |_| Some(-0.5)),
+            Blend::default()
+        );
+        assert_eq!(memory, Commitment::Free);
+        let bad = Arbitration::AgreeAndCarry {
+            confidence: 0.8,
+            max_alpha: 0.6,
+            agree_cos: 1.0,
+            carry_cos: 0.8,
+        };
+        assert!(
+            bad.validate()
+                .unwrap_err()
+                .to_string()
+                .contains("agree_cos")
+        );
     }
 
     #[test]

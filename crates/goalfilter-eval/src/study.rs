@@ -71,6 +71,7 @@ impl Default for StudyConfig {
                 Condition::Casper,
                 Condition::Oracle,
                 Condition::Ours,
+                Condition::OursPlus,
             ],
             ood_repetitions: 3,
             trial_limit: Duration::from_secs(90),
@@ -346,7 +347,7 @@ mod tests {
         let cfg = StudyConfig::default();
         let scenes = builtin_scenes(3).unwrap();
         let all = chains(&cfg, &scenes);
-        assert_eq!(all.len(), 12 * 5 * 3);
+        assert_eq!(all.len(), 12 * 6 * 3);
         let n = 7;
         let mut taken = vec![0; all.len()];
         for i in 1..=n {

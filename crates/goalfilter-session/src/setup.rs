@@ -61,6 +61,11 @@ pub enum Condition {
     /// also grows with the distance the human's input moves the hand toward where the goal
     /// next needs it (`observation.progress_per_m` = [`PROGRESS_PER_M`]).
     OursProgress,
+    /// Ours with an arbitration of our own ([`Arbitration::AgreeAndCarry`]): α grows with the
+    /// belief's confidence and the human's agreement with the plan, up to 0.6, and when the
+    /// human lets go of a confident goal whose plan they were following, the robot carries on
+    /// along it alone until they move again. Safety limits as every condition's.
+    OursPlus,
     /// The progress likelihood alone, without the paper's cosine (β = 0,
     /// `progress_per_m` = 2 × [`PROGRESS_PER_M`]): the ablation of [`Condition::OursProgress`].
     OursProgressOnly,
@@ -75,7 +80,7 @@ pub const PROGRESS_PER_M: f64 = 30.0;
 
 impl Condition {
     /// Every condition, by name.
-    pub const ALL: [Self; 16] = [
+    pub const ALL: [Self; 17] = [
         Self::Ours,
         Self::Teleop,
         Self::Static,
@@ -92,6 +97,7 @@ impl Condition {
         Self::OursUnfitted,
         Self::OursProgress,
         Self::OursProgressOnly,
+        Self::OursPlus,
     ];
 
     /// The condition called `name`.
@@ -118,6 +124,7 @@ impl Condition {
             Self::OursUnfitted => "ours-unfitted",
             Self::OursProgress => "ours-progress",
             Self::OursProgressOnly => "ours-progress-only",
+            Self::OursPlus => "ours-plus",
         }
     }
 
@@ -187,6 +194,10 @@ impl Condition {
                 cfg.core.merge = MergePolicy::Replace;
             }
             Self::OursProgress => cfg.core.observation.progress_per_m = PROGRESS_PER_M,
+            Self::OursPlus => {
+                cfg.core.arbitration =
+                    Arbitration::defaults_of("agree_and_carry").unwrap_or_default();
+            }
             Self::OursProgressOnly => {
                 cfg.core.observation.beta_per_s = 0.0;
                 cfg.core.observation.progress_per_m = 2.0 * PROGRESS_PER_M;

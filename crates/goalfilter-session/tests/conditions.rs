@@ -69,6 +69,14 @@ fn each_ablation_changes_one_thing() {
         (10.0, 0.0, false, false)
     );
     assert_eq!(unfitted.core.merge, goalfilter_core::MergePolicy::Replace);
+    let plus = Condition::OursPlus.configure(SessionConfig::default(), &kitchen);
+    assert!(matches!(
+        plus.core.arbitration,
+        goalfilter_core::Arbitration::AgreeAndCarry { .. }
+    ));
+    let mut back = plus.clone();
+    back.core.arbitration = ours.core.arbitration;
+    assert_eq!(back, ours, "ours-plus changes the arbitration alone");
     for c in Condition::ALL {
         assert_eq!(Condition::from_name(c.name()), Some(c));
     }

@@ -87,23 +87,32 @@ fn the_operator_completes_the_kitchen_scenario_with_and_without_assistance() {
 }
 
 /// Three operators (seeds 1–3): each is as successful with assistance as without, and together
-/// they need at least 5 % less control time with it. (Measured: 207.1 s against 238.6 s over the
-/// three, −13 %; 225.4 s against 238.6 s in the closed world, whose confident help toward wrong
+/// they need at least 5 % less control time with it, and less again with `ours-plus`'s
+/// arbitration. (Measured with trust that follows what the operator sees: ours 203.9 s,
+/// ours-plus 193.7 s, teleop 238.6 s. Before: 207.1 s against 238.6 s over the three, −13 %; 225.4 s against 238.6 s in the closed world, whose confident help toward wrong
 /// goals the operators undid; 214.6 against 216.4 s before the operator gripped at rest and
 /// before the affordances. Before the operator moved on once a goal held, assistance saved
 /// 2–10 %.)
 #[test]
 fn assistance_keeps_success_and_saves_control_time_in_the_kitchen() {
-    let (mut ours_s, mut teleop_s) = (0.0, 0.0);
+    let (mut ours_s, mut teleop_s, mut plus_s) = (0.0, 0.0, 0.0);
     for seed in 1..=3 {
         let ours = trial(Condition::Ours, seed);
         let teleop = trial(Condition::Teleop, seed);
+        let plus = trial(Condition::OursPlus, seed);
         assert_eq!(ours.success, teleop.success, "seed {seed}: {ours:?}");
+        assert_eq!(plus.success, teleop.success, "seed {seed}: {plus:?}");
         ours_s += ours.control_time_s;
         teleop_s += teleop.control_time_s;
+        plus_s += plus.control_time_s;
     }
+    eprintln!("control: ours {ours_s:.1} s, ours-plus {plus_s:.1} s, teleop {teleop_s:.1} s");
     assert!(
         ours_s < 0.95 * teleop_s,
         "ours {ours_s:.1} s vs teleop {teleop_s:.1} s of control"
+    );
+    assert!(
+        plus_s < ours_s,
+        "ours-plus {plus_s:.1} s vs ours {ours_s:.1} s of control"
     );
 }

@@ -324,12 +324,16 @@ mod tests {
         }
     }
 
-    /// Each key of a rule that is not the default one, set with only its rule, is read and the
-    /// rule's other keys take their documented defaults.
-    #[test]
-    fn each_key_of_every_tagged_rule_can_be_set_with_only_its_rule() {
-        use toml::Value::{Float, Integer, String as Str};
-        let cases: &[(&str, &str, &str, &str, toml::Value)] = &[
+    /// Every key of every rule that is not its section's default, with a value not its default.
+    fn tagged_cases() -> Vec<(
+        &'static str,
+        &'static str,
+        &'static str,
+        &'static str,
+        toml::Value,
+    )> {
+        use toml::Value::{Float, Integer};
+        vec![
             ("arbitration", "rule", "threshold", "alpha", Float(0.2)),
             ("arbitration", "rule", "threshold", "confidence", Float(0.7)),
             (
@@ -388,6 +392,20 @@ mod tests {
                 "override_cos",
                 Float(-0.2),
             ),
+            (
+                "arbitration",
+                "rule",
+                "agree_and_carry",
+                "agree_cos",
+                Float(0.3),
+            ),
+            (
+                "arbitration",
+                "rule",
+                "agree_and_carry",
+                "carry_cos",
+                Float(0.7),
+            ),
             ("merge", "rule", "carry_over", "posterior_share", Float(0.3)),
             (
                 "coverage.stopping",
@@ -411,21 +429,28 @@ mod tests {
                 "length_scale_m",
                 Float(0.2),
             ),
-        ];
-        for (section, tag, rule, key, value) in cases {
+        ]
+    }
+
+    /// Each key of a rule that is not the default one, set with only its rule, is read and the
+    /// rule's other keys take their documented defaults.
+    #[test]
+    fn each_key_of_every_tagged_rule_can_be_set_with_only_its_rule() {
+        use toml::Value::String as Str;
+        for (section, tag, rule, key, value) in tagged_cases() {
             let text = alone(
                 section,
-                &[(tag, Str((*rule).to_owned())), (key, value.clone())],
+                &[(tag, Str(rule.to_owned())), (key, value.clone())],
             );
             let cfg = FileConfig::parse("rule.toml", &text)
                 .unwrap_or_else(|e| panic!("[{section}] {tag} = {rule}, {key}: {e:#}"));
             assert_eq!(
                 lookup(&cfg, &format!("{section}.{key}")).as_ref(),
-                Some(value)
+                Some(&value)
             );
             assert_eq!(
                 lookup(&cfg, &format!("{section}.{tag}")),
-                Some(Str((*rule).to_owned()))
+                Some(Str(rule.to_owned()))
             );
         }
     }

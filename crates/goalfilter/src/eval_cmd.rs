@@ -60,11 +60,11 @@ struct RunArgs {
     /// The study's seed: the same seed gives the same trials.csv, sharded or not.
     #[arg(long, default_value_t = 1)]
     seed: u64,
-    /// Conditions, comma-separated, or `all` (the default five and the ablations ours-static-set,
+    /// Conditions, comma-separated, or `all` (the default six and the ablations ours-static-set,
     /// ours-fixed-n, ours-no-cap, ours-no-correction, ours-no-persistence, ours-no-feasibility,
     /// ours-closed-world, ours-replace, ours-unfitted; and ours-progress, ours-progress-only:
     /// evidence from progress, with and without the cosine).
-    #[arg(long, default_value = "teleop,static,casper,oracle,ours")]
+    #[arg(long, default_value = "teleop,static,casper,oracle,ours,ours-plus")]
     conditions: String,
     /// Repetitions of an out-of-distribution scene.
     #[arg(long, default_value_t = 3)]
