@@ -314,13 +314,7 @@ impl Arbitration {
                         expected: "a finite number ≥ 0",
                     });
                 }
-                if !(-1.0..=1.0).contains(&midpoint_cos) {
-                    return Err(Error::Config {
-                        field: "arbitration.midpoint_cos",
-                        value: midpoint_cos.to_string(),
-                        expected: "a cosine in [-1, 1]",
-                    });
-                }
+                cosine(midpoint_cos, "arbitration.midpoint_cos")?;
                 unit(max_alpha, "arbitration.max_alpha")
             }
             Self::FullAutonomy {
