@@ -76,6 +76,12 @@ fn every_arbitration_rule_allocates_nothing() {
             commit_confidence: 0.8,
             override_cos: 0.0,
         },
+        Arbitration::AgreeAndCarry {
+            confidence: 0.8,
+            max_alpha: 0.6,
+            agree_cos: 0.5,
+            carry_cos: 0.8,
+        },
     ] {
         let cfg = Config {
             arbitration: rule,
