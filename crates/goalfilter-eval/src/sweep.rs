@@ -14,24 +14,19 @@ use crate::population::ParticipantModel;
 use crate::summary::groups_of;
 use crate::trial::TrialRow;
 
-/// The participant parameters a sweep can set, with what each means.
-pub const SWEEPABLE: [(&str, &str); 10] = [
-    (
-        "reliance",
-        "trust in the arm at the start, 0 (sceptical) to 1 (trusting)",
-    ),
-    ("speed_m_per_s", "top speed at the stick, m/s"),
-    ("noise", "direction noise relative to speed"),
-    ("reaction_s", "reaction (perception) delay, s"),
-    ("pause_rate_per_s", "pauses to think per second of driving"),
-    ("one_axis_share", "share driving one axis at a time, 0 to 1"),
-    (
-        "fine_trust_rate_per_s",
-        "let-gos per second in the fine phase",
-    ),
-    ("patience_s", "longest watch while the arm carries on, s"),
-    ("switch_rate_per_s", "changes of mind per second of driving"),
-    ("switch_for_s", "how long a change of mind lasts, s"),
+/// The participant parameters a sweep can set ([`ParticipantModel`]'s fields; `reliance` from 0,
+/// sceptical, to 1, trusting).
+pub const SWEEPABLE: [&str; 10] = [
+    "reliance",
+    "speed_m_per_s",
+    "noise",
+    "reaction_s",
+    "pause_rate_per_s",
+    "one_axis_share",
+    "fine_trust_rate_per_s",
+    "patience_s",
+    "switch_rate_per_s",
+    "switch_for_s",
 ];
 
 /// Reads `PARAM=V1,V2,…`.
@@ -47,10 +42,10 @@ pub fn parse(text: &str) -> Result<(String, Vec<f64>)> {
         .split_once('=')
         .ok_or_else(|| bad(format!("{text:?}: expected PARAM=V1,V2,…")))?;
     let name = name.trim();
-    if !SWEEPABLE.iter().any(|(n, _)| *n == name) {
+    if !SWEEPABLE.contains(&name) {
         return Err(bad(format!(
             "unknown parameter {name:?}; expected one of {}",
-            SWEEPABLE.map(|(n, _)| n).join(", ")
+            SWEEPABLE.join(", ")
         )));
     }
     let values = values

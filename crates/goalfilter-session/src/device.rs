@@ -34,16 +34,6 @@ pub enum ControlPhase {
     Correction,
 }
 
-impl ControlPhase {
-    /// Every phase, in the order of [`ControlByPhase`]'s fields.
-    pub const ALL: [Self; 4] = [
-        Self::Travel,
-        Self::Fine,
-        Self::Articulated,
-        Self::Correction,
-    ];
-}
-
 /// Control time split by [`ControlPhase`], seconds.
 #[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize)]
 pub struct ControlByPhase {

@@ -195,8 +195,7 @@ fn study(
     shard: Shard,
     out: &Path,
 ) -> Result<Vec<goalfilter_eval::TrialRow>> {
-    let cfg = cfg.clone();
-    let total = trial_count(&cfg, scenes, shard);
+    let total = trial_count(cfg, scenes, shard);
     let bar = ProgressBar::new(total as u64);
     if let Ok(style) =
         ProgressStyle::with_template("{elapsed_precise} [{bar:40}] {pos}/{len} trials, {eta} left")
@@ -209,10 +208,10 @@ fn study(
         pool = pool.num_threads(jobs);
     }
     let pool = pool.build().context("eval: starting the worker threads")?;
-    let result = pool.install(|| run_study(&cfg, scenes, shard, &|n| bar.inc(n as u64)))?;
+    let result = pool.install(|| run_study(cfg, scenes, shard, &|n| bar.inc(n as u64)))?;
     bar.finish_and_clear();
     let elapsed = started.elapsed().as_secs_f64();
-    let info = StudyInfo::of(&cfg, scenes, shard, command_line());
+    let info = StudyInfo::of(cfg, scenes, shard, command_line());
     write_run(out, &info, &result.rows, &result.belief)?;
     if shard.count > 1 {
         eprintln!(
