@@ -25,7 +25,8 @@ pub struct ParticipantModel {
     pub one_axis_share: f64,
     /// How often they let go in the fine phase of a motion, per second (trust). Default 0.5–4.
     pub fine_trust_rate_per_s: RangeInclusive<f64>,
-    /// How long they watch at most while the arm carries on (patience). Default 1–3 s.
+    /// How much time they let an arm slower than themselves cost them while they watch it
+    /// (patience; `OperatorConfig::patience`). Default 1–3 s.
     pub patience_s: RangeInclusive<f64>,
     /// How often they change their mind mid-goal (start on the next goal, then go back), per
     /// second of driving. Default 0–0.03 (about one change in 30 s of driving at most).

@@ -10,7 +10,7 @@
 //! where its plan changes it — once it sees the hand at rest on the spot, never on the fly. It
 //! trusts the robot: now and then, and often in the fine phase near where it is heading, it
 //! lets go of the stick and watches; while the arm carries on its way without it, it keeps
-//! watching, until its patience ends. It may drive one axis at a time
+//! watching, until its patience for an arm slower than itself ends. It may drive one axis at a time
 //! (a joystick with mode switching, each switch costing a moment) and stop now and then to
 //! think. A goal it cannot finish within a time limit is given up (the trial then fails). Once a
 //! goal holds and its last grasp or release is made it moves on to the next, from where the hand
@@ -62,8 +62,16 @@ pub struct OperatorConfig {
     pub trust_cos: f64,
     /// How long it watches before checking again. Default 0.5 s.
     pub trust_hold: Duration,
-    /// How long it watches at most before it drives again, however well the arm does: the arm
-    /// alone moves at α times the assistance's speed, and a person's patience ends. Default 2 s.
+    /// How much time it lets an arm slower than itself cost it before it drives again: while
+    /// it watches, each second counts by how much slower than it would go itself the arm
+    /// covers its way (a second in full while the arm creeps, nothing while it goes as fast as
+    /// it would): a person relies on the automation while it does at least as well as they
+    /// would do themselves (Lee & Moray 1994, "Trust, self-confidence, and operators'
+    /// adaptation to automation", Int. J. Human-Computer Studies 40:153–184: control is left
+    /// to the automation when trust exceeds self-confidence; Dzindolet et al. 2002, "The
+    /// perceived utility of human and automated aids in a visual detection task", Human
+    /// Factors 44:79–94). An arm as quick as itself is watched until it stops or goes astray.
+    /// Default 2 s.
     pub patience: Duration,
     /// How often it tries letting go while it drives, per second. Default 0.5.
     pub trust_rate_per_s: f64,
@@ -118,8 +126,10 @@ pub struct OperatorConfig {
     /// calibrated by the automation's observed performance): see `trust_gain` and
     /// `trust_loss`. Default 0.5.
     pub reliance: f64,
-    /// Each hold the arm carries on its way without it, trust moves this share of the way to 1.
-    /// Default 0.05.
+    /// Each hold the arm carries on its way without it, trust moves this share of the way to
+    /// the arm's pace over the hold (its speed along the way against what it would drive at
+    /// itself, at most 1): an arm as quick as itself earns trust, a crawling one loses it —
+    /// reliance calibrated by observed performance (Lee & See 2004). Default 0.05.
     pub trust_gain: f64,
     /// Each time it sees the arm go astray and takes over, trust loses this share: faults cut
     /// trust more than as much good performance builds it, and it recovers slowly (Lee & Moray
@@ -222,6 +232,17 @@ impl Attempt {
     }
 }
 
+/// Letting the arm go on alone: since when, the end of the current hold, and the time lost
+/// so far to an arm slower than it would be itself.
+#[derive(Debug, Clone, Copy)]
+struct Watch {
+    started: Duration,
+    until: Duration,
+    lost_s: f64,
+    /// `lost_s` when the current hold began.
+    hold_lost_s: f64,
+}
+
 /// A change of mind: the goal it left for a while, and when it goes back to it.
 #[derive(Debug, Clone)]
 struct Detour {
@@ -237,7 +258,7 @@ pub struct SimulatedOperator {
     todo: VecDeque<Goal>,
     attempt: Option<Attempt>,
     gripper: Gripper,
-    watching: Option<(Duration, Duration)>,
+    watching: Option<Watch>,
     last_poll: Option<Duration>,
     /// Paused, or switching the joystick's mode, until then.
     idle_until: Option<Duration>,
@@ -440,16 +461,34 @@ impl SimulatedOperator {
 
     /// Trust: now and then it lets go of the stick; while the arm carries on its way (toward
     /// `error`, what is left to its next waypoint) without it, it keeps watching; once it sees
-    /// the arm does not, or its patience ends, it takes over again. True while it watches.
-    fn watches(&mut self, now: Duration, dt_s: f64, arm: Twist, error: &Vector3<f64>) -> bool {
+    /// the arm does not, or it has lost its patience's worth of time to an arm slower than it
+    /// would be itself (`own_m_per_s`, what it would drive at), it takes over again. True while
+    /// it watches.
+    fn watches(
+        &mut self,
+        now: Duration,
+        dt_s: f64,
+        arm: Twist,
+        error: &Vector3<f64>,
+        own_m_per_s: f64,
+    ) -> bool {
         let arm = arm.linear_m_per_s;
         let moves = arm.norm() > 0.005;
-        let agrees = moves && arm.dot(error) / (arm.norm() * error.norm()) > self.cfg.trust_cos;
+        // Within a centimetre of where it is heading (where it counts itself there) the arm's
+        // direction is too fine to see: it does not go astray there.
+        let there = error.norm() < 0.01;
+        let agrees =
+            moves && (there || arm.dot(error) / (arm.norm() * error.norm()) > self.cfg.trust_cos);
         let reliance = 2.0 * self.trust;
-        if let Some((started, until)) = self.watching {
-            let watched = now.saturating_sub(started);
+        if let Some(mut watch) = self.watching {
+            // Time lost to waiting: all of it while the arm stands, none while it goes the way
+            // as fast as it would itself.
+            let along_m_per_s = arm.dot(error) / error.norm().max(1e-9);
+            let pace = (along_m_per_s / own_m_per_s.max(1e-9)).clamp(0.0, 1.0);
+            watch.lost_s += dt_s * (1.0 - pace);
+            let watched = now.saturating_sub(watch.started);
             if (watched >= self.cfg.reaction && !agrees)
-                || watched >= self.cfg.patience.mul_f64(reliance)
+                || watch.lost_s >= self.cfg.patience.mul_f64(reliance).as_secs_f64()
             {
                 self.watching = None;
                 // An arm that stopped when let go needs driving on; one that moved elsewhere
@@ -460,11 +499,17 @@ impl SimulatedOperator {
                 }
                 return false;
             }
-            if now >= until {
-                // A hold through which the arm carried on its way.
-                self.trust += self.cfg.trust_gain * (1.0 - self.trust);
-                self.watching = Some((started, now + self.cfg.trust_hold));
+            if now >= watch.until {
+                // A hold through which the arm carried on its way: trust moves toward how well
+                // it did, its pace against its own (an arm as quick as it would be earns full
+                // trust, a crawling one little).
+                let hold_s = self.cfg.trust_hold.as_secs_f64().max(1e-9);
+                let pace = (1.0 - (watch.lost_s - watch.hold_lost_s) / hold_s).clamp(0.0, 1.0);
+                self.trust += self.cfg.trust_gain * (pace - self.trust);
+                watch.until = now + self.cfg.trust_hold;
+                watch.hold_lost_s = watch.lost_s;
             }
+            self.watching = Some(watch);
             return true;
         }
         if agrees {
@@ -478,7 +523,12 @@ impl SimulatedOperator {
             };
         let try_now: f64 = self.rng.random();
         if try_now < rate * dt_s {
-            self.watching = Some((now, now + self.cfg.trust_hold));
+            self.watching = Some(Watch {
+                started: now,
+                until: now + self.cfg.trust_hold,
+                lost_s: 0.0,
+                hold_lost_s: 0.0,
+            });
         }
         false
     }
@@ -753,7 +803,7 @@ impl InputDevice for SimulatedOperator {
         } else {
             (v, angular)
         };
-        if self.cfg.trusts && size > 1e-3 && self.watches(now, dt_s, view.arm_twist, &error) {
+        if self.cfg.trusts && size > 1e-3 && self.watches(now, dt_s, view.arm_twist, &error, size) {
             return Some(still);
         }
         self.phase = if self.correcting {

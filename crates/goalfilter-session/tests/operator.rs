@@ -347,7 +347,7 @@ fn control_time_splits_into_travel_fine_alignment_and_doors_and_only_a_wrong_pul
         }
         (seen, operator.trust())
     };
-    let (seen, trust) = by_hand(true);
+    let (seen, astray_trust) = by_hand(true);
     let corrected = seen
         .iter()
         .filter(|&&p| p == ControlPhase::Correction)
@@ -358,8 +358,8 @@ fn control_time_splits_into_travel_fine_alignment_and_doors_and_only_a_wrong_pul
         "a correction ends once the arm moves its way: {seen:?}"
     );
     assert!(
-        trust < 0.1,
-        "an arm that keeps going astray is not trusted: {trust}"
+        astray_trust < 0.1,
+        "an arm that keeps going astray is not trusted: {astray_trust}"
     );
     let (seen, trust) = by_hand(false);
     // Only where its way turns (a waypoint it cannot reach, the hand being held still here, is
@@ -369,8 +369,71 @@ fn control_time_splits_into_travel_fine_alignment_and_doors_and_only_a_wrong_pul
         .filter(|&&p| p == ControlPhase::Correction)
         .count();
     assert!(4 * corrected_carrying_on < corrected, "{seen:?}");
+    // Carrying on as fast as it would go itself, the arm is watched until the way turns (the
+    // hand here never moves, so that is when it passes a waypoint by): trust rises through
+    // the holds and falls at each turn, and ends well above the astray arm's.
     assert!(
-        trust > 0.6,
-        "an arm that carries on is trusted more: {trust}"
+        trust > 0.3 && trust > 4.0 * astray_trust,
+        "an arm that carries on is trusted more: {trust} against {astray_trust}"
     );
+}
+
+/// Trust follows the arm's pace: let go, an arm that carries on toward where the operator was
+/// heading (what its last push aimed at, under its own proportional law) as fast as it would
+/// have, earns trust; one that goes the same way at a tenth of that speed loses it.
+#[test]
+fn an_arm_that_crawls_on_is_trusted_less_than_one_that_keeps_pace() {
+    let goals = builtin_scenario("kitchen").unwrap().tasks[0].goals.clone();
+    let period = Duration::from_millis(10);
+    let trust_after = |share: f64| {
+        let mut world = goalfilter_sim::World::new(
+            builtin_scene("kitchen").unwrap(),
+            goalfilter_sim::SimConfig::default(),
+        );
+        let cfg = OperatorConfig {
+            trust_rate_per_s: 1000.0,
+            fine_trust_rate_per_s: 1000.0,
+            noise: 0.0,
+            ..OperatorConfig::default()
+        };
+        let gain = cfg.gain_per_s;
+        let mut operator = SimulatedOperator::new(goals.clone(), cfg);
+        let mut arm = goalfilter_core::Twist::ZERO;
+        let mut aim: Option<Vector3<f64>> = None;
+        let mut pushed = Vector3::zeros();
+        for k in 0..1000u32 {
+            let view = DeviceView {
+                now: period * k,
+                world: &world,
+                arm_twist: arm,
+            };
+            let input = operator.poll(&view).unwrap();
+            let ee = world.world_from_ee().position_m;
+            if input.twist.linear_m_per_s.norm() > 1e-3 {
+                pushed = input.twist.linear_m_per_s;
+                aim = None;
+                arm = input.twist;
+            } else {
+                let at = *aim.get_or_insert(ee + pushed / gain);
+                let way = (at - ee) * gain;
+                let speed = way.norm().min(pushed.norm());
+                arm = goalfilter_core::Twist {
+                    linear_m_per_s: way.normalize() * speed * share,
+                    angular_rad_per_s: Vector3::zeros(),
+                };
+                if !arm.is_finite() {
+                    arm = goalfilter_core::Twist::ZERO;
+                }
+            }
+            world.step(&goalfilter_core::RobotCommand {
+                twist: arm,
+                gripper: input.gripper,
+            });
+        }
+        operator.trust()
+    };
+    let (quick, crawling) = (trust_after(1.0), trust_after(0.1));
+    // Measured: 0.48 keeping pace (it slows as it nears the aim), 0.27 crawling.
+    assert!(crawling < 0.4, "a crawling arm: {crawling}");
+    assert!(quick > crawling + 0.15, "{quick} against {crawling}");
 }
