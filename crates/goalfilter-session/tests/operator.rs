@@ -274,6 +274,22 @@ fn a_goal_that_needs_the_object_in_hand_starts_by_picking_it_up() {
     assert!(!summary.success, "{summary:?}");
 }
 
+/// The kitchen, and an operator for `goals` that lets go at every chance, without direction
+/// noise (which would make an arm carrying on its way look astray).
+fn eager_to_let_go(goals: &[Goal]) -> (goalfilter_sim::World, SimulatedOperator) {
+    let world = goalfilter_sim::World::new(
+        builtin_scene("kitchen").unwrap(),
+        goalfilter_sim::SimConfig::default(),
+    );
+    let cfg = OperatorConfig {
+        trust_rate_per_s: 1000.0,
+        fine_trust_rate_per_s: 1000.0,
+        noise: 0.0,
+        ..OperatorConfig::default()
+    };
+    (world, SimulatedOperator::new(goals.iter().cloned(), cfg))
+}
+
 #[test]
 fn control_time_splits_into_travel_fine_alignment_and_doors_and_only_a_wrong_pull_is_corrected() {
     use goalfilter_session::{ControlPhase, run_virtual};
@@ -312,18 +328,7 @@ fn control_time_splits_into_travel_fine_alignment_and_doors_and_only_a_wrong_pul
     // and is correcting until the arm moves its way again (here: as the stick says), and it
     // trusts the arm less; carried on its way, it trusts it more and corrects nothing.
     let by_hand = |astray: bool| {
-        let world = goalfilter_sim::World::new(
-            builtin_scene("kitchen").unwrap(),
-            goalfilter_sim::SimConfig::default(),
-        );
-        let cfg = OperatorConfig {
-            trust_rate_per_s: 1000.0,
-            fine_trust_rate_per_s: 1000.0,
-            // The stick's own direction noise would make the arm's carrying on look astray.
-            noise: 0.0,
-            ..OperatorConfig::default()
-        };
-        let mut operator = SimulatedOperator::new(goals.clone(), cfg);
+        let (world, mut operator) = eager_to_let_go(&goals);
         let (mut pushed, mut arm) = (goalfilter_core::Twist::ZERO, goalfilter_core::Twist::ZERO);
         let mut seen = Vec::new();
         for k in 0..1000u32 {
@@ -386,18 +391,8 @@ fn an_arm_that_crawls_on_is_trusted_less_than_one_that_keeps_pace() {
     let goals = builtin_scenario("kitchen").unwrap().tasks[0].goals.clone();
     let period = Duration::from_millis(10);
     let trust_after = |share: f64| {
-        let mut world = goalfilter_sim::World::new(
-            builtin_scene("kitchen").unwrap(),
-            goalfilter_sim::SimConfig::default(),
-        );
-        let cfg = OperatorConfig {
-            trust_rate_per_s: 1000.0,
-            fine_trust_rate_per_s: 1000.0,
-            noise: 0.0,
-            ..OperatorConfig::default()
-        };
-        let gain = cfg.gain_per_s;
-        let mut operator = SimulatedOperator::new(goals.clone(), cfg);
+        let (mut world, mut operator) = eager_to_let_go(&goals);
+        let gain = operator.cfg.gain_per_s;
         let mut arm = goalfilter_core::Twist::ZERO;
         let mut aim: Option<Vector3<f64>> = None;
         let mut pushed = Vector3::zeros();
