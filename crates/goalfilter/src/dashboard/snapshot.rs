@@ -111,6 +111,10 @@ pub(crate) struct Snapshot {
     /// The MAP goal's remaining waypoints, in the world frame.
     pub plan_m: Vec<[f64; 3]>,
     pub alpha: f64,
+    /// The arm moves on its own: the human let go and the arbitration still blends in a
+    /// goal's action (`ours-plus` carrying on along the plan the human was following, or
+    /// `casper`'s autonomy), so α is that goal's alone.
+    pub carrying: bool,
     pub inferring: bool,
     /// Transitions requested and answered (a new answer is a new goal set).
     pub transitions: [u64; 2],
@@ -303,6 +307,7 @@ impl Snapshot {
         self.confident_weight = session.cfg.confident_weight;
         fill_plan(&mut self.plan_m, session, map);
         self.alpha = report.alpha;
+        self.carrying = !report.human_active && report.alpha > 0.0;
         self.inferring = report.inferring;
         self.transitions = [stats.transitions.0, stats.transitions.1];
         self.last_set = stats.last_transition;
@@ -350,6 +355,7 @@ impl Snapshot {
             confident_weight: 0.8,
             plan_m: Vec::new(),
             alpha: 0.0,
+            carrying: false,
             inferring: false,
             transitions: [1, 1],
             last_set: TransitionStats {
@@ -447,6 +453,7 @@ pub(crate) mod tests {
         assert_eq!(s.goals[map].weight, best, "map is the heaviest goal");
         assert_eq!(s.human_m_per_s, [0.1, 0.0, 0.0]);
         assert!(s.human_active);
+        assert!(!s.carrying, "the human drives");
         assert_eq!(s.transitions[1], session.stats.transitions.1);
         assert_eq!(s.confident_weight, 0.8);
         // The first goal set: the Good–Turing stop reached, or the sample budget spent first.
@@ -476,6 +483,35 @@ pub(crate) mod tests {
     }
 
     #[test]
+    fn the_arm_carries_on_alone_only_while_the_human_is_idle_and_alpha_is_above_zero() {
+        let (session, report) = stepped(1);
+        let carrying = |human_active: bool, alpha: f64| {
+            let r = StepReport {
+                human_active,
+                alpha,
+                ..report.clone()
+            };
+            Snapshot::of(
+                Duration::from_secs(1),
+                &r,
+                &session,
+                0.01,
+                TickView::sample(),
+            )
+            .carrying
+        };
+        assert!(carrying(false, 1.0));
+        assert!(
+            !carrying(true, 1.0),
+            "blending into the human's input is not carrying"
+        );
+        assert!(
+            !carrying(false, 0.0),
+            "let go and not helped, the arm stops"
+        );
+    }
+
+    #[test]
     fn the_json_names_every_field_the_page_reads() {
         let (session, report) = stepped(2);
         let json: serde_json::Value = serde_json::from_str(
@@ -502,6 +538,7 @@ pub(crate) mod tests {
             "confident_weight",
             "plan_m",
             "alpha",
+            "carrying",
             "inferring",
             "transitions",
             "history",
