@@ -91,6 +91,10 @@ impl TickView {
 
 /// A moment of a session.
 #[derive(Debug, Clone, Default, PartialEq, Serialize)]
+#[allow(
+    clippy::struct_excessive_bools,
+    reason = "independent facts of one moment, each a field of the page's JSON"
+)]
 pub(crate) struct Snapshot {
     /// Session time.
     pub t_s: f64,
