@@ -8,7 +8,7 @@
 
 use std::time::Duration;
 
-use crate::arbitration::{ArbitrationInput, Blend, Commitment, blend};
+use crate::arbitration::{Arbitration, ArbitrationInput, Blend, Commitment, blend};
 use crate::belief::{Belief, ParticleIndex};
 use crate::config::Config;
 use crate::error::{Error, Result};
@@ -110,6 +110,16 @@ impl Controller {
     /// The current belief.
     pub fn belief(&self) -> &Belief {
         &self.belief
+    }
+
+    /// The particle whose plan the arm would follow alone were the human to let go now: the
+    /// one [`Arbitration::AgreeAndCarry`] saw them follow at their last input (`None` under
+    /// every other rule).
+    pub fn carries_on(&self) -> Option<ParticleIndex> {
+        match (&self.cfg.arbitration, self.committed) {
+            (Arbitration::AgreeAndCarry { .. }, Commitment::To(k)) => Some(k),
+            _ => None,
+        }
     }
 
     /// The last tick's `a_R`, one per particle.

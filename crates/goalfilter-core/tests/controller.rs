@@ -379,3 +379,31 @@ fn an_open_world_counts_the_outside_as_a_goal_at_right_angles_and_a_closed_one_d
     assert_eq!(closed.belief().outside(), 0.0);
     assert_eq!(weights(&closed), [0.5, 0.5]);
 }
+
+/// `carries_on` names the goal `agree_and_carry` would carry on toward if the human let go:
+/// none before the belief is sure, the followed goal once it is, none again when the input
+/// turns against it; the paper's rule never carries anything on.
+#[test]
+fn the_goal_it_would_carry_on_is_the_confident_one_the_human_follows() {
+    let state = scene();
+    let mut cfg = paper_config();
+    cfg.arbitration = goalfilter_core::Arbitration::defaults_of("agree_and_carry").unwrap();
+    let mut c = Controller::new(cfg).unwrap();
+    let goals = ["ahead", "side"].map(|o| Goal::new("reach", o));
+    c.set_goal_set(&Belief::uniform(goals).unwrap());
+    c.tick(&input(0, 0.1, 0.0), &state);
+    assert_eq!(c.carries_on(), None, "not sure yet");
+    for k in 1..=100 {
+        c.tick(&input(10 * k, 0.1, 0.0), &state);
+    }
+    assert_eq!(c.carries_on(), Some(ParticleIndex(0)), "{:?}", weights(&c));
+    for k in 101..=300 {
+        c.tick(&input(10 * k, 0.0, 0.1), &state);
+    }
+    assert_ne!(c.carries_on(), Some(ParticleIndex(0)));
+    let mut paper = controller(&["ahead", "side"]);
+    for k in 0..=100 {
+        paper.tick(&input(10 * k, 0.1, 0.0), &state);
+    }
+    assert_eq!(paper.carries_on(), None);
+}

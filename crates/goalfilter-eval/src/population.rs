@@ -38,6 +38,10 @@ pub struct ParticipantModel {
     /// (`OperatorConfig::reliance`). Default 0.5 for everyone (neutral: the let-go rates and
     /// patience as drawn); `eval --sweep reliance=…` varies it.
     pub reliance: RangeInclusive<f64>,
+    /// How often they let go, per second, while the arm announces it would carry on toward
+    /// their goal (`OperatorConfig::offer_rate_per_s`; only `ours-plus` announces). Default
+    /// 1–3 (drawn after every other parameter, so the others are as they were without it).
+    pub offer_rate_per_s: RangeInclusive<f64>,
 }
 
 impl Default for ParticipantModel {
@@ -53,6 +57,7 @@ impl Default for ParticipantModel {
             switch_rate_per_s: 0.0..=0.03,
             switch_for_s: 1.0..=3.0,
             reliance: 0.5..=0.5,
+            offer_rate_per_s: 1.0..=3.0,
         }
     }
 }
@@ -110,6 +115,10 @@ pub fn population(n: usize, study_seed: u64, model: &ParticipantModel) -> Vec<Pa
                 reliance: draw(&mut rng, &model.reliance),
                 seed,
                 ..OperatorConfig::default()
+            };
+            let operator = OperatorConfig {
+                offer_rate_per_s: draw(&mut rng, &model.offer_rate_per_s),
+                ..operator
             };
             Participant {
                 index,

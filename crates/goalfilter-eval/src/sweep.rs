@@ -16,7 +16,7 @@ use crate::trial::TrialRow;
 
 /// The participant parameters a sweep can set ([`ParticipantModel`]'s fields; `reliance` from 0,
 /// sceptical, to 1, trusting).
-pub const SWEEPABLE: [&str; 10] = [
+pub const SWEEPABLE: [&str; 11] = [
     "reliance",
     "speed_m_per_s",
     "noise",
@@ -27,6 +27,7 @@ pub const SWEEPABLE: [&str; 10] = [
     "patience_s",
     "switch_rate_per_s",
     "switch_for_s",
+    "offer_rate_per_s",
 ];
 
 /// Reads `PARAM=V1,V2,…`.
@@ -81,6 +82,7 @@ pub fn set(model: &mut ParticipantModel, name: &str, value: f64) {
         "patience_s" => &mut model.patience_s,
         "switch_rate_per_s" => &mut model.switch_rate_per_s,
         "switch_for_s" => &mut model.switch_for_s,
+        "offer_rate_per_s" => &mut model.offer_rate_per_s,
         "one_axis_share" => {
             model.one_axis_share = value;
             return;

@@ -17,6 +17,9 @@ pub struct DeviceView<'a> {
     pub world: &'a World,
     /// What the arm did last step (the command after blending and safety).
     pub arm_twist: Twist,
+    /// What the session said at its last step it would carry on toward alone if let go
+    /// ([`crate::StepReport::offer`]; `None` when it says nothing).
+    pub offer: Option<&'a Goal>,
 }
 
 /// What the person was doing while they drove, as a simulated participant knows it: where the

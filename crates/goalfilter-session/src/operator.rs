@@ -138,6 +138,14 @@ pub struct OperatorConfig {
     /// real-time trust", HRI). An arm that merely stops when let go changes nothing. Default
     /// 0.3.
     pub trust_loss: f64,
+    /// How often it lets go, per second, while the arm announces that it would carry on toward
+    /// the goal it is pursuing ([`DeviceView::offer`]), on top of its other let-go rates and
+    /// scaled by `2·trust` as they are; an announcement of another goal changes nothing. Telling
+    /// the operator what the automation intends lets them rely on it when it is right and not
+    /// when it is not (agent transparency: Mercado et al. 2016, "Intelligent agent transparency
+    /// in human–agent teaming for multi-UxV management", Human Factors 58:401–415). Default 2
+    /// (about half a second to read the announcement and decide; our assumption).
+    pub offer_rate_per_s: f64,
     /// How often it picks an object up again that a goal needs in hand (place, stack, pour)
     /// when the object is not in hand (it fell, or was let go short of the spot), before it
     /// gives the goal up: a person who drops a block picks it up again. Default 2.
@@ -173,6 +181,7 @@ impl Default for OperatorConfig {
             moves_on: true,
             grips_at_rest: true,
             repicks: 2,
+            offer_rate_per_s: 2.0,
             reliance: 0.5,
             trust_gain: 0.05,
             trust_loss: 0.3,
@@ -471,6 +480,7 @@ impl SimulatedOperator {
         arm: Twist,
         error: &Vector3<f64>,
         own_m_per_s: f64,
+        offered: bool,
     ) -> bool {
         let arm = arm.linear_m_per_s;
         let moves = arm.norm() > 0.005;
@@ -516,11 +526,15 @@ impl SimulatedOperator {
             self.correcting = false;
         }
         let rate = reliance
-            * if error.norm() < self.cfg.fine_radius_m {
+            * (if error.norm() < self.cfg.fine_radius_m {
                 self.cfg.fine_trust_rate_per_s
             } else {
                 self.cfg.trust_rate_per_s
-            };
+            } + if offered {
+                self.cfg.offer_rate_per_s
+            } else {
+                0.0
+            });
         let try_now: f64 = self.rng.random();
         if try_now < rate * dt_s {
             self.watching = Some(Watch {
@@ -803,7 +817,13 @@ impl InputDevice for SimulatedOperator {
         } else {
             (v, angular)
         };
-        if self.cfg.trusts && size > 1e-3 && self.watches(now, dt_s, view.arm_twist, &error, size) {
+        let offered = view
+            .offer
+            .is_some_and(|g| self.attempt.as_ref().is_some_and(|a| a.goal == *g));
+        if self.cfg.trusts
+            && size > 1e-3
+            && self.watches(now, dt_s, view.arm_twist, &error, size, offered)
+        {
             return Some(still);
         }
         self.phase = if self.correcting {

@@ -183,6 +183,22 @@ pub struct StepTiming {
     pub inference: InferenceSoFar,
 }
 
+/// Counts a step the human drove toward what the device says it was doing.
+fn add_phase(
+    by_phase: &mut Option<crate::ControlByPhase>,
+    report: &StepReport,
+    device: &dyn InputDevice,
+    period: Duration,
+) {
+    if report.human_active
+        && let Some(phase) = device.control_phase()
+    {
+        by_phase
+            .get_or_insert_with(Default::default)
+            .add(phase, period.as_secs_f64());
+    }
+}
+
 /// Steps `session` every `period` until `device` is finished or `limit` passes. `pacer` says
 /// when a step is due and measures what it cost; `on_step` sees every step and the session after
 /// it (status line, log, a belief trace).
@@ -210,6 +226,7 @@ pub fn run(
     let mut interrupted = false;
     let mut tally = InferenceTally::new(session.cfg.confident_weight);
     let mut by_phase: Option<crate::ControlByPhase> = None;
+    let mut offer: Option<goalfilter_core::Goal> = None;
     while now < limit && !device.finished() {
         if pacer.interrupted() {
             interrupted = true;
@@ -221,6 +238,7 @@ pub fn run(
             now,
             world: session.world(),
             arm_twist: arm,
+            offer: offer.as_ref(),
         });
         let started = pacer.elapsed();
         poll_max = poll_max.max(started.saturating_sub(polled));
@@ -229,13 +247,8 @@ pub fn run(
         let cost = pacer.elapsed().saturating_sub(started);
         costs_ns.push(nanos(cost));
         arm = report.sent.twist;
-        if report.human_active
-            && let Some(phase) = device.control_phase()
-        {
-            by_phase
-                .get_or_insert_with(Default::default)
-                .add(phase, period.as_secs_f64());
-        }
+        offer.clone_from(&report.offer);
+        add_phase(&mut by_phase, &report, device, period);
         tally.observe(&observation(
             (now, period),
             device.true_goal(),

@@ -50,6 +50,10 @@ pub enum Turns {
 /// Everything a session needs besides its parts.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(default, deny_unknown_fields)]
+#[allow(
+    clippy::struct_excessive_bools,
+    reason = "independent switches of the session, each documented, set by the conditions"
+)]
 pub struct SessionConfig {
     /// The algorithm (the paper's by default); in a configuration file, its own sections.
     #[serde(skip)]
@@ -92,6 +96,12 @@ pub struct SessionConfig {
     /// How inference and assistance take turns (set by the condition).
     #[serde(skip)]
     pub turns: Turns,
+    /// Tell the human, with each step, the goal the arm would carry on toward alone if they
+    /// let go now ([`StepReport::offer`]; a line on a display, or a spoken "I can take it
+    /// from here"), so they need not find out by letting go. Default off (the paper's
+    /// robot says nothing); on in `ours-plus` (set by the condition).
+    #[serde(skip)]
+    pub announce: bool,
     /// The safety limits; the workspace is the scene's. In a configuration file, its own
     /// section.
     #[serde(skip)]
@@ -121,6 +131,7 @@ impl Default for SessionConfig {
             repropose: true,
             goals: GoalSource::Proposed,
             turns: Turns::Together,
+            announce: false,
             safety: SafetyLimits::default(),
             epoch_unix_ms: 0,
             seed: 0,
@@ -147,6 +158,9 @@ pub struct StepReport {
     pub human: Twist,
     /// Goals completed this step.
     pub completed: Vec<Goal>,
+    /// With [`SessionConfig::announce`]: the goal the arm would carry on toward alone if the
+    /// human let go now.
+    pub offer: Option<Goal>,
 }
 
 /// Counts over a session.
@@ -624,6 +638,12 @@ impl Session {
             human_active: active,
             human: human.twist,
             completed,
+            offer: self
+                .cfg
+                .announce
+                .then(|| self.controller.carries_on())
+                .flatten()
+                .and_then(|k| self.controller.belief().goals().get(k.0).cloned()),
         })
     }
 

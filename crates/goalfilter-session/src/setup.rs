@@ -197,6 +197,7 @@ impl Condition {
             Self::OursPlus => {
                 cfg.core.arbitration =
                     Arbitration::defaults_of("agree_and_carry").unwrap_or_default();
+                cfg.announce = true;
             }
             Self::OursProgressOnly => {
                 cfg.core.observation.beta_per_s = 0.0;

@@ -74,9 +74,14 @@ fn each_ablation_changes_one_thing() {
         plus.core.arbitration,
         goalfilter_core::Arbitration::AgreeAndCarry { .. }
     ));
+    assert!(plus.announce && !ours.announce);
     let mut back = plus.clone();
     back.core.arbitration = ours.core.arbitration;
-    assert_eq!(back, ours, "ours-plus changes the arbitration alone");
+    back.announce = false;
+    assert_eq!(
+        back, ours,
+        "ours-plus changes the arbitration and announces what it would carry on, nothing else"
+    );
     for c in Condition::ALL {
         assert_eq!(Condition::from_name(c.name()), Some(c));
     }

@@ -4,6 +4,11 @@
 //! whole task (the door's arc, driven one axis at a time, is slow enough that it gives a goal
 //! up).
 
+#![allow(
+    clippy::large_types_passed_by_value,
+    reason = "the helpers take an operator's configuration as the tests write it, by value"
+)]
+
 use std::time::Duration;
 
 use goalfilter_core::{Goal, Gripper, HumanInput};
@@ -336,6 +341,7 @@ fn control_time_splits_into_travel_fine_alignment_and_doors_and_only_a_wrong_pul
                 now: period * k,
                 world: &world,
                 arm_twist: arm,
+                offer: None,
             };
             let input = operator.poll(&view).unwrap();
             if input.twist.linear_m_per_s.norm() > 1e-3 {
@@ -401,6 +407,7 @@ fn an_arm_that_crawls_on_is_trusted_less_than_one_that_keeps_pace() {
                 now: period * k,
                 world: &world,
                 arm_twist: arm,
+                offer: None,
             };
             let input = operator.poll(&view).unwrap();
             let ee = world.world_from_ee().position_m;
@@ -431,4 +438,47 @@ fn an_arm_that_crawls_on_is_trusted_less_than_one_that_keeps_pace() {
     // Measured: 0.48 keeping pace (it slows as it nears the aim), 0.27 crawling.
     assert!(crawling < 0.4, "a crawling arm: {crawling}");
     assert!(quick > crawling + 0.15, "{quick} against {crawling}");
+}
+
+/// Told that the arm would carry on toward the goal it pursues, the operator lets go more
+/// often; told of another goal, as often as told nothing.
+#[test]
+fn an_announcement_of_its_own_goal_makes_it_let_go_more_often() {
+    let goals = builtin_scenario("kitchen").unwrap().tasks[0].goals.clone();
+    let other = Goal::new("pick", "mug");
+    assert_ne!(goals[0], other);
+    let period = Duration::from_millis(10);
+    let lets_go = |offer: Option<&Goal>| {
+        let world = goalfilter_sim::World::new(
+            builtin_scene("kitchen").unwrap(),
+            goalfilter_sim::SimConfig::default(),
+        );
+        let mut operator = SimulatedOperator::new(goals.clone(), OperatorConfig::default());
+        let (mut driving, mut count) = (false, 0);
+        for k in 0..3000u32 {
+            let view = DeviceView {
+                now: period * k,
+                world: &world,
+                arm_twist: goalfilter_core::Twist::ZERO,
+                offer,
+            };
+            let input = operator.poll(&view).unwrap();
+            let drives = input.twist.linear_m_per_s.norm() > 1e-3;
+            count += usize::from(driving && !drives);
+            driving = drives;
+        }
+        count
+    };
+    let (own, none, elsewhere) = (
+        lets_go(Some(&goals[0])),
+        lets_go(None),
+        lets_go(Some(&other)),
+    );
+    assert_eq!(
+        none, elsewhere,
+        "another goal's announcement changes nothing"
+    );
+    // Measured: 62 let-gos against 41 in 30 s (the hand held still here, so much of the time
+    // goes to waiting at waypoints it cannot reach, where it does not let go).
+    assert!(4 * own > 5 * none, "{own} against {none}");
 }

@@ -285,6 +285,7 @@ mod tests {
                 now: Duration::from_secs(1),
                 world,
                 arm_twist: Twist::ZERO,
+                offer: None,
             };
             if let Some(input) = device.poll(&view) {
                 return Some(input);

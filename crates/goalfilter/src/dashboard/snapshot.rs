@@ -119,6 +119,9 @@ pub(crate) struct Snapshot {
     /// goal's action (`ours-plus` carrying on along the plan the human was following, or
     /// `casper`'s autonomy), so α is that goal's alone.
     pub carrying: bool,
+    /// The goal the session announces it would carry on toward if the human let go
+    /// (`ours-plus`); empty when it announces nothing.
+    pub offer: String,
     pub inferring: bool,
     /// Transitions requested and answered (a new answer is a new goal set).
     pub transitions: [u64; 2],
@@ -312,6 +315,10 @@ impl Snapshot {
         fill_plan(&mut self.plan_m, session, map);
         self.alpha = report.alpha;
         self.carrying = !report.human_active && report.alpha > 0.0;
+        match &report.offer {
+            Some(goal) => set_text(&mut self.offer, goal),
+            None => self.offer.clear(),
+        }
         self.inferring = report.inferring;
         self.transitions = [stats.transitions.0, stats.transitions.1];
         self.last_set = stats.last_transition;
@@ -360,6 +367,7 @@ impl Snapshot {
             plan_m: Vec::new(),
             alpha: 0.0,
             carrying: false,
+            offer: String::new(),
             inferring: false,
             transitions: [1, 1],
             last_set: TransitionStats {
@@ -543,6 +551,7 @@ pub(crate) mod tests {
             "plan_m",
             "alpha",
             "carrying",
+            "offer",
             "inferring",
             "transitions",
             "history",
