@@ -90,8 +90,10 @@ fn the_operator_completes_the_kitchen_scenario_with_and_without_assistance() {
 
 /// Three operators (seeds 1–3): each is as successful with assistance as without, and together
 /// they need at least 5 % less control time with it, and less again with `ours-plus`'s
-/// arbitration. (Measured with trust that follows what the operator sees: ours 203.9 s,
-/// ours-plus 193.7 s, teleop 238.6 s. Before: 207.1 s against 238.6 s over the three, −13 %; 225.4 s against 238.6 s in the closed world, whose confident help toward wrong
+/// arbitration. (Measured with the via-point tracker, trust that follows the arm's pace and
+/// ours-plus announcing what it would carry on: ours 218.0 s, ours-plus 183.6 s, teleop
+/// 238.6 s. With trust that follows what the operator sees: ours 203.9 s, ours-plus 193.7 s,
+/// teleop 238.6 s. Before: 207.1 s against 238.6 s over the three, −13 %; 225.4 s against 238.6 s in the closed world, whose confident help toward wrong
 /// goals the operators undid; 214.6 against 216.4 s before the operator gripped at rest and
 /// before the affordances. Before the operator moved on once a goal held, assistance saved
 /// 2–10 %.)

@@ -53,7 +53,8 @@ pub(crate) struct DemoArgs {
     /// ours-no-cap, ours-no-correction, ours-no-persistence, ours-no-feasibility,
     /// ours-closed-world, ours-replace, ours-unfitted; or ours-progress (evidence from progress
     /// as well), ours-progress-only; or ours-plus (an arbitration of our own: more help the
-    /// surer it is and the more the human agrees, carrying on along the plan when let go).
+    /// surer it is and the more the human agrees, carrying on along the plan when let go, and
+    /// saying what it would carry on).
     #[arg(long, default_value = "ours")]
     pub(crate) condition: String,
     /// Which transition model.
@@ -192,8 +193,11 @@ fn status(r: &Status) -> String {
         .map
         .as_ref()
         .map_or("-".to_owned(), |(g, w)| format!("{g} {w:.2}"));
+    let offer = r.offer.as_ref().map_or(String::new(), |g| {
+        format!("  let go: I carry on toward {g}")
+    });
     format!(
-        "t {:>5.1} s  MAP {map:<28}  α {:.1}  goals {:>2}  {}  done {}",
+        "t {:>5.1} s  MAP {map:<28}  α {:.1}  goals {:>2}  {}  done {}{offer}",
         r.now.as_secs_f64(),
         r.alpha,
         r.goal_set_size,

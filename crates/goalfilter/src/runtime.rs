@@ -116,6 +116,8 @@ pub(crate) struct Status {
     pub inferring: bool,
     /// Goals completed so far (recognised by the session).
     pub done: usize,
+    /// What the session says it would carry on toward if the human let go (`ours-plus`).
+    pub offer: Option<Goal>,
     /// Said once, the first time it happens: the first failed transition or skill run and why.
     pub notice: Option<String>,
 }
@@ -222,6 +224,7 @@ pub(crate) fn run_on_control_thread(
                             goal_set_size: report.goal_set_size,
                             inferring: report.inferring,
                             done,
+                            offer: report.offer.clone(),
                             notice,
                         };
                         // A full channel drops the status (the printer is behind, not us); a
