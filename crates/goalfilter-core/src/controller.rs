@@ -1,8 +1,9 @@
 //! The tick: one [`Controller`] owns the belief, one plan tracker per particle and scratch
 //! buffers sized when the goal set changes, so that a tick allocates nothing.
 //!
-//! Each tick: smooth the human's input over the window; compute every particle's `a_R`; if the
-//! human is active, score each `a_R` against the smoothed input, update the weights and decide
+//! Each tick: smooth the human's input over the window; compute every particle's `a_R` and its
+//! average (which lags as the window does); if the human is active, score each `a_R` against
+//! the smoothed input (the averaged one for the belief, the one of now for the gate), update the weights and decide
 //! the no-match gate; arbitrate; blend with the raw input. Bad numbers never panic: they give a
 //! zero command with a [`Fault`].
 
@@ -60,6 +61,12 @@ pub struct Controller {
     trackers: Vec<PlanTracker>,
     window: InputWindow,
     a_r: Vec<Twist>,
+    /// Per particle: `a_R` averaged as the input is (`observation.average_assistance`); the
+    /// cosine compares it with the smoothed input.
+    a_r_mean: Vec<Twist>,
+    /// Per particle: the cosine between the smoothed input and the averaged `a_R`, which the
+    /// belief's update counts (the gate and the arbitration judge `cos`, the `a_R` of now).
+    evidence_cos: Vec<Option<f64>>,
     cos: Vec<Option<f64>>,
     /// Per particle: the cosine between the smoothed input and the way to its anchor (the
     /// progress likelihood's, when `progress_per_m` > 0).
@@ -91,6 +98,8 @@ impl Controller {
             trackers: Vec::new(),
             window,
             a_r: Vec::new(),
+            a_r_mean: Vec::new(),
+            evidence_cos: Vec::new(),
             cos: Vec::new(),
             anchor_cos: Vec::new(),
             possible: Vec::new(),
@@ -127,9 +136,17 @@ impl Controller {
         &self.a_r
     }
 
-    /// The last active tick's alignments, one per particle (`None`: undefined).
+    /// The last active tick's alignments with the `a_R` of the moment, one per particle
+    /// (`None`: undefined): what the gate and the arbitration judge.
     pub fn cosines(&self) -> &[Option<f64>] {
         &self.cos
+    }
+
+    /// The last active tick's alignments with the averaged `a_R`
+    /// (`observation.average_assistance`; the `a_R` of the moment when it is off): what the
+    /// belief's update counts.
+    pub fn evidence_cosines(&self) -> &[Option<f64>] {
+        &self.evidence_cos
     }
 
     /// The smoothed human input of the last tick.
@@ -168,9 +185,21 @@ impl Controller {
                     .unwrap_or_default()
             })
             .collect();
+        // A goal that persists keeps its averaged assistance, as it keeps its tracker.
+        self.a_r_mean = merged
+            .goals()
+            .iter()
+            .map(|goal| {
+                self.belief
+                    .position(goal)
+                    .and_then(|i| self.a_r_mean.get(i.0).copied())
+                    .unwrap_or(Twist::ZERO)
+            })
+            .collect();
         self.trackers = trackers;
         self.a_r = vec![Twist::ZERO; merged.len()];
         self.cos = vec![None; merged.len()];
+        self.evidence_cos = vec![None; merged.len()];
         self.anchor_cos = vec![None; merged.len()];
         self.possible = vec![true; merged.len()];
         self.belief = merged;
@@ -231,9 +260,9 @@ impl Controller {
     fn update_belief(&mut self, dt: Duration) -> Option<(ParticleIndex, f64)> {
         let obs = &self.cfg.observation;
         let beta = obs.beta_per_s * dt.as_secs_f64();
-        let mut map = self
-            .belief
-            .update(&self.cos, beta, obs.weight_floor, obs.weight_cap);
+        let mut map =
+            self.belief
+                .update(&self.evidence_cos, beta, obs.weight_floor, obs.weight_cap);
         if obs.progress_per_m > 0.0 {
             // exp(k·|v|·dt·cos) toward each anchor: the distance gained, times k (the constant
             // the update adds to every exponent cancels in the normalisation).
@@ -279,6 +308,35 @@ impl Controller {
         }
     }
 
+    /// Every particle's `a_R` for `state` and its average over `dt` more of them; a `Fault`
+    /// when an object's state gave a number that is not finite (that `a_R` is then zero).
+    fn compute_assistive_actions(&mut self, state: &PerceivedState, dt: Duration) -> Option<Fault> {
+        let mut fault = None;
+        let step = self.cfg.observation.assistance_step(dt);
+        for (((tracker, goal), a_r), mean) in self
+            .trackers
+            .iter_mut()
+            .zip(self.belief.goals())
+            .zip(self.a_r.iter_mut())
+            .zip(self.a_r_mean.iter_mut())
+        {
+            *a_r = tracker.assistive_action(state, goal.destination(), &self.cfg.tracker);
+            // One test for six numbers: NaN and ±∞ survive into the sum of squares.
+            let size = a_r.linear_m_per_s.norm_squared() + a_r.angular_rad_per_s.norm_squared();
+            if !size.is_finite() {
+                *a_r = Twist::ZERO;
+                fault = Some(Fault::ObjectStateNotFinite);
+            }
+            // An average that has nothing yet starts at the first sample, as the window does.
+            *mean = if step >= 1.0 || *mean == Twist::ZERO {
+                *a_r
+            } else {
+                mean.scaled(1.0 - step).plus(&a_r.scaled(step))
+            };
+        }
+        fault
+    }
+
     /// One control step. Never allocates, never panics, never blocks.
     pub fn tick(&mut self, input: &HumanInput, state: &PerceivedState) -> Command {
         let zero = |fault, alignment| Command {
@@ -307,27 +365,16 @@ impl Controller {
         let obs = &self.cfg.observation;
         let active = !obs.is_idle(&input.twist);
         let direction = InputDirection::new(&self.smoothed, obs.subspace);
-        let mut fault = None;
-        for ((tracker, goal), a_r) in self
-            .trackers
-            .iter_mut()
-            .zip(self.belief.goals())
-            .zip(self.a_r.iter_mut())
-        {
-            *a_r = tracker.assistive_action(state, goal.destination(), &self.cfg.tracker);
-            // One test for six numbers: NaN and ±∞ survive into the sum of squares.
-            let size = a_r.linear_m_per_s.norm_squared() + a_r.angular_rad_per_s.norm_squared();
-            if !size.is_finite() {
-                *a_r = Twist::ZERO;
-                fault = Some(Fault::ObjectStateNotFinite);
-            }
-        }
+        let fault = self.compute_assistive_actions(state, dt);
         if active {
             // A loop of its own, so the square roots and divisions of different particles overlap.
             let mut any_aligned = false;
             for (cos, a_r) in self.cos.iter_mut().zip(&self.a_r) {
                 *cos = direction.as_ref().and_then(|d| d.cosine(a_r));
                 any_aligned |= cos.is_some_and(|c| c >= 0.0);
+            }
+            for (cos, a_r) in self.evidence_cos.iter_mut().zip(&self.a_r_mean) {
+                *cos = direction.as_ref().and_then(|d| d.cosine(a_r));
             }
             if self.cfg.observation.progress_per_m > 0.0 {
                 self.anchor_cosines(state);

@@ -60,6 +60,7 @@ impl<'de> serde::Deserialize<'de> for CosineSubspace {
 }
 
 /// The observation model's parameters.
+#[allow(clippy::struct_excessive_bools)] // Independent switches, each with its ablation, as files write them.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct ObservationConfig {
@@ -116,6 +117,18 @@ pub struct ObservationConfig {
     /// ([`Belief::outside`](crate::Belief::outside)). Not in the paper (a closed world there).
     /// Default on.
     pub open_world: bool,
+    /// The belief's update compares the smoothed input with each goal's assistive action
+    /// smoothed alike: `a_R` averaged exponentially with a time constant of half the smoothing
+    /// window, which lags by as much on average as the window's mean of `a_H` does. The paper
+    /// averages only `a_H` (over 1 s) and is silent on `a_R`; against the `a_R` of the moment,
+    /// the input's average still says where the person was heading half a second ago, and near
+    /// an object, where the plan turns within centimetres, the true goal's cosine turned
+    /// against it. The no-match gate and the arbitration still judge the `a_R` of the moment,
+    /// so help toward a goal the hand has left stops as soon as before. On by default (issue
+    /// 16, 12 participants, seed 1, in / out of distribution): per-goal recognition 0.58 → 0.64
+    /// / 0.49 → 0.54, accuracy 0.52 → 0.57 / 0.43 → 0.45, log score −1.97 → −1.62 /
+    /// −1.87 → −1.71.
+    pub average_assistance: bool,
     /// What part of the twist the cosine compares. Default: linear only.
     pub subspace: CosineSubspace,
     /// Below this linear speed (and the angular one below) the human counts as idle and the
@@ -141,6 +154,7 @@ impl Default for ObservationConfig {
             progress_per_m: 0.0,
             feasibility: true,
             open_world: true,
+            average_assistance: true,
             subspace: CosineSubspace::Linear,
             idle_linear_m_per_s: 1e-3,
             idle_angular_rad_per_s: 1e-3,
@@ -238,6 +252,17 @@ impl ObservationConfig {
             self.idle_angular_rad_per_s.to_string(),
             "a rate ≥ 0",
         )
+    }
+
+    /// The share of the way an average of the assistive action moves toward a new sample after
+    /// `dt` ([`Self::average_assistance`]): `1 − exp(−dt/τ)` with τ half the smoothing window;
+    /// 1 (no averaging) when switched off.
+    pub fn assistance_step(&self, dt: Duration) -> f64 {
+        if !self.average_assistance {
+            return 1.0;
+        }
+        let tau_s = 0.5 * self.smoothing_window.as_secs_f64();
+        -(-dt.as_secs_f64() / tau_s).exp_m1()
     }
 
     /// True when the human's raw input is below both idle thresholds.

@@ -33,6 +33,7 @@ fn paper_config() -> Config {
     cfg.observation.beta_per_s = 10.0;
     cfg.observation.switch_rate_per_s = 0.0;
     cfg.observation.feasibility = false;
+    cfg.observation.average_assistance = false;
     cfg.merge = goalfilter_core::MergePolicy::Replace;
     cfg
 }
@@ -406,4 +407,35 @@ fn the_goal_it_would_carry_on_is_the_confident_one_the_human_follows() {
         paper.tick(&input(10 * k, 0.1, 0.0), &state);
     }
     assert_eq!(paper.carries_on(), None);
+}
+
+#[test]
+fn the_assistance_is_averaged_as_the_input_is_so_passing_a_goal_does_not_turn_it_against_the_hand()
+{
+    // The hand drives along +x at 0.1 m/s from the origin past `mark` at x = 0.1 m (reached at
+    // t = 1 s). At t = 1.2 s the straight line to the mark points back (−x). The input's 1 s mean
+    // still points +x; the plain a_R of the moment disagrees with it (cos −1), the a_R averaged
+    // like the input (τ = 0.5 s) still agrees (its earlier samples, at 0.15 m/s, outweigh the
+    // last 0.2 s at under 0.08 m/s). The belief's update counts the averaged one.
+    let cosine_at_1200_ms = |average: bool| {
+        let mut cfg = paper_config();
+        cfg.observation.average_assistance = average;
+        let mut c = Controller::new(cfg).unwrap();
+        c.set_goal_set(&Belief::uniform([Goal::new("reach", "mark")]).unwrap());
+        let mut state = scene();
+        state.objects[0] = ObjectState {
+            id: ObjectId::new("mark"),
+            world_from_object: Pose::from_position_m(0.1, 0.0, 0.0),
+        };
+        for k in 0..=120u32 {
+            let t_s = f64::from(k) * 0.01;
+            state.robot.world_from_ee = Pose::from_position_m(0.1 * t_s, 0.0, 0.0);
+            c.tick(&input(u64::from(k) * 10, 0.1, 0.0), &state);
+        }
+        // The gate and the arbitration still judge the a_R of the moment.
+        assert!((c.cosines()[0].unwrap() + 1.0).abs() < 1e-9);
+        c.evidence_cosines()[0].unwrap()
+    };
+    assert!((cosine_at_1200_ms(false) + 1.0).abs() < 1e-9);
+    assert!((cosine_at_1200_ms(true) - 1.0).abs() < 1e-9);
 }

@@ -67,10 +67,11 @@ fn every_arbitration_rule_allocates_nothing() {
             confidence_high: 0.9,
             max_alpha: 0.5,
         },
+        // Below full autonomy, so that the human's pull-up still closes the gate.
         Arbitration::CosineSigmoid {
             steepness: 10.0,
             midpoint_cos: 0.5,
-            max_alpha: 1.0,
+            max_alpha: 0.5,
         },
         Arbitration::FullAutonomy {
             commit_confidence: 0.8,

@@ -54,8 +54,11 @@ pub enum Condition {
     OursClosedWorld,
     /// Ours with the paper's merge: a new goal set replaces the belief (no evidence carried).
     OursReplace,
+    /// Ours comparing the smoothed input with each goal's assistive action of the moment, as
+    /// the paper's text reads (no averaged `a_R`: `observation.average_assistance` off).
+    OursUnaveraged,
     /// Ours with the belief as it was before it was fitted: β = 10 /s, no persistence, no
-    /// feasibility, the closed world, the paper's replace merge.
+    /// feasibility, the closed world, the paper's replace merge, the `a_R` of the moment.
     OursUnfitted,
     /// Ours with evidence from progress as well (Dragan & Srinivasa 2013): each goal's weight
     /// also grows with the distance the human's input moves the hand toward where the goal
@@ -80,7 +83,7 @@ pub const PROGRESS_PER_M: f64 = 30.0;
 
 impl Condition {
     /// Every condition, by name.
-    pub const ALL: [Self; 17] = [
+    pub const ALL: [Self; 18] = [
         Self::Ours,
         Self::Teleop,
         Self::Static,
@@ -94,6 +97,7 @@ impl Condition {
         Self::OursNoFeasibility,
         Self::OursClosedWorld,
         Self::OursReplace,
+        Self::OursUnaveraged,
         Self::OursUnfitted,
         Self::OursProgress,
         Self::OursProgressOnly,
@@ -121,6 +125,7 @@ impl Condition {
             Self::OursNoFeasibility => "ours-no-feasibility",
             Self::OursClosedWorld => "ours-closed-world",
             Self::OursReplace => "ours-replace",
+            Self::OursUnaveraged => "ours-unaveraged",
             Self::OursUnfitted => "ours-unfitted",
             Self::OursProgress => "ours-progress",
             Self::OursProgressOnly => "ours-progress-only",
@@ -187,10 +192,11 @@ impl Condition {
             Self::OursNoFeasibility => cfg.core.observation.feasibility = false,
             Self::OursClosedWorld => cfg.core.observation.open_world = false,
             Self::OursReplace => cfg.core.merge = MergePolicy::Replace,
+            Self::OursUnaveraged => cfg.core.observation.average_assistance = false,
             Self::OursUnfitted => {
                 let o = &mut cfg.core.observation;
                 (o.beta_per_s, o.switch_rate_per_s, o.feasibility) = (10.0, 0.0, false);
-                o.open_world = false;
+                (o.open_world, o.average_assistance) = (false, false);
                 cfg.core.merge = MergePolicy::Replace;
             }
             Self::OursProgress => cfg.core.observation.progress_per_m = PROGRESS_PER_M,

@@ -57,6 +57,12 @@ fn each_ablation_changes_one_thing() {
     assert_eq!(with_observation(closed.core.observation.clone()), closed);
     let replace = Condition::OursReplace.configure(SessionConfig::default(), &kitchen);
     assert_eq!(replace.core.merge, goalfilter_core::MergePolicy::Replace);
+    let unaveraged = Condition::OursUnaveraged.configure(SessionConfig::default(), &kitchen);
+    assert!(!unaveraged.core.observation.average_assistance);
+    assert_eq!(
+        with_observation(unaveraged.core.observation.clone()),
+        unaveraged
+    );
     let unfitted = Condition::OursUnfitted.configure(SessionConfig::default(), &kitchen);
     let o = &unfitted.core.observation;
     assert_eq!(
@@ -64,9 +70,10 @@ fn each_ablation_changes_one_thing() {
             o.beta_per_s,
             o.switch_rate_per_s,
             o.feasibility,
-            o.open_world
+            o.open_world,
+            o.average_assistance
         ),
-        (10.0, 0.0, false, false)
+        (10.0, 0.0, false, false, false)
     );
     assert_eq!(unfitted.core.merge, goalfilter_core::MergePolicy::Replace);
     let plus = Condition::OursPlus.configure(SessionConfig::default(), &kitchen);

@@ -67,7 +67,12 @@ fn the_operator_completes_the_kitchen_scenario_with_and_without_assistance() {
     assert!(ours.transitions >= 14, "{ours:?}");
     // Grasps and doors past half-way between completions asked for goal sets too.
     assert!(ours.scene_changes > 0, "{ours:?}");
-    // Inference that would catch a regression. Measured with the tracker that blends through
+    // Inference that would catch a regression. Measured with the update that compares the
+    // smoothed input with each goal's a_R averaged alike: accuracy 0.50, recognition 0.57 (8 of
+    // 14 goals), true goal in the set 0.74, 2.7 MAP changes per goal, calibration error 0.15,
+    // right above 0.8 87 % of the time; this one trial moved both ways while the default
+    // study's 252 trials gained (recognition 0.58 → 0.64, accuracy 0.52 → 0.57 in
+    // distribution). Before, with the tracker that blends through
     // via-points at 4 /s and the operator whose trust follows the arm's pace: accuracy 0.58,
     // recognition 0.43 (6 of 14 goals; the default study's recognition did not change, 0.58),
     // true goal in the set 0.83, 3.1 MAP changes per goal, calibration error 0.12, right above
@@ -79,18 +84,20 @@ fn the_operator_completes_the_kitchen_scenario_with_and_without_assistance() {
     // "recognised" at their grasp; the unfitted belief then gave 0.49, 0.79, 0.70, 7.6, 0.25
     // and 68 %.)
     let i = &ours.inference;
-    assert!(ours.goal_accuracy.is_some_and(|a| a >= 0.55), "{ours:?}");
-    assert!(i.goal_recognition.is_some_and(|r| r >= 0.4), "{i:?}");
-    assert!(i.truth_in_set.is_some_and(|s| s >= 0.8), "{i:?}");
-    assert!(i.map_changes_per_goal.is_some_and(|c| c <= 3.5), "{i:?}");
+    assert!(ours.goal_accuracy.is_some_and(|a| a >= 0.45), "{ours:?}");
+    assert!(i.goal_recognition.is_some_and(|r| r >= 0.5), "{i:?}");
+    assert!(i.truth_in_set.is_some_and(|s| s >= 0.7), "{i:?}");
+    assert!(i.map_changes_per_goal.is_some_and(|c| c <= 3.0), "{i:?}");
     assert!(i.calibration_error.is_some_and(|e| e < 0.2), "{i:?}");
-    assert!(i.threshold_precision.is_some_and(|p| p >= 0.9), "{i:?}");
+    assert!(i.threshold_precision.is_some_and(|p| p >= 0.85), "{i:?}");
     assert_eq!((teleop.transitions, teleop.goals_recognised), (0, 0));
 }
 
 /// Three operators (seeds 1–3): each is as successful with assistance as without, and together
 /// they need at least 5 % less control time with it, and less again with `ours-plus`'s
-/// arbitration. (Measured with the via-point tracker, trust that follows the arm's pace and
+/// arbitration. (Measured with the belief counting the averaged `a_R`: ours 223.9 s, ours-plus
+/// 174.7 s, teleop 238.6 s; averaging `a_R` for the gate and the arbitration too gave ours 233.1 s
+/// and ours-plus 176.8 s. With the via-point tracker, trust that follows the arm's pace and
 /// ours-plus announcing what it would carry on: ours 218.0 s, ours-plus 183.6 s, teleop
 /// 238.6 s. With trust that follows what the operator sees: ours 203.9 s, ours-plus 193.7 s,
 /// teleop 238.6 s. Before: 207.1 s against 238.6 s over the three, −13 %; 225.4 s against 238.6 s in the closed world, whose confident help toward wrong
