@@ -3,9 +3,9 @@
 //!
 //! Each tick: smooth the human's input over the window; compute every particle's `a_R` and its
 //! average (which lags as the window does); if the human is active, score each `a_R` against
-//! the smoothed input (the averaged one for the belief, the one of now for the gate), update the weights and decide
-//! the no-match gate; arbitrate; blend with the raw input. Bad numbers never panic: they give a
-//! zero command with a [`Fault`].
+//! the smoothed input (the averaged one for the belief, the one of now for the gate), update
+//! the weights and decide the no-match gate; arbitrate; blend with the raw input. Bad numbers
+//! never panic: they give a zero command with a [`Fault`].
 
 use std::time::Duration;
 
@@ -62,7 +62,7 @@ pub struct Controller {
     window: InputWindow,
     a_r: Vec<Twist>,
     /// Per particle: `a_R` averaged as the input is (`observation.average_assistance`); the
-    /// cosine compares it with the smoothed input.
+    /// belief's update counts its cosine with the smoothed input (`evidence_cos`).
     a_r_mean: Vec<Twist>,
     /// Per particle: the cosine between the smoothed input and the averaged `a_R`, which the
     /// belief's update counts (the gate and the arbitration judge `cos`, the `a_R` of now).

@@ -126,6 +126,47 @@ impl SceneFacts {
             _ => true,
         }
     }
+
+    /// True when `target` is an object that stacking onto and placing onto end in the same
+    /// states: a rigid object that is no container (nothing goes in, so putting something there
+    /// is putting it on top). Judged by kind and affordances, never by labels.
+    fn stacking_is_placing_onto(&self, target: &ObjectId) -> bool {
+        self.object(target)
+            .is_some_and(|t| t.kind == ObjectKind::Rigid && !t.affordances.container)
+    }
+
+    /// The one form of `goal` among goals that the same states complete: `stack(x, t)` onto a
+    /// rigid object `t` that is no container is `place(x, t)` (placing holds when `x` rests on
+    /// or in `t`, stacking when it rests on a rigid `t`: with nothing to go in, the same). The
+    /// transition model's semantic bins then count both wordings as one goal, and its weight is
+    /// not split between them. Other goals are returned as they are.
+    pub fn canonical(&self, goal: &crate::Goal) -> crate::Goal {
+        match &goal.target {
+            Some(t) if goal.action.as_str() == "stack" && self.stacking_is_placing_onto(t) => {
+                crate::Goal {
+                    action: crate::goal::Action::new("place"),
+                    ..goal.clone()
+                }
+            }
+            _ => goal.clone(),
+        }
+    }
+
+    /// True when `a` and `b` are the same goal by [`Self::canonical`]'s rule (without
+    /// allocating).
+    pub fn same_goal(&self, a: &crate::Goal, b: &crate::Goal) -> bool {
+        if a == b {
+            return true;
+        }
+        let verbs = |g: &crate::Goal| matches!(g.action.as_str(), "place" | "stack");
+        a.object == b.object
+            && a.target == b.target
+            && verbs(a)
+            && verbs(b)
+            && a.target
+                .as_ref()
+                .is_some_and(|t| self.stacking_is_placing_onto(t))
+    }
 }
 
 #[cfg(test)]
@@ -217,5 +258,47 @@ mod tests {
             !ok(&facts, "press(switch)"),
             "the hand lets go of the handle first"
         );
+    }
+
+    #[test]
+    fn stacking_onto_a_rigid_object_that_is_no_container_is_placing_onto_it() {
+        let block = Affordances {
+            graspable: true,
+            surface: true,
+            ..Affordances::default()
+        };
+        let cup = Affordances {
+            graspable: true,
+            container: true,
+            ..Affordances::default()
+        };
+        let shelf = ObjectFacts {
+            kind: ObjectKind::Fixture,
+            ..object("shelf", block)
+        };
+        let facts = SceneFacts {
+            objects: vec![
+                object("red", block),
+                object("blue", block),
+                object("cup", cup),
+                shelf,
+            ],
+            held: None,
+        };
+        let g = |t: &str| t.parse::<crate::Goal>().unwrap();
+        assert_eq!(
+            facts.canonical(&g("stack(red, blue)")),
+            g("place(red, blue)")
+        );
+        assert!(facts.same_goal(&g("stack(red, blue)"), &g("place(red, blue)")));
+        assert!(facts.same_goal(&g("place(red, blue)"), &g("stack(red, blue)")));
+        // Into a cup is not onto it; a shelf is no rigid body (stacking on it never holds).
+        for t in ["cup", "shelf"] {
+            let stack = g(&format!("stack(red, {t})"));
+            assert_eq!(facts.canonical(&stack), stack);
+            assert!(!facts.same_goal(&stack, &g(&format!("place(red, {t})"))));
+        }
+        assert!(!facts.same_goal(&g("stack(red, blue)"), &g("place(blue, red)")));
+        assert!(!facts.same_goal(&g("pick(red)"), &g("place(red, blue)")));
     }
 }

@@ -4,7 +4,9 @@
 //! Verbs go through a synonym table onto the nine verbs the simulator judges; objects resolve by
 //! id, label or alias, ignoring case, articles and the separators `-`, `.` and spaces. A name that
 //! two objects share resolves to neither. Verbs that need a target (`place`, `pour`, `stack`)
-//! must have one, and an object cannot be its own target.
+//! must have one, and an object cannot be its own target. Wordings of one goal that differ in
+//! the verb go to one form too: stacking onto a rigid object that is no container is placing
+//! onto it ([`SceneFacts::canonical`]).
 
 use std::collections::HashMap;
 
@@ -90,6 +92,9 @@ pub fn normalise(name: &str) -> String {
 pub struct SceneCanonicaliser {
     verbs: HashMap<String, Action>,
     objects: HashMap<String, ObjectId>,
+    /// The scene's facts, for goals that the same states complete
+    /// ([`SceneFacts::canonical`]).
+    facts: SceneFacts,
 }
 
 impl SceneCanonicaliser {
@@ -130,7 +135,11 @@ impl SceneCanonicaliser {
                 .into_iter()
                 .filter_map(|(key, owner)| owner.map(|id| (key, id))),
         );
-        Self { verbs, objects }
+        Self {
+            verbs,
+            objects,
+            facts: facts.clone(),
+        }
     }
 
     /// True when `wording` (normalised) is in the verb table.
@@ -170,11 +179,11 @@ impl Canonicaliser for SceneCanonicaliser {
         if target.as_ref() == Some(&object) {
             return Err(reject("an object cannot be its own target".to_owned()));
         }
-        Ok(Goal {
+        Ok(self.facts.canonical(&Goal {
             action: action.clone(),
             object,
             target,
-        })
+        }))
     }
 }
 
@@ -228,9 +237,10 @@ mod tests {
             Ok("pour(coffee_pot, mug)")
         );
         assert_eq!(canon("shut(oven)").as_deref(), Ok("close(oven)"));
+        // Onto a rigid block (no container) stacking is placing: one goal, one bin.
         assert_eq!(
             canon("stack(red_block, block_blue)").as_deref(),
-            Ok("stack(block_red, block_blue)")
+            Ok("place(block_red, block_blue)")
         );
     }
 

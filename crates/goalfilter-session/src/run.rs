@@ -320,19 +320,13 @@ fn observation<'a>(
     report: &'a StepReport,
     session: &Session,
 ) -> Observation<'a> {
-    let belief = session.controller().belief();
     Observation {
         now,
         period,
         truth,
         map: report.map.as_ref().map(|(g, w)| (g, *w)),
         right: matches!((truth, &report.map), (Some(t), Some((m, _))) if session.predicts(t, m)),
-        truth_weight: truth.filter(|_| !belief.is_empty()).map(|t| {
-            belief
-                .position(t)
-                .and_then(|i| belief.weights().get(i.0).copied())
-                .unwrap_or(0.0)
-        }),
+        truth_weight: truth.and_then(|t| session.weight_of(t)),
         alpha: report.alpha,
         inferring: report.inferring,
     }

@@ -320,6 +320,9 @@ pub struct Session {
     none_aligned_since: Option<Duration>,
     none_aligned_reported: bool,
     against_since: Option<Duration>,
+    /// The scene's facts when the session started, for what never changes in them (kinds and
+    /// affordances): which wordings name one goal ([`Session::predicts`]).
+    kinds: goalfilter_core::facts::SceneFacts,
     /// Counts so far.
     pub stats: SessionStats,
 }
@@ -349,6 +352,7 @@ impl Session {
         cfg.safety.validate()?;
         cfg.safety.workspace_min_m = world.scene().workspace.min_m;
         cfg.safety.workspace_max_m = world.scene().workspace.max_m;
+        let kinds = facts(&world);
         let robot = SafeRobot::new(world, cfg.safety);
         Ok(Self {
             cfg,
@@ -371,6 +375,7 @@ impl Session {
             none_aligned_since: None,
             none_aligned_reported: false,
             against_since: None,
+            kinds,
             stats: SessionStats::default(),
         })
     }
@@ -492,13 +497,33 @@ impl Session {
         }
     }
 
-    /// True when `map` counts as a right prediction of the person's `truth`: the same goal, or
-    /// under a [`GoalSource::Fixed`] set of objects, a goal heading for the same object.
+    /// True when `map` counts as a right prediction of the person's `truth`: the same goal (in
+    /// any wording the same states complete: `stack(x, t)` and `place(x, t)` onto a rigid `t`
+    /// that is no container, [`SceneFacts::same_goal`](goalfilter_core::facts::SceneFacts::same_goal)),
+    /// or under a [`GoalSource::Fixed`] set of objects, a goal heading for the same object.
     pub fn predicts(&self, truth: &goalfilter_core::Goal, map: &goalfilter_core::Goal) -> bool {
         match self.cfg.goals {
             GoalSource::Fixed(_) => map.object == *goalfilter_skills::anchor_of(truth),
-            GoalSource::Proposed | GoalSource::Told => truth == map,
+            GoalSource::Proposed | GoalSource::Told => self.kinds.same_goal(truth, map),
         }
+    }
+
+    /// The weight the belief gives the person's `truth` (0 when no goal of the set is it, in any
+    /// wording [`Session::predicts`] accepts; `None` without a goal set).
+    pub fn weight_of(&self, truth: &goalfilter_core::Goal) -> Option<f64> {
+        let belief = self.controller.belief();
+        (!belief.is_empty()).then(|| {
+            let exact = belief.position(truth).map(|i| i.0);
+            exact
+                .or_else(|| {
+                    belief
+                        .goals()
+                        .iter()
+                        .position(|g| self.kinds.same_goal(truth, g))
+                })
+                .and_then(|i| belief.weights().get(i).copied())
+                .unwrap_or(0.0)
+        })
     }
 
     fn transitions_step(&mut self, now: Duration) {
