@@ -127,45 +127,37 @@ impl SceneFacts {
         }
     }
 
-    /// True when `target` is an object that stacking onto and placing onto end in the same
-    /// states: a rigid object that is no container (nothing goes in, so putting something there
-    /// is putting it on top). Judged by kind and affordances, never by labels.
-    fn stacking_is_placing_onto(&self, target: &ObjectId) -> bool {
-        self.object(target)
-            .is_some_and(|t| t.kind == ObjectKind::Rigid && !t.affordances.container)
+    /// The verb `goal` has in its one form: `place` for `stack` onto a rigid object that is no
+    /// container (placing holds when the object rests on or in the target, stacking when it
+    /// rests on a rigid target: with nothing to go in, the same states), else its own verb.
+    /// Judged by kind and affordances, never by labels.
+    fn canonical_verb<'a>(&self, goal: &'a crate::Goal) -> &'a str {
+        let onto_solid = |t: &ObjectId| {
+            self.object(t)
+                .is_some_and(|t| t.kind == ObjectKind::Rigid && !t.affordances.container)
+        };
+        match &goal.target {
+            Some(t) if goal.action.as_str() == "stack" && onto_solid(t) => "place",
+            _ => goal.action.as_str(),
+        }
     }
 
-    /// The one form of `goal` among goals that the same states complete: `stack(x, t)` onto a
-    /// rigid object `t` that is no container is `place(x, t)` (placing holds when `x` rests on
-    /// or in `t`, stacking when it rests on a rigid `t`: with nothing to go in, the same). The
+    /// The one form of `goal` among goals that the same states complete ([`Self::same_goal`]):
+    /// `stack(x, t)` onto a rigid object `t` that is no container is `place(x, t)`. The
     /// transition model's semantic bins then count both wordings as one goal, and its weight is
     /// not split between them. Other goals are returned as they are.
     pub fn canonical(&self, goal: &crate::Goal) -> crate::Goal {
-        match &goal.target {
-            Some(t) if goal.action.as_str() == "stack" && self.stacking_is_placing_onto(t) => {
-                crate::Goal {
-                    action: crate::goal::Action::new("place"),
-                    ..goal.clone()
-                }
-            }
-            _ => goal.clone(),
+        crate::Goal {
+            action: crate::goal::Action::new(self.canonical_verb(goal)),
+            ..goal.clone()
         }
     }
 
-    /// True when `a` and `b` are the same goal by [`Self::canonical`]'s rule (without
-    /// allocating).
+    /// True when `a` and `b` have the same [`Self::canonical`] form (without allocating).
     pub fn same_goal(&self, a: &crate::Goal, b: &crate::Goal) -> bool {
-        if a == b {
-            return true;
-        }
-        let verbs = |g: &crate::Goal| matches!(g.action.as_str(), "place" | "stack");
         a.object == b.object
             && a.target == b.target
-            && verbs(a)
-            && verbs(b)
-            && a.target
-                .as_ref()
-                .is_some_and(|t| self.stacking_is_placing_onto(t))
+            && self.canonical_verb(a) == self.canonical_verb(b)
     }
 }
 
