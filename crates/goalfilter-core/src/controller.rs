@@ -71,6 +71,12 @@ pub struct Controller {
     /// Per particle: the cosine between the smoothed input and the way to its anchor (the
     /// progress likelihood's, when `progress_per_m` > 0).
     anchor_cos: Vec<Option<f64>>,
+    /// Per particle, for the rest evidence: 1 when the hand rests within the rest radius of
+    /// where the goal needs it ([`PlanTracker::rest_distance_m`]), else 0 (undefined when
+    /// that is not known).
+    rest_at: Vec<Option<f64>>,
+    /// The last tick blended assistance in (the arm may be moving on its own).
+    assisted_last: bool,
     /// Per particle: can it be pursued from the state now (see [`Controller::set_possible`])?
     possible: Vec<bool>,
     alignment: Alignment,
@@ -102,6 +108,8 @@ impl Controller {
             evidence_cos: Vec::new(),
             cos: Vec::new(),
             anchor_cos: Vec::new(),
+            rest_at: Vec::new(),
+            assisted_last: false,
             possible: Vec::new(),
             alignment: Alignment::Unknown,
             committed: Commitment::Free,
@@ -201,6 +209,7 @@ impl Controller {
         self.cos = vec![None; merged.len()];
         self.evidence_cos = vec![None; merged.len()];
         self.anchor_cos = vec![None; merged.len()];
+        self.rest_at = vec![None; merged.len()];
         self.possible = vec![true; merged.len()];
         self.belief = merged;
         self.alignment = Alignment::Unknown;
@@ -277,15 +286,68 @@ impl Controller {
                 .belief
                 .forget(-(-obs.switch_rate_per_s * dt.as_secs_f64()).exp_m1());
         }
+        self.suppress_impossible(map)
+    }
+
+    /// Takes the goals that cannot be pursued now down to the floor (with `feasibility`) and
+    /// returns the MAP particle then; `map` (the MAP particle before) when none is to be taken.
+    fn suppress_impossible(
+        &mut self,
+        map: Option<(ParticleIndex, f64)>,
+    ) -> Option<(ParticleIndex, f64)> {
+        let obs = &self.cfg.observation;
         if obs.feasibility && self.possible.iter().any(|p| !p) {
-            map = self.belief.suppress(
+            self.belief.suppress(
                 &self.possible,
                 obs.weight_floor,
                 obs.weight_cap,
                 obs.open_world,
-            );
+            )
+        } else {
+            map
         }
-        map
+    }
+
+    /// The rest evidence ([`ObservationConfig::rest_evidence_per_s`]): the goals that need the
+    /// hand within the rest radius of where it rests gain against the others. `None` when it
+    /// does not apply: switched off, no goals, no anchor near (a pause, which says nothing),
+    /// or the arm was assisted last tick (a human who lets go to watch the arm carry on is not
+    /// resting where their goal needs the hand).
+    /// Allocates nothing.
+    fn rest_update(
+        &mut self,
+        state: &PerceivedState,
+        dt: Duration,
+    ) -> Option<(ParticleIndex, f64)> {
+        let obs = &self.cfg.observation;
+        if obs.rest_evidence_per_s <= 0.0 || self.assisted_last || self.belief.is_empty() {
+            return None;
+        }
+        let (radius_m, per_s) = (obs.rest_radius_m, obs.rest_evidence_per_s);
+        let ee_m = state.robot.world_from_ee.position_m;
+        for ((at, tracker), goal) in self
+            .rest_at
+            .iter_mut()
+            .zip(&mut self.trackers)
+            .zip(self.belief.goals())
+        {
+            *at = tracker
+                .rest_distance_m(state, goal.destination(), &ee_m)
+                .filter(|d| d.is_finite())
+                .map(|d| if d <= radius_m { 1.0 } else { 0.0 });
+        }
+        // Near no goal, the rest is a pause: every weight would be multiplied alike.
+        if !self.rest_at.contains(&Some(1.0)) {
+            return None;
+        }
+        let obs = &self.cfg.observation;
+        let map = self.belief.update(
+            &self.rest_at,
+            per_s * dt.as_secs_f64(),
+            obs.weight_floor,
+            obs.weight_cap,
+        );
+        self.suppress_impossible(map)
     }
 
     /// The cosine between the smoothed input and the way from the hand to each particle's
@@ -389,11 +451,15 @@ impl Controller {
             };
         }
         // No update while the human is idle, nor when their smoothed input has no direction.
-        let updated = active && direction.is_some();
+        let mut updated = active && direction.is_some();
         let map = if updated {
             self.update_belief(dt)
-        } else {
+        } else if active {
             self.belief.map()
+        } else {
+            let rested = self.rest_update(state, dt);
+            updated = rested.is_some();
+            rested.or_else(|| self.belief.map())
         };
         let selected = match self.alignment {
             Alignment::Aligned => map,
@@ -423,6 +489,7 @@ impl Controller {
         if !twist.is_finite() {
             return zero(Fault::CommandNotFinite, self.alignment);
         }
+        self.assisted_last = assisted.is_some() && alpha > 0.0;
         Command {
             twist,
             gripper: input.gripper,

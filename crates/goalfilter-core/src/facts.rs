@@ -153,6 +153,48 @@ impl SceneFacts {
         }
     }
 
+    /// The facts once `goal` is done, as far as they can say: picking puts the object in hand
+    /// (resting on nothing); placing or stacking lets it go onto the target, or into it when the
+    /// target is a container; opening and closing move the joint all the way; pouring,
+    /// pushing, pressing and wiping leave what is held, on or in what, and the joints as they
+    /// are. `None` when the goal is not [feasible](Self::feasible) now, names an object the
+    /// facts do not know, or has a verb whose outcome they cannot tell. For the transition
+    /// model asked ahead of time which goals may follow the one the person is finishing.
+    pub fn after(&self, goal: &crate::Goal) -> Option<Self> {
+        if !self.feasible(goal) {
+            return None;
+        }
+        let i = self.objects.iter().position(|o| o.id == goal.object)?;
+        let mut next = self.clone();
+        match (goal.action.as_str(), &goal.target) {
+            ("pick", None) => {
+                next.held = Some(goal.object.clone());
+                next.objects[i].relation = None;
+            }
+            ("place" | "stack", Some(t)) => {
+                let target = self.object(t)?;
+                next.held = None;
+                next.objects[i].relation = Some(if target.affordances.container {
+                    Relation::In(t.clone())
+                } else {
+                    Relation::On(t.clone())
+                });
+            }
+            ("open" | "close", None) => {
+                let open = goal.action.as_str() == "open";
+                let joint = next.objects[i].joint.as_mut()?;
+                joint.1 = if open { 1.0 } else { 0.0 };
+                // A hand on the handle lets go of it once the door or drawer is where it goes.
+                if next.held.as_ref() == Some(&goal.object) {
+                    next.held = None;
+                }
+            }
+            ("pour", Some(_)) | ("push" | "press", None) | ("wipe", _) => {}
+            _ => return None,
+        }
+        Some(next)
+    }
+
     /// True when `a` and `b` have the same [`Self::canonical`] form (without allocating).
     pub fn same_goal(&self, a: &crate::Goal, b: &crate::Goal) -> bool {
         a.object == b.object
@@ -292,5 +334,72 @@ mod tests {
         }
         assert!(!facts.same_goal(&g("stack(red, blue)"), &g("place(blue, red)")));
         assert!(!facts.same_goal(&g("pick(red)"), &g("place(red, blue)")));
+    }
+
+    #[test]
+    fn the_facts_after_a_goal_say_what_it_leaves_held_where_and_how_open() {
+        let grasp = Affordances {
+            graspable: true,
+            ..Affordances::default()
+        };
+        let bowl = Affordances {
+            container: true,
+            ..grasp
+        };
+        let oven = ObjectFacts {
+            kind: ObjectKind::Articulated,
+            affordances: Affordances {
+                container: true,
+                ..Affordances::default()
+            },
+            joint: Some((JointKind::Revolute, 0.0)),
+            ..object("oven", Affordances::default())
+        };
+        let table = ObjectFacts {
+            kind: ObjectKind::Fixture,
+            ..object(
+                "table",
+                Affordances {
+                    surface: true,
+                    ..Affordances::default()
+                },
+            )
+        };
+        let mut mug = object("mug", grasp);
+        mug.relation = Some(Relation::On(ObjectId::new("table")));
+        let facts = SceneFacts {
+            objects: vec![mug, object("bowl", bowl), oven, table],
+            held: None,
+        };
+        let g = |t: &str| t.parse::<crate::Goal>().unwrap();
+        let picked = facts.after(&g("pick(mug)")).unwrap();
+        assert_eq!(picked.held, Some(ObjectId::new("mug")));
+        assert_eq!(picked.object(&ObjectId::new("mug")).unwrap().relation, None);
+        // Into a container, onto anything else.
+        let into = picked.after(&g("place(mug, bowl)")).unwrap();
+        assert_eq!(into.held, None);
+        let on = |f: &SceneFacts| f.object(&ObjectId::new("mug")).unwrap().relation.clone();
+        assert_eq!(on(&into), Some(Relation::In(ObjectId::new("bowl"))));
+        let onto = picked.after(&g("stack(mug, table)")).unwrap();
+        assert_eq!(on(&onto), Some(Relation::On(ObjectId::new("table"))));
+        // A door goes all the way; a hand on its handle lets go.
+        let mut holding_handle = facts.clone();
+        holding_handle.held = Some(ObjectId::new("oven"));
+        let opened = holding_handle.after(&g("open(oven)")).unwrap();
+        assert_eq!(opened.held, None);
+        assert_eq!(
+            opened.object(&ObjectId::new("oven")).unwrap().joint,
+            Some((JointKind::Revolute, 1.0))
+        );
+        let closed = opened.after(&g("close(oven)")).unwrap();
+        assert_eq!(
+            closed.object(&ObjectId::new("oven")).unwrap().joint,
+            Some((JointKind::Revolute, 0.0))
+        );
+        // Pouring changes nothing the facts hold; what cannot be done now, or is unknown, is None.
+        assert_eq!(picked.after(&g("pour(mug, bowl)")), Some(picked.clone()));
+        for goal in ["place(mug, bowl)", "pick(oven)", "pick(vase)", "stir(mug)"] {
+            assert_eq!(facts.after(&g(goal)), None, "{goal}");
+        }
     }
 }

@@ -103,6 +103,26 @@ pub struct ObservationConfig {
     /// does not depend on the route the plan takes there, and fast travel says more than a
     /// nudge. Not in the paper: 0 (off) in `ours`, on in the `ours-progress` condition.
     pub progress_per_m: f64,
+    /// Evidence from rest: while the human's input is idle and no assistance moves the arm,
+    /// each update multiplies the weight of every goal that needs the hand where it is — its
+    /// next grasp or release, or for work along a way (a wipe's strokes) a waypoint of it,
+    /// within `rest_radius_m` ([`PlanTracker::rest_distance_m`](crate::PlanTracker::rest_distance_m))
+    /// — by `exp(rest_evidence_per_s · dt)` against the others and the goal outside the set. A hand comes to rest where its goal needs it: the transport ends and
+    /// then the grasp closes (Jeannerod 1984, "The timing of natural prehension movements",
+    /// J. Motor Behav. 16:235–254), the release opens, the button is pressed; in the
+    /// Boltzmann-rational user of Javdani et al. 2018, waiting costs nothing only where the goal
+    /// is reached. A rest anywhere else — a pause to think or to look — says nothing about
+    /// which goal: with no anchor near, every weight is multiplied alike and nothing changes.
+    /// The paper skips the update while the human is idle (0 here switches this off). Default
+    /// 10 per second within 3 cm (issue 16, ARCHITECTURE.md): on held-out simulated trials
+    /// (seed 2, 24 participants) the predictive log score of the true goal was best at 30 /s
+    /// within 8 cm (−1.34 against −1.45 here), but that belief, surer at rest, cost `ours-plus`
+    /// a second of control time (its rejections doubled) and `ours` half of one; 10 /s within
+    /// 3 cm keeps most of the gain in per-goal recognition and costs `ours-plus` nothing.
+    pub rest_evidence_per_s: f64,
+    /// How near where a goal needs it the resting hand counts as there. Default 0.03 m (with
+    /// `rest_evidence_per_s`).
+    pub rest_radius_m: f64,
     /// Goals that one gripper cannot pursue from the state now (pick with the hand full, place
     /// with it empty) or that their object does not afford (pick a fixture, open what has no
     /// joint, push with the hand full, press what is no button: `SceneFacts::feasible`) get no
@@ -152,6 +172,8 @@ impl Default for ObservationConfig {
             weight_floor: 1e-9,
             switch_rate_per_s: 0.5,
             progress_per_m: 0.0,
+            rest_evidence_per_s: 10.0,
+            rest_radius_m: 0.03,
             feasibility: true,
             open_world: true,
             average_assistance: true,
@@ -213,6 +235,20 @@ impl ObservationConfig {
             "observation.progress_per_m",
             self.progress_per_m.to_string(),
             "a number in [0, 10000] per metre",
+        )?;
+        check(
+            self.rest_evidence_per_s.is_finite()
+                && self.rest_evidence_per_s >= 0.0
+                && self.rest_evidence_per_s <= 1000.0,
+            "observation.rest_evidence_per_s",
+            self.rest_evidence_per_s.to_string(),
+            "a rate in [0, 1000] per second",
+        )?;
+        check(
+            self.rest_radius_m.is_finite() && self.rest_radius_m > 0.0 && self.rest_radius_m <= 1.0,
+            "observation.rest_radius_m",
+            self.rest_radius_m.to_string(),
+            "a distance in (0, 1] metres",
         )?;
         check(
             !self.max_update_dt.is_zero() && self.max_update_dt <= Duration::from_secs(1),

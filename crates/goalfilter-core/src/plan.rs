@@ -380,6 +380,45 @@ impl PlanTracker {
             .find_object(goal_object, &mut self.goal_object_cache)
             .map(|o| o.world_from_object.position_m)
     }
+
+    /// How far the hand at `ee_m` is from where the goal needs it to rest: the plan's next
+    /// grasp or release while one lies ahead (the hand stops to close or open the gripper);
+    /// the nearest waypoint left when none does (work along a way: the strokes of a wipe, a
+    /// push); `goal_object` without a plan or when those waypoints' frames are not perceived.
+    /// `None` once the plan is finished or when nothing is perceived. What the rest evidence
+    /// judges ([`ObservationConfig::rest_evidence_per_s`](crate::observation::ObservationConfig)).
+    /// Allocates nothing.
+    pub fn rest_distance_m(
+        &mut self,
+        state: &PerceivedState,
+        goal_object: &ObjectId,
+        ee_m: &Vector3<f64>,
+    ) -> Option<f64> {
+        if let Some(plan) = &self.plan {
+            let rest = plan.waypoints.get(self.current..)?;
+            let gripper = state.robot.gripper;
+            let cache = &mut self.anchor_frame_cache;
+            let distance = |w: &Waypoint, cache: &mut Option<usize>| {
+                resolve(w, state, cache).map(|(at, _)| (at - ee_m).norm())
+            };
+            let near = match rest
+                .iter()
+                .find(|w| w.gripper.is_some_and(|g| g != gripper))
+            {
+                Some(grip) => distance(grip, cache),
+                None => rest
+                    .iter()
+                    .filter_map(|w| distance(w, cache))
+                    .reduce(f64::min),
+            };
+            if near.is_some() {
+                return near;
+            }
+        }
+        state
+            .find_object(goal_object, &mut self.goal_object_cache)
+            .map(|o| (o.world_from_object.position_m - ee_m).norm())
+    }
 }
 
 #[cfg(test)]
@@ -612,5 +651,39 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(msg.contains("waypoint 0: position_m"), "{msg}");
+    }
+
+    #[test]
+    fn where_a_goal_needs_the_hand_to_rest_is_its_next_grip_else_its_nearest_waypoint() {
+        let state = state_with(Vector3::new(1.0, 0.0, 0.0));
+        let box_id = ObjectId::new("box");
+        let here = Vector3::zeros();
+        // No plan: the goal's object, a metre away.
+        let mut straight = PlanTracker::new();
+        let d = straight.rest_distance_m(&state, &box_id, &here).unwrap();
+        assert!((d - 1.0).abs() < 1e-12, "{d}");
+        // A grasp ahead: its waypoint, past the nearer via-point.
+        let grasp = Waypoint {
+            gripper: Some(Gripper::Closed),
+            ..Waypoint::world(0.0, 0.5, 0.0)
+        };
+        let mut pick = PlanTracker::new();
+        pick.set_plan(Some(
+            Plan::new(vec![Waypoint::world(0.0, 0.1, 0.0), grasp]).unwrap(),
+        ));
+        let d = pick.rest_distance_m(&state, &box_id, &here).unwrap();
+        assert!((d - 0.5).abs() < 1e-12, "{d}");
+        // No grip ahead (the strokes of a wipe): the nearest waypoint left.
+        let mut wipe = PlanTracker::new();
+        wipe.set_plan(Some(
+            Plan::new(vec![
+                Waypoint::world(0.3, 0.0, 0.0),
+                Waypoint::world(0.02, 0.0, 0.0),
+                Waypoint::world(0.3, 0.0, 0.0),
+            ])
+            .unwrap(),
+        ));
+        let d = wipe.rest_distance_m(&state, &box_id, &here).unwrap();
+        assert!((d - 0.02).abs() < 1e-12, "{d}");
     }
 }

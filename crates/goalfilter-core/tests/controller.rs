@@ -34,6 +34,7 @@ fn paper_config() -> Config {
     cfg.observation.switch_rate_per_s = 0.0;
     cfg.observation.feasibility = false;
     cfg.observation.average_assistance = false;
+    cfg.observation.rest_evidence_per_s = 0.0;
     cfg.merge = goalfilter_core::MergePolicy::Replace;
     cfg
 }
@@ -438,4 +439,71 @@ fn the_assistance_is_averaged_as_the_input_is_so_passing_a_goal_does_not_turn_it
     };
     assert!((cosine_at_1200_ms(false) + 1.0).abs() < 1e-9);
     assert!((cosine_at_1200_ms(true) - 1.0).abs() < 1e-9);
+}
+
+/// Two goals for the rest evidence alone (30 /s within 5 cm): `near` 3 cm to the side of the
+/// hand, `far` a metre ahead.
+fn resting(goals: [(&str, f64, f64); 2]) -> (Controller, PerceivedState) {
+    let mut cfg = paper_config();
+    cfg.observation.rest_evidence_per_s = 30.0;
+    cfg.observation.rest_radius_m = 0.05;
+    let mut c = Controller::new(cfg).unwrap();
+    c.set_goal_set(
+        &Belief::uniform(goals.iter().map(|(id, _, _)| Goal::new("reach", id))).unwrap(),
+    );
+    let mut state = scene();
+    state.objects = goals
+        .iter()
+        .map(|(id, x, y)| ObjectState {
+            id: ObjectId::new(id),
+            world_from_object: Pose::from_position_m(*x, *y, 0.0),
+        })
+        .collect();
+    (c, state)
+}
+
+#[test]
+fn a_hand_at_rest_where_a_goal_needs_it_counts_for_that_goal_as_worked_out_by_hand() {
+    // Idle input, ticks 10 ms apart: each update after the first multiplies the odds near:far
+    // by exp(30 · 0.01) = e^0.3; ten ticks make nine updates.
+    let (mut c, state) = resting([("near", 0.0, 0.03), ("far", 1.0, 0.0)]);
+    for k in 0..10 {
+        let cmd = c.tick(&input(10 * k, 0.0, 0.0), &state);
+        assert!(cmd.belief_updated || k == 0, "tick {k}: {cmd:?}");
+    }
+    let want = 1.0 / (1.0 + (-9.0 * 0.3_f64).exp());
+    let w = weights(&c);
+    assert!((w[0] - want).abs() < 1e-9, "{w:?} against {want}");
+}
+
+#[test]
+fn a_rest_near_no_goal_is_a_pause_and_changes_nothing() {
+    let (mut c, state) = resting([("ahead", 1.0, 0.0), ("side", 0.0, 1.0)]);
+    for k in 0..20 {
+        c.tick(&input(10 * k, 0.1, 0.0), &state);
+    }
+    let before = weights(&c);
+    for k in 20..120 {
+        let cmd = c.tick(&input(10 * k, 0.0, 0.0), &state);
+        assert!(!cmd.belief_updated);
+    }
+    assert_eq!(weights(&c), before);
+}
+
+#[test]
+fn a_human_who_lets_go_while_the_arm_is_assisted_is_not_resting_at_a_goal() {
+    // Driving along +x makes `far` confident and assisted; letting go with `near` 3 cm away
+    // then says nothing while the arm carries on at α·a_R.
+    let (mut c, state) = resting([("near", 0.0, 0.03), ("far", 1.0, 0.0)]);
+    let mut k = 0;
+    while c.tick(&input(10 * k, 0.1, 0.0), &state).alpha == 0.0 {
+        k += 1;
+        assert!(k < 200, "assistance never engaged");
+    }
+    let before = weights(&c);
+    for j in 1..50 {
+        let cmd = c.tick(&input(10 * (k + j), 0.0, 0.0), &state);
+        assert!(cmd.alpha > 0.0 && !cmd.belief_updated, "{cmd:?}");
+    }
+    assert_eq!(weights(&c), before);
 }

@@ -59,6 +59,30 @@ fn the_progress_likelihood_allocates_nothing() {
 }
 
 #[test]
+fn the_rest_evidence_allocates_nothing() {
+    // A radius wide enough that the workload's idle hand is near some goal's anchor, and no
+    // assistance (which would keep the arm moving while the hand rests).
+    let mut cfg = Config {
+        arbitration: Arbitration::Teleop,
+        ..Config::default()
+    };
+    cfg.observation.rest_radius_m = 1.0;
+    let mut w = Workload::ring(16, Duration::from_millis(1), cfg).unwrap();
+    for _ in 0..2_000 {
+        w.step();
+    }
+    let before = allocations_on_this_thread();
+    let mut rested = 0;
+    for _ in 0..4_000 {
+        let idle = w.input().twist == goalfilter_core::Twist::ZERO;
+        let updated = w.step().belief_updated;
+        rested += u32::from(idle && updated);
+    }
+    assert_eq!(allocations_on_this_thread() - before, 0);
+    assert!(rested > 0, "the workload's hand never rested near a goal");
+}
+
+#[test]
 fn every_arbitration_rule_allocates_nothing() {
     for rule in [
         Arbitration::Teleop,

@@ -11,13 +11,17 @@ use goalfilter_core::{
 };
 use goalfilter_llm::{TransitionJobs, TransitionRequest};
 use goalfilter_sim::{Truth, World, describe, evaluate, facts};
-use goalfilter_skills::{EpisodeSample, SkillScene};
+use goalfilter_skills::SkillScene;
 
 use crate::error::SessionError;
 use crate::safety::{Freshness, SafeRobot, SafetyLimits};
-use crate::skill_jobs::{LearnRequest, PlanRequest, SkillAnswer, SkillJobs};
+use crate::skill_jobs::{PlanRequest, SkillAnswer, SkillJobs};
 
+mod anticipate;
+mod episode;
 mod watch;
+
+use episode::Episode;
 
 /// Where a session's goal set comes from.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -78,6 +82,16 @@ pub struct SessionConfig {
     /// Default 0.5 s.
     #[serde(rename = "scene_check_period_s", with = "goalfilter_core::serde_secs")]
     pub scene_check_period: Duration,
+    /// Ask ahead which goals may follow the MAP goal once it is done
+    /// (`session/anticipate.rs`), so the next goal set is there when it is done. Not in the
+    /// paper. Default on (off for the `ours-no-anticipation` ablation and the baselines).
+    pub anticipate: bool,
+    /// The MAP goal's weight from which its aftermath is asked for. Default 0.5.
+    pub anticipate_weight: f64,
+    /// How long a goal must have been the MAP goal above `anticipate_weight` first.
+    /// Default 0.3 s.
+    #[serde(rename = "anticipate_after_s", with = "goalfilter_core::serde_secs")]
+    pub anticipate_after: Duration,
     /// Learn from finished episodes (off for the `ours-no-correction` ablation). Default on.
     pub learn: bool,
     /// Episodes are recorded at most this often, whatever the control rate. Default 10 ms.
@@ -125,6 +139,9 @@ impl Default for SessionConfig {
             confident_weight: 0.8,
             collapse_weight: 0.05,
             scene_check_period: Duration::from_millis(500),
+            anticipate: true,
+            anticipate_weight: 0.5,
+            anticipate_after: Duration::from_millis(300),
             learn: true,
             record_period: Duration::from_millis(10),
             transitions: true,
@@ -198,6 +215,9 @@ pub struct SessionStats {
     pub skill_jobs_refused: u64,
     /// Times the scene's discrete state changed (each asked for a new goal set).
     pub scene_changes: u64,
+    /// Transitions asked ahead for a goal's aftermath, and those whose goal set went in when
+    /// the goal was done.
+    pub anticipations: (u64, u64),
     /// How the last answered transition went.
     pub last_transition: TransitionStats,
 }
@@ -242,46 +262,6 @@ impl TransitionStats {
     }
 }
 
-/// The episode since the last completion: what a recorder needs once it is known which goal
-/// it was (every object's pose per sample, `poses[i * objects + k]`, since the anchor is not
-/// known yet), and the scene it began in.
-#[derive(Debug)]
-struct Episode {
-    samples: Vec<EpisodeSample>,
-    poses: Vec<goalfilter_core::Pose>,
-    start: SkillScene,
-    /// Time between samples kept (doubles each time the buffers fill).
-    every: Duration,
-}
-
-/// Samples an episode's buffers hold (80 s at 100 Hz) before it keeps every other one: the
-/// buffers never grow, so recording costs the step the same at 100 Hz and 1 kHz.
-const EPISODE_SAMPLES: usize = 8192;
-
-impl Episode {
-    fn new(world: &World, every: Duration) -> Self {
-        Self {
-            samples: Vec::with_capacity(EPISODE_SAMPLES),
-            poses: Vec::with_capacity(EPISODE_SAMPLES * world.objects().len()),
-            start: SkillScene::from_world(world),
-            every,
-        }
-    }
-
-    /// Keeps every other sample (the first and, as the next sample comes, the latest stay).
-    fn thin(&mut self, objects: usize) {
-        let kept = self.samples.len().div_ceil(2);
-        for i in 1..kept {
-            self.samples[i] = self.samples[2 * i];
-            self.poses
-                .copy_within(2 * i * objects..(2 * i + 1) * objects, i * objects);
-        }
-        self.samples.truncate(kept);
-        self.poses.truncate(kept * objects);
-        self.every *= 2;
-    }
-}
-
 /// What the session has noted about one goal of the current set.
 #[derive(Debug, Clone, Copy, Default)]
 struct GoalMarks {
@@ -300,6 +280,7 @@ pub struct Session {
     robot: SafeRobot<World>,
     controller: Controller,
     transitions: Box<dyn TransitionJobs>,
+    anticipation: Option<anticipate::Anticipation>,
     skills: Box<dyn SkillJobs>,
     history: History,
     perceived: PerceivedState,
@@ -359,6 +340,7 @@ impl Session {
             robot,
             controller,
             transitions,
+            anticipation: None,
             skills,
             history: History::default(),
             perceived: PerceivedState::default(),
@@ -378,6 +360,14 @@ impl Session {
             kinds,
             stats: SessionStats::default(),
         })
+    }
+
+    /// The session with a second lane of transitions for asking ahead
+    /// ([`SessionConfig::anticipate`]).
+    #[must_use]
+    pub fn with_anticipation(mut self, jobs: Box<dyn TransitionJobs>) -> Self {
+        self.anticipation = Some(anticipate::Anticipation::new(jobs));
+        self
     }
 
     /// The world.
@@ -552,6 +542,12 @@ impl Session {
             // `open_world`; the controller closes it otherwise).
             let prior = set.prior.clone().with_outside(1.0 - set.coverage);
             self.install(&prior, now);
+            if let Some(a) = self.anticipation.as_mut() {
+                a.superseded();
+            }
+        }
+        if self.cfg.anticipate && self.cfg.repropose && self.cfg.goals == GoalSource::Proposed {
+            self.anticipation_step(now);
         }
         let periodic = self.cfg.turns == Turns::Together || !self.assisting;
         let due = periodic
@@ -670,108 +666,5 @@ impl Session {
                 .flatten()
                 .and_then(|k| self.controller.belief().goals().get(k.0).cloned()),
         })
-    }
-
-    fn record(&mut self, now: Duration, human: &HumanInput) {
-        if !self.cfg.learn {
-            return;
-        }
-        let world = &self.robot.inner;
-        let every = self.cfg.record_period;
-        let episode = self
-            .episode
-            .get_or_insert_with(|| Episode::new(world, every));
-        // A sample every `every`, and whenever the gripper changes (the writer cuts there).
-        let due = episode.samples.last().is_none_or(|last| {
-            now.saturating_sub(last.t) >= episode.every || last.gripper != world.gripper()
-        });
-        if !due {
-            return;
-        }
-        if episode.samples.len() == EPISODE_SAMPLES {
-            episode.thin(world.objects().len());
-        }
-        episode.samples.push(EpisodeSample {
-            t: now,
-            world_from_ee: world.world_from_ee(),
-            gripper: world.gripper(),
-            human: human.twist,
-            world_from_anchor: goalfilter_core::Pose::IDENTITY,
-        });
-        episode
-            .poses
-            .extend(world.objects().iter().map(|o| o.world_from_object));
-    }
-
-    /// Hands the episode that ended with `goal` to the skill jobs, which learn from it when the
-    /// library had no skill for it or the human rejected its assistance.
-    fn learn_from_episode(&mut self, goal: &Goal, now: Duration) {
-        let Some(Episode {
-            samples,
-            poses,
-            start,
-            ..
-        }) = self.episode.take()
-        else {
-            return;
-        };
-        let anchor = goalfilter_skills::anchor_of(goal);
-        let Some(k) = self.world().scene().index_of(anchor) else {
-            return;
-        };
-        let request = LearnRequest {
-            goal: goal.clone(),
-            samples,
-            poses,
-            objects: self.world().objects().len(),
-            anchor: k,
-            start,
-            corrected: self.rejected_in_episode.contains(goal),
-            compression: self.cfg.core.compression,
-            at_unix_ms: self.at_unix_ms(now),
-        };
-        if self.skills.learn(request).is_err() {
-            self.stats.skill_jobs_refused += 1;
-        }
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use goalfilter_core::{Gripper, Pose};
-    use goalfilter_sim::{SimConfig, builtin_scene};
-    use nalgebra::Vector3;
-
-    #[test]
-    fn a_full_episode_keeps_every_other_sample_with_its_poses() {
-        let world = World::new(builtin_scene("kitchen").unwrap(), SimConfig::default());
-        let mut episode = Episode::new(&world, Duration::from_millis(10));
-        let objects = 3u32;
-        for i in 0..9u32 {
-            episode.samples.push(EpisodeSample {
-                t: Duration::from_millis(u64::from(i) * 10),
-                world_from_ee: Pose::IDENTITY,
-                gripper: Gripper::Open,
-                human: Twist::ZERO,
-                world_from_anchor: Pose::IDENTITY,
-            });
-            for k in 0..objects {
-                episode.poses.push(Pose {
-                    position_m: Vector3::new(f64::from(i), f64::from(k), 0.0),
-                    ..Pose::IDENTITY
-                });
-            }
-        }
-        episode.thin(3);
-        let kept: Vec<u128> = episode.samples.iter().map(|s| s.t.as_millis()).collect();
-        assert_eq!(kept, vec![0, 20, 40, 60, 80]);
-        assert_eq!(episode.every, Duration::from_millis(20));
-        assert_eq!(episode.poses.len(), 5 * 3);
-        for (p, i) in episode.poses.iter().zip(0u32..) {
-            let (sample, k) = (i / 3, i % 3);
-            let want = Vector3::new(2.0 * f64::from(sample), f64::from(k), 0.0);
-            assert_eq!(p.position_m, want);
-        }
     }
 }

@@ -72,6 +72,12 @@ pub enum Condition {
     /// The progress likelihood alone, without the paper's cosine (β = 0,
     /// `progress_per_m` = 2 × [`PROGRESS_PER_M`]): the ablation of [`Condition::OursProgress`].
     OursProgressOnly,
+    /// Ours without asking ahead: the goal set for after a goal is asked for once the goal is
+    /// done, as in the paper ([`SessionConfig::anticipate`] off).
+    OursNoAnticipation,
+    /// Ours without the evidence from rest: the belief is not updated while the human is idle,
+    /// as in the paper (`observation.rest_evidence_per_s` = 0).
+    OursNoRest,
 }
 
 /// The progress likelihood's strength in `ours-progress`, per metre moved toward a goal's
@@ -83,7 +89,7 @@ pub const PROGRESS_PER_M: f64 = 30.0;
 
 impl Condition {
     /// Every condition, by name.
-    pub const ALL: [Self; 18] = [
+    pub const ALL: [Self; 20] = [
         Self::Ours,
         Self::Teleop,
         Self::Static,
@@ -101,6 +107,8 @@ impl Condition {
         Self::OursUnfitted,
         Self::OursProgress,
         Self::OursProgressOnly,
+        Self::OursNoAnticipation,
+        Self::OursNoRest,
         Self::OursPlus,
     ];
 
@@ -129,6 +137,8 @@ impl Condition {
             Self::OursUnfitted => "ours-unfitted",
             Self::OursProgress => "ours-progress",
             Self::OursProgressOnly => "ours-progress-only",
+            Self::OursNoAnticipation => "ours-no-anticipation",
+            Self::OursNoRest => "ours-no-rest",
             Self::OursPlus => "ours-plus",
         }
     }
@@ -168,6 +178,7 @@ impl Condition {
                 };
                 cfg.turns = Turns::OneAtATime;
                 cfg.learn = false;
+                cfg.anticipate = false;
             }
             Self::Oracle => {
                 cfg.core.arbitration = Arbitration::CosineSigmoid {
@@ -197,7 +208,9 @@ impl Condition {
                 let o = &mut cfg.core.observation;
                 (o.beta_per_s, o.switch_rate_per_s, o.feasibility) = (10.0, 0.0, false);
                 (o.open_world, o.average_assistance) = (false, false);
+                o.rest_evidence_per_s = 0.0;
                 cfg.core.merge = MergePolicy::Replace;
+                cfg.anticipate = false;
             }
             Self::OursProgress => cfg.core.observation.progress_per_m = PROGRESS_PER_M,
             Self::OursPlus => {
@@ -209,6 +222,8 @@ impl Condition {
                 cfg.core.observation.beta_per_s = 0.0;
                 cfg.core.observation.progress_per_m = 2.0 * PROGRESS_PER_M;
             }
+            Self::OursNoAnticipation => cfg.anticipate = false,
+            Self::OursNoRest => cfg.core.observation.rest_evidence_per_s = 0.0,
         }
         cfg
     }
@@ -261,12 +276,14 @@ pub fn virtual_session(
     latency: Duration,
 ) -> Result<Session, SessionError> {
     let transitions = VirtualTransitions::new(Box::new(BuiltinProposer::default()), latency);
+    let ahead = VirtualTransitions::new(Box::new(BuiltinProposer::default()), latency);
     let skills = InlineSkills::new(skill_work(library)?);
-    session(
+    Ok(session(
         scene,
         condition,
         cfg,
         Box::new(transitions),
         Box::new(skills),
-    )
+    )?
+    .with_anticipation(Box::new(ahead)))
 }

@@ -67,7 +67,11 @@ fn the_operator_completes_the_kitchen_scenario_with_and_without_assistance() {
     assert!(ours.transitions >= 14, "{ours:?}");
     // Grasps and doors past half-way between completions asked for goal sets too.
     assert!(ours.scene_changes > 0, "{ours:?}");
-    // Inference that would catch a regression. Measured with the update that compares the
+    // Inference that would catch a regression. Measured with the evidence from rest and the
+    // goal sets asked ahead (issue 16): accuracy 0.65, recognition 0.79 (11 of 14 goals), true
+    // goal in the set 0.82, 3.8 MAP changes per goal (asking ahead installs more sets; the
+    // default study's mean rose 3.4 → 3.6), calibration error 0.09, right above 0.8 95 % of the
+    // time. Before, with the update that compares the
     // smoothed input with each goal's a_R averaged alike: accuracy 0.50, recognition 0.57 (8 of
     // 14 goals), true goal in the set 0.74, 2.7 MAP changes per goal, calibration error 0.15,
     // right above 0.8 87 % of the time; this one trial moved both ways while the default
@@ -84,18 +88,19 @@ fn the_operator_completes_the_kitchen_scenario_with_and_without_assistance() {
     // "recognised" at their grasp; the unfitted belief then gave 0.49, 0.79, 0.70, 7.6, 0.25
     // and 68 %.)
     let i = &ours.inference;
-    assert!(ours.goal_accuracy.is_some_and(|a| a >= 0.45), "{ours:?}");
-    assert!(i.goal_recognition.is_some_and(|r| r >= 0.5), "{i:?}");
-    assert!(i.truth_in_set.is_some_and(|s| s >= 0.7), "{i:?}");
-    assert!(i.map_changes_per_goal.is_some_and(|c| c <= 3.0), "{i:?}");
-    assert!(i.calibration_error.is_some_and(|e| e < 0.2), "{i:?}");
-    assert!(i.threshold_precision.is_some_and(|p| p >= 0.85), "{i:?}");
+    assert!(ours.goal_accuracy.is_some_and(|a| a >= 0.55), "{ours:?}");
+    assert!(i.goal_recognition.is_some_and(|r| r >= 0.7), "{i:?}");
+    assert!(i.truth_in_set.is_some_and(|s| s >= 0.75), "{i:?}");
+    assert!(i.map_changes_per_goal.is_some_and(|c| c <= 4.0), "{i:?}");
+    assert!(i.calibration_error.is_some_and(|e| e < 0.15), "{i:?}");
+    assert!(i.threshold_precision.is_some_and(|p| p >= 0.9), "{i:?}");
     assert_eq!((teleop.transitions, teleop.goals_recognised), (0, 0));
 }
 
 /// Three operators (seeds 1–3): each is as successful with assistance as without, and together
 /// they need at least 5 % less control time with it, and less again with `ours-plus`'s
-/// arbitration. (Measured with the belief counting the averaged `a_R`: ours 223.9 s, ours-plus
+/// arbitration. (Measured with the evidence from rest and the goal sets asked ahead: ours
+/// 221.7 s, ours-plus 166.9 s, teleop 238.6 s. With the belief counting the averaged `a_R`: ours 223.9 s, ours-plus
 /// 174.7 s, teleop 238.6 s; averaging `a_R` for the gate and the arbitration too gave ours 233.1 s
 /// and ours-plus 176.8 s. With the via-point tracker, trust that follows the arm's pace and
 /// ours-plus announcing what it would carry on: ours 218.0 s, ours-plus 183.6 s, teleop

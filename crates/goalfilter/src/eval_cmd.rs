@@ -62,8 +62,9 @@ struct RunArgs {
     seed: u64,
     /// Conditions, comma-separated, or `all` (the default six and the ablations ours-static-set,
     /// ours-fixed-n, ours-no-cap, ours-no-correction, ours-no-persistence, ours-no-feasibility,
-    /// ours-closed-world, ours-replace, ours-unaveraged, ours-unfitted; and ours-progress, ours-progress-only:
-    /// evidence from progress, with and without the cosine).
+    /// ours-closed-world, ours-replace, ours-unaveraged, ours-unfitted, ours-no-anticipation,
+    /// ours-no-rest; and ours-progress, ours-progress-only: evidence from progress, with and
+    /// without the cosine).
     #[arg(long, default_value = "teleop,static,casper,oracle,ours,ours-plus")]
     conditions: String,
     /// Repetitions of an out-of-distribution scene.

@@ -183,6 +183,9 @@ impl Session {
             self.learn_from_episode(goal, now);
             self.trigger = true;
         }
+        for goal in &completed {
+            self.anticipated_done(goal);
+        }
         if !completed.is_empty() {
             self.rejected_in_episode.clear();
             self.episode = None;
