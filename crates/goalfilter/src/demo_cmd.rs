@@ -556,6 +556,12 @@ pub(crate) fn execute(args: &DemoArgs) -> Result<Outcome> {
     };
     let log = recording.as_ref().map(|(log, _)| log.clone());
     let make = move || -> Result<crate::runtime::Parts> {
+        // The second lane, for asking ahead (`session.anticipate`): the same backend. Not while
+        // recording: a recording holds one lane of answers, and its replay has none ahead either.
+        let ahead = match &log {
+            None if cfg.anticipate => Some(spec.clone().jobs()?),
+            _ => None,
+        };
         let transitions = spec.jobs()?;
         let skills: Box<dyn SkillJobs> = if fast {
             Box::new(InlineSkills::new(skill_work(library)?))
@@ -566,7 +572,10 @@ pub(crate) fn execute(args: &DemoArgs) -> Result<Outcome> {
             Some(log) => crate::record::recorded(log, transitions, skills, device),
             None => (transitions, skills, device as Box<dyn InputDevice>),
         };
-        let session = session(scene, condition, cfg, transitions, skills)?;
+        let mut session = session(scene, condition, cfg, transitions, skills)?;
+        if let Some(ahead) = ahead {
+            session = session.with_anticipation(ahead);
+        }
         Ok((session, device, log))
     };
     let interrupt = crate::runtime::interrupt_flag()?;
