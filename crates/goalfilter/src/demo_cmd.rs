@@ -142,6 +142,20 @@ fn library_for(chosen: Option<&Path>, out_of_distribution: bool) -> Result<(Skil
     Ok((lib, path.display().to_string()))
 }
 
+/// One lane of transition jobs.
+type Lane = Box<dyn TransitionJobs>;
+
+/// `session` with `ahead` as its lane for asking ahead, if there is one.
+fn with_lane(
+    session: goalfilter_session::Session,
+    ahead: Option<Lane>,
+) -> goalfilter_session::Session {
+    match ahead {
+        Some(lane) => session.with_anticipation(lane),
+        None => session,
+    }
+}
+
 /// Where the transition model lives, sent to the control thread that builds the jobs.
 #[derive(Debug, Clone)]
 struct TransitionSpec {
@@ -166,6 +180,18 @@ impl TransitionSpec {
             fast: args.fast,
             latency: Duration::try_from_secs_f64(file.runtime.virtual_transition_latency_s)?,
         })
+    }
+
+    /// The transition jobs, and with `ahead` a second lane of the same backend for asking
+    /// ahead (`session.anticipate`). Not while recording: a recording holds one lane of
+    /// answers, and its replay has none ahead either.
+    fn lanes(self, ahead: bool) -> Result<(Lane, Option<Lane>)> {
+        let second = if ahead {
+            Some(self.clone().jobs()?)
+        } else {
+            None
+        };
+        Ok((self.jobs()?, second))
     }
 
     fn jobs(self) -> Result<Box<dyn TransitionJobs>> {
@@ -556,13 +582,7 @@ pub(crate) fn execute(args: &DemoArgs) -> Result<Outcome> {
     };
     let log = recording.as_ref().map(|(log, _)| log.clone());
     let make = move || -> Result<crate::runtime::Parts> {
-        // The second lane, for asking ahead (`session.anticipate`): the same backend. Not while
-        // recording: a recording holds one lane of answers, and its replay has none ahead either.
-        let ahead = match &log {
-            None if cfg.anticipate => Some(spec.clone().jobs()?),
-            _ => None,
-        };
-        let transitions = spec.jobs()?;
+        let (transitions, ahead) = spec.lanes(cfg.anticipate && log.is_none())?;
         let skills: Box<dyn SkillJobs> = if fast {
             Box::new(InlineSkills::new(skill_work(library)?))
         } else {
@@ -572,10 +592,7 @@ pub(crate) fn execute(args: &DemoArgs) -> Result<Outcome> {
             Some(log) => crate::record::recorded(log, transitions, skills, device),
             None => (transitions, skills, device as Box<dyn InputDevice>),
         };
-        let mut session = session(scene, condition, cfg, transitions, skills)?;
-        if let Some(ahead) = ahead {
-            session = session.with_anticipation(ahead);
-        }
+        let session = with_lane(session(scene, condition, cfg, transitions, skills)?, ahead);
         Ok((session, device, log))
     };
     let interrupt = crate::runtime::interrupt_flag()?;
