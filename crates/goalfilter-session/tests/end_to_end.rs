@@ -1,16 +1,23 @@
 //! End to end in virtual time: the simulated operator works through the kitchen scenario with
 //! the built-in proposer and the starter library, and needs less control time with assistance
-//! than without, with the same success.
+//! than without, with the same success; and with goal sets asked ahead, the next goal is in the
+//! set when the goal is done.
 
 use std::time::Duration;
 
+use goalfilter_core::Goal;
 use goalfilter_session::{
-    Condition, OperatorConfig, SessionConfig, SimulatedOperator, Summary, virtual_session,
+    Condition, CountingClock, OperatorConfig, Session, SessionConfig, SimulatedOperator,
+    StepReport, StepTiming, Summary, run, virtual_session,
 };
 use goalfilter_sim::{builtin_scenario, builtin_scene};
 use goalfilter_skills::{SkillLibrary, load_starter_skills};
 
-fn trial(condition: Condition, seed: u64) -> Summary {
+const LATENCY: Duration = Duration::from_secs(2);
+
+/// The kitchen scenario for `condition`: the session (built-in proposer, 2 s latency, the
+/// starter library), the simulated operator and its goals in order.
+fn kitchen(condition: Condition, seed: u64) -> (Session, SimulatedOperator, Vec<Goal>) {
     let scene = builtin_scene("kitchen").unwrap();
     let goals: Vec<_> = builtin_scenario("kitchen")
         .unwrap()
@@ -20,24 +27,23 @@ fn trial(condition: Condition, seed: u64) -> Summary {
         .collect();
     let mut library = SkillLibrary::in_memory().unwrap();
     load_starter_skills(&mut library, 0).unwrap();
-    let mut session = virtual_session(
-        scene,
-        condition,
-        SessionConfig {
-            seed,
-            ..SessionConfig::default()
-        },
-        library,
-        Duration::from_secs(2),
-    )
-    .unwrap();
-    let mut operator = SimulatedOperator::new(
-        goals,
+    let cfg = SessionConfig {
+        seed,
+        ..SessionConfig::default()
+    };
+    let session = virtual_session(scene, condition, cfg, library, LATENCY).unwrap();
+    let operator = SimulatedOperator::new(
+        goals.clone(),
         OperatorConfig {
             seed,
             ..OperatorConfig::default()
         },
     );
+    (session, operator, goals)
+}
+
+fn trial(condition: Condition, seed: u64) -> Summary {
+    let (mut session, mut operator, _) = kitchen(condition, seed);
     let summary = goalfilter_session::run_virtual(
         &mut session,
         &mut operator,
@@ -131,4 +137,63 @@ fn assistance_keeps_success_and_saves_control_time_in_the_kitchen() {
         plus_s < ours_s,
         "ours-plus {plus_s:.1} s vs ours {ours_s:.1} s of control"
     );
+}
+
+/// Per goal of the kitchen scenario done: how long until the person's next goal had weight in
+/// the set, and how many goal sets asked ahead went in.
+fn delays_after_completions(condition: Condition) -> (Vec<Duration>, u64) {
+    let (mut session, mut operator, goals) = kitchen(condition, 1);
+    // The operator does the goals in order: after the k-th is done, the person's next goal is
+    // the (k+1)-th. Measured: how long until it has weight in the set.
+    let mut next = 0;
+    let mut waiting: Option<(Duration, Goal)> = None;
+    let mut delays = Vec::new();
+    let order = goals;
+    let mut on_step = |timing: StepTiming, report: &StepReport, session: &Session| {
+        if let Some((done_at, goal)) = &waiting
+            && session.weight_of(goal).is_some_and(|w| w > 0.01)
+        {
+            delays.push(timing.now.saturating_sub(*done_at));
+            waiting = None;
+        }
+        for done in &report.completed {
+            if order.get(next).is_some_and(|g| session.predicts(g, done)) {
+                next += 1;
+                waiting = order.get(next).map(|g| (timing.now, g.clone()));
+            }
+        }
+    };
+    let summary = run(
+        &mut session,
+        &mut operator,
+        Duration::from_millis(10),
+        Duration::from_mins(10),
+        &mut CountingClock::default(),
+        &mut on_step,
+    )
+    .unwrap();
+    assert!(summary.success, "{}: {summary:?}", condition.name());
+    (delays, session.stats.anticipations.1)
+}
+
+/// How many of `delays` are within a step or so of the completion.
+fn at_once(delays: &[Duration]) -> usize {
+    delays
+        .iter()
+        .filter(|d| **d <= Duration::from_millis(50))
+        .count()
+}
+
+#[test]
+fn the_goal_set_for_after_a_goal_is_there_when_it_is_done() {
+    let (ahead, used) = delays_after_completions(Condition::Ours);
+    let (after, none) = delays_after_completions(Condition::OursNoAnticipation);
+    eprintln!("asked ahead: {ahead:?} ({used} used)\nafter: {after:?}");
+    assert_eq!(none, 0, "nothing is asked ahead when it is off");
+    assert!(used >= 5, "only {used} asked-ahead sets went in");
+    // Asked ahead, the person's next goal is often in the set at the very step the goal is
+    // done (a door's once the hand lets go of the handle); without, only when the old set
+    // happened to hold it, else a transition's latency later.
+    assert!(at_once(&ahead) >= 4, "{ahead:?}");
+    assert!(at_once(&after) <= 1, "{after:?}");
 }
