@@ -309,16 +309,17 @@ impl Controller {
     }
 
     /// The rest evidence ([`ObservationConfig::rest_evidence_per_s`]): the goals that need the
-    /// hand within the rest radius of where it rests gain against the others. `None` when it
-    /// does not apply: switched off, no goals, no anchor near (a pause, which says nothing),
-    /// or the arm was assisted last tick (a human who lets go to watch the arm carry on is not
-    /// resting where their goal needs the hand).
+    /// hand within the rest radius of where it rests gain against the others; the MAP particle
+    /// afterwards. `None` when it does not apply: switched off, no goals, no goal near (a
+    /// pause, which says nothing), or the arm was assisted last tick (a human who lets go to
+    /// watch the arm carry on is not resting where their goal needs the hand).
     /// Allocates nothing.
+    #[allow(clippy::option_option)] // Whether it applied, and the MAP particle (if any) then.
     fn rest_update(
         &mut self,
         state: &PerceivedState,
         dt: Duration,
-    ) -> Option<(ParticleIndex, f64)> {
+    ) -> Option<Option<(ParticleIndex, f64)>> {
         let obs = &self.cfg.observation;
         if obs.rest_evidence_per_s <= 0.0 || self.assisted_last || self.belief.is_empty() {
             return None;
@@ -347,7 +348,7 @@ impl Controller {
             obs.weight_floor,
             obs.weight_cap,
         );
-        self.suppress_impossible(map)
+        Some(self.suppress_impossible(map))
     }
 
     /// The cosine between the smoothed input and the way from the hand to each particle's
@@ -450,16 +451,18 @@ impl Controller {
                 Alignment::NoneAligned
             };
         }
-        // No update while the human is idle, nor when their smoothed input has no direction.
+        // The cosine's update while the human drives and their smoothed input has a direction;
+        // while they are idle, only the evidence from rest (when it applies).
         let mut updated = active && direction.is_some();
         let map = if updated {
             self.update_belief(dt)
         } else if active {
             self.belief.map()
+        } else if let Some(map) = self.rest_update(state, dt) {
+            updated = true;
+            map
         } else {
-            let rested = self.rest_update(state, dt);
-            updated = rested.is_some();
-            rested.or_else(|| self.belief.map())
+            self.belief.map()
         };
         let selected = match self.alignment {
             Alignment::Aligned => map,

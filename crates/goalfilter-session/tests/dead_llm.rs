@@ -12,9 +12,8 @@ use goalfilter_session::{
 use goalfilter_sim::{builtin_scenario, builtin_scene};
 use goalfilter_skills::{SkillLibrary, load_starter_skills};
 
-#[test]
-fn a_dead_llm_server_leaves_the_human_in_control_to_the_end() {
-    // Port 9 (discard) on loopback: refused at once on any ordinary machine.
+/// The LLM proposer at port 9 (discard) on loopback: refused at once on any ordinary machine.
+fn dead_llm() -> VirtualTransitions {
     let proposer = LlmProposer::new(LlmConfig {
         base_url: "http://127.0.0.1:9/v1".to_owned(),
         deadline: Duration::from_secs(2),
@@ -24,8 +23,13 @@ fn a_dead_llm_server_leaves_the_human_in_control_to_the_end() {
         ..LlmConfig::default()
     })
     .unwrap();
+    VirtualTransitions::new(Box::new(proposer), Duration::from_secs(2))
+}
+
+#[test]
+fn a_dead_llm_server_leaves_the_human_in_control_to_the_end() {
     let cfg = SessionConfig::default();
-    let transitions = VirtualTransitions::new(Box::new(proposer), Duration::from_secs(2));
+    let transitions = dead_llm();
     let mut library = SkillLibrary::in_memory().unwrap();
     load_starter_skills(&mut library, 0).unwrap();
     let skills = InlineSkills::new(skill_work(library).unwrap());
@@ -65,4 +69,43 @@ fn a_dead_llm_server_leaves_the_human_in_control_to_the_end() {
     assert_eq!(summary.assisted_time_s, 0.0);
     assert_eq!(summary.goals_recognised, 0);
     assert!(session.controller().belief().is_empty());
+}
+
+#[test]
+fn a_dead_server_behind_the_lane_that_asks_ahead_puts_nothing_in() {
+    // The goal sets of the state as it is come from the built-in proposer; those asked ahead
+    // from the dead server, and come back empty: nothing goes in from them, the rest works.
+    let live = VirtualTransitions::new(
+        Box::new(goalfilter_llm::BuiltinProposer::default()),
+        Duration::from_secs(2),
+    );
+    let mut library = SkillLibrary::in_memory().unwrap();
+    load_starter_skills(&mut library, 0).unwrap();
+    let skills = InlineSkills::new(skill_work(library).unwrap());
+    let mut session = session(
+        builtin_scene("kitchen").unwrap(),
+        Condition::Ours,
+        SessionConfig::default(),
+        Box::new(live),
+        Box::new(skills),
+    )
+    .unwrap()
+    .with_anticipation(Box::new(dead_llm()));
+    let goals = builtin_scenario("kitchen").unwrap().tasks[0].goals.clone();
+    let mut operator = SimulatedOperator::new(goals.clone(), OperatorConfig::default());
+    let summary = goalfilter_session::run_virtual(
+        &mut session,
+        &mut operator,
+        Duration::from_millis(10),
+        Duration::from_secs(90),
+    )
+    .unwrap();
+    assert!(summary.success, "{summary:?}");
+    let (asked, used) = session.stats.anticipations;
+    assert!(asked >= 2, "asked ahead {asked} times");
+    assert_eq!(used, 0);
+    assert_eq!(
+        summary.transitions_failed, 0,
+        "the first lane's never failed"
+    );
 }

@@ -67,6 +67,8 @@ impl Session {
         };
         if let Some(answer) = a.jobs.poll(now)
             && let Some((goal, signature)) = a.asked.take()
+            // A transition that yielded nothing (a failed backend) leaves nothing to put in.
+            && !answer.outcome.set.prior.is_empty()
         {
             let set = &answer.outcome.set;
             a.ready = Some(Ready {
