@@ -81,6 +81,11 @@ pub struct Summary {
     pub goals_rejected: u64,
     /// Transitions answered.
     pub transitions: u64,
+    /// Transitions asked ahead for a goal's aftermath (`SessionConfig::anticipate`), on top of
+    /// `transitions` (with an LLM, each is one more transition's calls).
+    pub transitions_ahead: u64,
+    /// Of those, the ones whose goal set went in when the goal was done.
+    pub transitions_ahead_used: u64,
     /// Times the scene's discrete state changed and asked for a transition.
     pub scene_changes: u64,
     /// Skill versions learnt from the human's episodes.
@@ -296,6 +301,8 @@ pub fn run(
         goals_recognised: s.completed.len(),
         goals_rejected: s.rejected,
         transitions: s.transitions.1,
+        transitions_ahead: s.anticipations.0,
+        transitions_ahead_used: s.anticipations.1,
         scene_changes: s.scene_changes,
         skills_learnt: s.learnt.0,
         skill_failures: s.skill_failures,

@@ -76,9 +76,17 @@ pub(crate) fn lines(s: &Summary, latency: Latency) -> Vec<String> {
         s.assist_inference_ratio
             .map_or("-".to_owned(), |r| format!("{r:.2}")),
     ));
+    let ahead = if s.transitions_ahead > 0 {
+        format!(
+            "; {} more asked ahead, {} of them used",
+            s.transitions_ahead, s.transitions_ahead_used
+        )
+    } else {
+        String::new()
+    };
     out.push(format!(
-        "goal prediction {} of the assisted-or-inferring time; {} ({} failed), {} rejected, \
-         {} learnt, {} failed",
+        "goal prediction {} of the assisted-or-inferring time; {} ({} failed{ahead}), {} \
+         rejected, {} learnt, {} failed",
         pct(s.goal_accuracy),
         plural(s.transitions, "transition"),
         s.transitions_failed,
@@ -133,6 +141,8 @@ mod tests {
             goals_recognised: 0,
             goals_rejected: 0,
             transitions: 4,
+            transitions_ahead: 0,
+            transitions_ahead_used: 0,
             transitions_failed: 4,
             first_transition_failure: Some(
                 "llm: http://127.0.0.1:9/v1: connection refused".to_owned(),
@@ -181,6 +191,17 @@ mod tests {
             !lines(&clean, Latency::Measured)
                 .join("\n")
                 .contains("first failed")
+        );
+        // Transitions asked ahead are counted beside the others (with an LLM, each costs calls).
+        let ahead = Summary {
+            transitions_ahead: 3,
+            transitions_ahead_used: 2,
+            ..summary()
+        };
+        let text = lines(&ahead, Latency::Measured).join("\n");
+        assert!(
+            text.contains("4 transitions (4 failed; 3 more asked ahead, 2 of them used)"),
+            "{text}"
         );
     }
 }
