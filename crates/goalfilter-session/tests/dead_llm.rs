@@ -4,10 +4,11 @@
 
 use std::time::Duration;
 
-use goalfilter_llm::{LlmConfig, LlmProposer, VirtualTransitions};
+use goalfilter_core::Goal;
+use goalfilter_llm::{LlmConfig, LlmProposer, TransitionJobs, VirtualTransitions};
 use goalfilter_session::{
-    Condition, CountingClock, InlineSkills, OperatorConfig, SessionConfig, SimulatedOperator,
-    session, skill_work,
+    Condition, CountingClock, InlineSkills, OperatorConfig, Session, SessionConfig,
+    SimulatedOperator, session, skill_work,
 };
 use goalfilter_sim::{builtin_scenario, builtin_scene};
 use goalfilter_skills::{SkillLibrary, load_starter_skills};
@@ -26,23 +27,28 @@ fn dead_llm() -> VirtualTransitions {
     VirtualTransitions::new(Box::new(proposer), Duration::from_secs(2))
 }
 
-#[test]
-fn a_dead_llm_server_leaves_the_human_in_control_to_the_end() {
-    let cfg = SessionConfig::default();
-    let transitions = dead_llm();
+/// `ours` on the kitchen's first task with `transitions` and the starter library, its
+/// operator and its goals.
+fn first_task(transitions: Box<dyn TransitionJobs>) -> (Session, SimulatedOperator, Vec<Goal>) {
     let mut library = SkillLibrary::in_memory().unwrap();
     load_starter_skills(&mut library, 0).unwrap();
     let skills = InlineSkills::new(skill_work(library).unwrap());
-    let mut session = session(
+    let session = session(
         builtin_scene("kitchen").unwrap(),
         Condition::Ours,
-        cfg,
-        Box::new(transitions),
+        SessionConfig::default(),
+        transitions,
         Box::new(skills),
     )
     .unwrap();
     let goals = builtin_scenario("kitchen").unwrap().tasks[0].goals.clone();
-    let mut operator = SimulatedOperator::new(goals.clone(), OperatorConfig::default());
+    let operator = SimulatedOperator::new(goals.clone(), OperatorConfig::default());
+    (session, operator, goals)
+}
+
+#[test]
+fn a_dead_llm_server_leaves_the_human_in_control_to_the_end() {
+    let (mut session, mut operator, goals) = first_task(Box::new(dead_llm()));
     let summary = goalfilter_session::run(
         &mut session,
         &mut operator,
@@ -79,20 +85,8 @@ fn a_dead_server_behind_the_lane_that_asks_ahead_puts_nothing_in() {
         Box::new(goalfilter_llm::BuiltinProposer::default()),
         Duration::from_secs(2),
     );
-    let mut library = SkillLibrary::in_memory().unwrap();
-    load_starter_skills(&mut library, 0).unwrap();
-    let skills = InlineSkills::new(skill_work(library).unwrap());
-    let mut session = session(
-        builtin_scene("kitchen").unwrap(),
-        Condition::Ours,
-        SessionConfig::default(),
-        Box::new(live),
-        Box::new(skills),
-    )
-    .unwrap()
-    .with_anticipation(Box::new(dead_llm()));
-    let goals = builtin_scenario("kitchen").unwrap().tasks[0].goals.clone();
-    let mut operator = SimulatedOperator::new(goals.clone(), OperatorConfig::default());
+    let (session, mut operator, _) = first_task(Box::new(live));
+    let mut session = session.with_anticipation(Box::new(dead_llm()));
     let summary = goalfilter_session::run_virtual(
         &mut session,
         &mut operator,

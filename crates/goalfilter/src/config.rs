@@ -109,11 +109,13 @@ impl FileConfig {
                 r.virtual_transition_latency_s
             );
         }
-        if !(0.0..=1.0).contains(&self.session.confident_weight) {
-            bail!(
-                "session.confident_weight = {}: expected a weight in [0, 1]",
-                self.session.confident_weight
-            );
+        for (field, weight) in [
+            ("confident_weight", self.session.confident_weight),
+            ("anticipate_weight", self.session.anticipate_weight),
+        ] {
+            if !(0.0..=1.0).contains(&weight) {
+                bail!("session.{field} = {weight}: expected a weight in [0, 1]");
+            }
         }
         Ok(())
     }
@@ -269,6 +271,12 @@ mod tests {
         assert!(
             format!("{err:#}").contains("safety.max_speed_m_per_s"),
             "{err:#}"
+        );
+        let err = FileConfig::parse("f.toml", "[session]\nanticipate_weight = 1.5\n").unwrap_err();
+        let text = format!("{err:#}");
+        assert!(
+            text.contains("f.toml") && text.contains("session.anticipate_weight = 1.5"),
+            "{text}"
         );
     }
 
