@@ -94,8 +94,8 @@ impl SceneFacts {
     /// Whether one gripper can pursue `goal` from this state, by what is held and what the
     /// goal's object affords (never by labels):
     ///
-    /// - picking needs the hand free (an object in hand is picked already) and a graspable
-    ///   object;
+    /// - picking needs a graspable object and the hand free or on that object (a grasped
+    ///   object not yet lifted is a pick being finished);
     /// - opening and closing need an object with a joint, and the hand free or on that object
     ///   (its handle);
     /// - pushing needs the hand free (the closed, empty fingers push) and a loose rigid object
@@ -111,7 +111,7 @@ impl SceneFacts {
         let object = self.object(&goal.object);
         let affords = |f: fn(&ObjectFacts) -> bool| object.is_none_or(f);
         match (goal.action.as_str(), &goal.target) {
-            ("pick", _) => held.is_none() && affords(|o| o.affordances.graspable),
+            ("pick", _) => free_or_on(&goal.object) && affords(|o| o.affordances.graspable),
             ("open" | "close", _) => free_or_on(&goal.object) && affords(|o| o.joint.is_some()),
             ("push", _) => held.is_none() && affords(|o| o.kind == ObjectKind::Rigid),
             // A hand on a door's or drawer's handle moves with it: it lets go before it presses.
@@ -125,6 +125,15 @@ impl SceneFacts {
                 .is_some_and(|h| h.affordances.wiper),
             _ => true,
         }
+    }
+
+    /// Whether `goal`, once done, is over — the person cannot carry it on and pursues another.
+    /// A goal whose end is a change of grip is: a pick once its object is lifted, a place or a
+    /// stack once its object is let go. A goal that moves something by degrees (a joint
+    /// opened or closed, an object pushed, a pour, a wipe, a press) is not: people carry such a
+    /// motion past the point where it first counts as done, to their own end of it.
+    pub fn over_when_done(goal: &crate::Goal) -> bool {
+        matches!(goal.action.as_str(), "pick" | "place" | "stack")
     }
 
     /// The verb `goal` has in its one form: `place` for `stack` onto a rigid object that is no
@@ -278,7 +287,9 @@ mod tests {
             assert!(!ok(&facts, g), "{g} with a free hand");
         }
         facts.held = Some(ObjectId::new("mug"));
-        assert!(ok(&facts, "place(mug, oven)") && !ok(&facts, "pick(mug)"));
+        // The mug grasped is a pick being finished until it is lifted; the session takes a
+        // completed goal out of the running itself.
+        assert!(ok(&facts, "place(mug, oven)") && ok(&facts, "pick(mug)"));
         // The closed, empty fingers push; a button can be pressed with the hand full.
         assert!(!ok(&facts, "push(sponge)") && ok(&facts, "press(switch)"));
         assert!(!ok(&facts, "pick(sponge)") && !ok(&facts, "open(oven)"));

@@ -465,10 +465,20 @@ impl Session {
         self.replan(now);
     }
 
-    /// Tells the controller which goals `facts` (the scene now, whose discrete state is
-    /// `signature`) allow ([`SceneFacts::feasible`](goalfilter_core::facts::SceneFacts::feasible)).
+    /// Tells the controller which goals can still be pursued: those `facts` (the scene now,
+    /// whose discrete state is `signature`) allow
+    /// ([`SceneFacts::feasible`](goalfilter_core::facts::SceneFacts::feasible)), less those done
+    /// that are [over](goalfilter_core::facts::SceneFacts::over_when_done) (a pick whose
+    /// object is lifted: the person has moved on).
     fn refresh_possible(&mut self, facts: &goalfilter_core::facts::SceneFacts, signature: String) {
-        self.controller.set_possible(|g| facts.feasible(g));
+        use goalfilter_core::facts::SceneFacts;
+        let over: Vec<goalfilter_core::Goal> = (self.controller.belief().goals().iter())
+            .zip(&self.marks)
+            .filter(|(g, m)| m.done && SceneFacts::over_when_done(g))
+            .map(|(g, _)| g.clone())
+            .collect();
+        self.controller
+            .set_possible(|g| facts.feasible(g) && !over.contains(g));
         self.possible_signature = signature;
     }
 

@@ -294,10 +294,12 @@ fn the_goals_possible_follow_the_scene_within_a_scene_check() {
             .iter()
             .zip(controller.possible())
         {
-            assert_eq!(
-                possible,
-                facts.feasible(goal),
-                "{goal} at {t:?} with {:?} held since {since:?}",
+            // Possible is feasible, less the goals done and over (a pick once lifted).
+            let over = goalfilter_core::facts::SceneFacts::over_when_done(goal)
+                && goalfilter_sim::evaluate(session.world(), goal) == goalfilter_sim::Truth::Holds;
+            assert!(
+                possible == facts.feasible(goal) || (over && !possible),
+                "{goal} at {t:?} with {:?} held since {since:?}: possible {possible}",
                 facts.held
             );
             checked += usize::from(!possible);

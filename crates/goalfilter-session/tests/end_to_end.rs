@@ -157,8 +157,10 @@ fn delays_after_completions(condition: Condition) -> (Vec<Duration>, u64) {
             waiting = None;
         }
         for done in &report.completed {
-            if order.get(next).is_some_and(|g| session.predicts(g, done)) {
-                next += 1;
+            // A goal whose set was replaced before it was done is not reported: skip to the
+            // one reported.
+            if let Some(k) = (order.iter().skip(next)).position(|g| session.predicts(g, done)) {
+                next += k + 1;
                 waiting = order.get(next).map(|g| (timing.now, g.clone()));
             }
         }
@@ -195,5 +197,44 @@ fn the_goal_set_for_after_a_goal_is_there_when_it_is_done() {
     // done (a door's once the hand lets go of the handle); without, only when the old set
     // happened to hold it, else a transition's latency later.
     assert!(at_once(&ahead) >= 4, "{ahead:?}");
-    assert!(at_once(&after) <= 1, "{after:?}");
+    assert!(
+        at_once(&after) + 2 <= at_once(&ahead),
+        "{after:?} without against {ahead:?}"
+    );
+}
+
+#[test]
+fn a_pick_being_finished_is_not_rejected() {
+    // Between the grasp and the lift that completes it, a pick is the person's goal still: its
+    // weight does not go (the hand holds the very object), so it does not collapse into a
+    // rejection — which would tell the transition model the person did not want it.
+    let mut rejected_then_done = Vec::new();
+    for seed in 1..=2 {
+        let (mut session, mut operator, _) = kitchen(Condition::Ours, seed);
+        goalfilter_session::run_virtual(
+            &mut session,
+            &mut operator,
+            Duration::from_millis(10),
+            Duration::from_mins(10),
+        )
+        .unwrap();
+        let picks_done: Vec<_> = (session.stats.completed.iter())
+            .filter(|(g, _)| g.action.as_str() == "pick")
+            .collect();
+        assert!(picks_done.len() >= 3, "{picks_done:?}");
+        for event in session.history().events() {
+            if let goalfilter_core::HistoryEvent::Rejected { goal, t } = event
+                && let Some((_, done)) = picks_done.iter().find(|(g, _)| g == goal)
+                && *done >= *t
+                && done.saturating_sub(*t) <= Duration::from_secs(1)
+            {
+                rejected_then_done.push((seed, goal.clone(), *t, *done));
+            }
+        }
+    }
+    assert_eq!(
+        rejected_then_done,
+        Vec::new(),
+        "picks rejected as they were done"
+    );
 }

@@ -12,16 +12,21 @@ use goalfilter_sim::{Truth, evaluate, facts};
 use super::{GoalMarks, Session};
 
 /// Indices of goals that were confident (weight above `confident`) and whose weight has now
-/// fallen below `collapse` while the human drives; marks them so each collapses once.
+/// fallen below `collapse` while the human drives; marks them so each collapses once. A goal
+/// that is no longer `possible` (done, or ruled out by the scene) lost its weight to that, not
+/// to the human's going elsewhere: it does not collapse.
 pub(super) fn collapsed(
     marks: &mut [GoalMarks],
     weights: &[f64],
+    possible: &[bool],
     (confident, collapse): (f64, f64),
     active: bool,
 ) -> Vec<usize> {
     let mut out = Vec::new();
     for (i, (m, &w)) in marks.iter_mut().zip(weights).enumerate() {
-        if w > confident {
+        if !possible.get(i).copied().unwrap_or(true) {
+            m.confident = false;
+        } else if w > confident {
             m.confident = true;
         } else if m.confident && w < collapse && active {
             m.confident = false;
@@ -124,7 +129,8 @@ impl Session {
     pub(super) fn watch_collapse(&mut self, now: Duration, active: bool) {
         let limits = (self.cfg.confident_weight, self.cfg.collapse_weight);
         let weights = self.controller.belief().weights();
-        for i in collapsed(&mut self.marks, weights, limits, active) {
+        let possible = self.controller.possible();
+        for i in collapsed(&mut self.marks, weights, possible, limits, active) {
             self.reject(i, now);
         }
     }
@@ -187,6 +193,9 @@ impl Session {
             self.anticipated_done(goal);
         }
         if !completed.is_empty() {
+            let facts = facts(self.world());
+            let signature = signature(&facts);
+            self.refresh_possible(&facts, signature);
             self.rejected_in_episode.clear();
             self.episode = None;
             self.replan(now);
@@ -205,16 +214,29 @@ mod tests {
     fn a_confident_goal_collapses_once_and_only_while_the_human_drives() {
         let mut marks = vec![GoalMarks::default(); 3];
         let limits = (0.8, 0.05);
+        let all = [true; 3];
         // Nothing was confident yet: a low weight is no collapse.
-        assert!(collapsed(&mut marks, &[0.02, 0.49, 0.49], limits, true).is_empty());
-        assert!(collapsed(&mut marks, &[0.9, 0.05, 0.05], limits, true).is_empty());
+        assert!(collapsed(&mut marks, &[0.02, 0.49, 0.49], &all, limits, true).is_empty());
+        assert!(collapsed(&mut marks, &[0.9, 0.05, 0.05], &all, limits, true).is_empty());
         // Idle: the weight falls but the human is not driving elsewhere.
-        assert!(collapsed(&mut marks, &[0.01, 0.98, 0.01], limits, false).is_empty());
+        assert!(collapsed(&mut marks, &[0.01, 0.98, 0.01], &all, limits, false).is_empty());
         assert_eq!(
-            collapsed(&mut marks, &[0.01, 0.98, 0.01], limits, true),
+            collapsed(&mut marks, &[0.01, 0.98, 0.01], &all, limits, true),
             vec![0]
         );
-        assert!(collapsed(&mut marks, &[0.01, 0.98, 0.01], limits, true).is_empty());
+        assert!(collapsed(&mut marks, &[0.01, 0.98, 0.01], &all, limits, true).is_empty());
+    }
+
+    #[test]
+    fn a_goal_that_became_impossible_does_not_collapse() {
+        // A pick whose object is lifted (done) loses its weight to being done, not to the
+        // human going elsewhere; once possible again it must be confident anew to collapse.
+        let mut marks = vec![GoalMarks::default(); 2];
+        let limits = (0.8, 0.05);
+        assert!(collapsed(&mut marks, &[0.9, 0.1], &[true, true], limits, true).is_empty());
+        let done = [false, true];
+        assert!(collapsed(&mut marks, &[0.01, 0.99], &done, limits, true).is_empty());
+        assert!(collapsed(&mut marks, &[0.01, 0.99], &[true, true], limits, true).is_empty());
     }
 
     #[test]
