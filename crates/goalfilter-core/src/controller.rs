@@ -85,6 +85,8 @@ pub struct Controller {
     suspended: bool,
     last_input_t: Option<Duration>,
     smoothed: Twist,
+    /// The MAP goal held since the last tick (`observation.map_margin`).
+    map_held: Option<ParticleIndex>,
 }
 
 impl Controller {
@@ -116,6 +118,7 @@ impl Controller {
             suspended: false,
             last_input_t: None,
             smoothed: Twist::ZERO,
+            map_held: None,
         })
     }
 
@@ -127,6 +130,26 @@ impl Controller {
     /// The current belief.
     pub fn belief(&self) -> &Belief {
         &self.belief
+    }
+
+    /// The MAP goal and its weight: the heaviest goal, or the one held since the last tick while
+    /// no other's weight exceeds its by the factor `1 + observation.map_margin`. The goal the
+    /// arbitration helps toward, and the one to show and to judge.
+    pub fn map(&self) -> Option<(ParticleIndex, f64)> {
+        self.held_map(self.belief.map())
+    }
+
+    /// `heaviest` (the belief's argmax), or the held MAP goal while it is within the margin.
+    fn held_map(&self, heaviest: Option<(ParticleIndex, f64)>) -> Option<(ParticleIndex, f64)> {
+        let (top, w_top) = heaviest?;
+        let ratio = 1.0 + self.cfg.observation.map_margin;
+        match self
+            .map_held
+            .and_then(|h| Some((h, self.belief.weight(h)?)))
+        {
+            Some((held, w_held)) if held != top && w_top <= ratio * w_held => Some((held, w_held)),
+            _ => Some((top, w_top)),
+        }
     }
 
     /// The particle whose plan the arm would follow alone were the human to let go now: the
@@ -211,6 +234,11 @@ impl Controller {
         self.anchor_cos = vec![None; merged.len()];
         self.rest_at = vec![None; merged.len()];
         self.possible = vec![true; merged.len()];
+        // A MAP goal that persists stays held.
+        self.map_held = self
+            .map_held
+            .and_then(|h| self.belief.goal(h))
+            .and_then(|goal| merged.position(goal));
         self.belief = merged;
         self.alignment = Alignment::Unknown;
         self.committed = Commitment::Free;
@@ -464,6 +492,8 @@ impl Controller {
         } else {
             self.belief.map()
         };
+        let map = self.held_map(map);
+        self.map_held = map.map(|(i, _)| i);
         let selected = match self.alignment {
             Alignment::Aligned => map,
             Alignment::NoneAligned if !self.cfg.observation.no_match_gate => map,

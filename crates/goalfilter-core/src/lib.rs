@@ -41,7 +41,7 @@
 //!     };
 //!     command = Some(controller.tick(&input, &state));
 //! }
-//! let (map, weight) = controller.belief().map().expect("two goals");
+//! let (map, weight) = controller.map().expect("two goals");
 //! assert_eq!(controller.belief().goals()[map.0].to_string(), "open(oven)");
 //! assert!(weight > 0.8);
 //! assert_eq!(command.map(|c| c.alpha), Some(0.1), "the paper's α once confident");

@@ -123,6 +123,14 @@ pub struct ObservationConfig {
     /// How near where a goal needs it the resting hand counts as there. Default 0.03 m (with
     /// `rest_evidence_per_s`).
     pub rest_radius_m: f64,
+    /// The MAP goal is held: another goal becomes the MAP goal only when its weight exceeds the
+    /// held one's by this factor (`w > (1 + map_margin)·w_held`). Near-equal weights — a new
+    /// set's prior, two goals the input cannot yet tell apart — otherwise hand the MAP goal to
+    /// and fro with every tick's noise: a switch the person would see in the view and the
+    /// assistance would follow, made on no evidence. A goal confident enough to be helped
+    /// toward (above `arbitration.confidence`, 0.8) exceeds any other by a factor of 4, so
+    /// no margin below 3 delays help. 0 is the plain argmax (the paper's).
+    pub map_margin: f64,
     /// Goals that one gripper cannot pursue from the state now (pick with the hand full, place
     /// with it empty) or that their object does not afford (pick a fixture, open what has no
     /// joint, push with the hand full, press what is no button: `SceneFacts::feasible`) get no
@@ -174,6 +182,7 @@ impl Default for ObservationConfig {
             progress_per_m: 0.0,
             rest_evidence_per_s: 10.0,
             rest_radius_m: 0.03,
+            map_margin: 0.5,
             feasibility: true,
             open_world: true,
             average_assistance: true,
@@ -185,23 +194,25 @@ impl Default for ObservationConfig {
     }
 }
 
+/// `Ok` when `ok`, else the error naming `field`, its `value` and what was `expected`.
+fn check(ok: bool, field: &'static str, value: String, expected: &'static str) -> Result<()> {
+    if ok {
+        Ok(())
+    } else {
+        Err(Error::Config {
+            field,
+            value,
+            expected,
+        })
+    }
+}
+
 impl ObservationConfig {
     /// Checks every field's range.
     ///
     /// # Errors
     /// [`Error::Config`] naming the first field out of range.
     pub fn validate(&self) -> Result<()> {
-        let check = |ok: bool, field, value: String, expected| {
-            if ok {
-                Ok(())
-            } else {
-                Err(Error::Config {
-                    field,
-                    value,
-                    expected,
-                })
-            }
-        };
         check(
             !self.smoothing_window.is_zero(),
             "observation.smoothing_window",
@@ -228,28 +239,7 @@ impl ObservationConfig {
             self.switch_rate_per_s.to_string(),
             "a rate in [0, 100] per second",
         )?;
-        check(
-            self.progress_per_m.is_finite()
-                && self.progress_per_m >= 0.0
-                && self.progress_per_m <= 10_000.0,
-            "observation.progress_per_m",
-            self.progress_per_m.to_string(),
-            "a number in [0, 10000] per metre",
-        )?;
-        check(
-            self.rest_evidence_per_s.is_finite()
-                && self.rest_evidence_per_s >= 0.0
-                && self.rest_evidence_per_s <= 1000.0,
-            "observation.rest_evidence_per_s",
-            self.rest_evidence_per_s.to_string(),
-            "a rate in [0, 1000] per second",
-        )?;
-        check(
-            self.rest_radius_m.is_finite() && self.rest_radius_m > 0.0 && self.rest_radius_m <= 1.0,
-            "observation.rest_radius_m",
-            self.rest_radius_m.to_string(),
-            "a distance in (0, 1] metres",
-        )?;
+        self.validate_evidence()?;
         check(
             !self.max_update_dt.is_zero() && self.max_update_dt <= Duration::from_secs(1),
             "observation.max_update_dt",
@@ -287,6 +277,38 @@ impl ObservationConfig {
             "observation.idle_angular_rad_per_s",
             self.idle_angular_rad_per_s.to_string(),
             "a rate ≥ 0",
+        )
+    }
+
+    /// [`Self::validate`] for the evidence beyond the cosine and the MAP goal's margin.
+    fn validate_evidence(&self) -> Result<()> {
+        check(
+            self.progress_per_m.is_finite()
+                && self.progress_per_m >= 0.0
+                && self.progress_per_m <= 10_000.0,
+            "observation.progress_per_m",
+            self.progress_per_m.to_string(),
+            "a number in [0, 10000] per metre",
+        )?;
+        check(
+            self.rest_evidence_per_s.is_finite()
+                && self.rest_evidence_per_s >= 0.0
+                && self.rest_evidence_per_s <= 1000.0,
+            "observation.rest_evidence_per_s",
+            self.rest_evidence_per_s.to_string(),
+            "a rate in [0, 1000] per second",
+        )?;
+        check(
+            self.rest_radius_m.is_finite() && self.rest_radius_m > 0.0 && self.rest_radius_m <= 1.0,
+            "observation.rest_radius_m",
+            self.rest_radius_m.to_string(),
+            "a distance in (0, 1] metres",
+        )?;
+        check(
+            self.map_margin.is_finite() && (0.0..=10.0).contains(&self.map_margin),
+            "observation.map_margin",
+            self.map_margin.to_string(),
+            "a number in [0, 10]",
         )
     }
 
@@ -444,5 +466,11 @@ mod tests {
             "{msg}"
         );
         assert!(ObservationConfig::default().validate().is_ok());
+        let cfg = ObservationConfig {
+            map_margin: f64::NAN,
+            ..ObservationConfig::default()
+        };
+        let msg = cfg.validate().unwrap_err().to_string();
+        assert!(msg.contains("observation.map_margin"), "{msg}");
     }
 }

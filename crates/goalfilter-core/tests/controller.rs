@@ -35,6 +35,7 @@ fn paper_config() -> Config {
     cfg.observation.feasibility = false;
     cfg.observation.average_assistance = false;
     cfg.observation.rest_evidence_per_s = 0.0;
+    cfg.observation.map_margin = 0.0;
     cfg.merge = goalfilter_core::MergePolicy::Replace;
     cfg
 }
@@ -506,4 +507,41 @@ fn a_human_who_lets_go_while_the_arm_is_assisted_is_not_resting_at_a_goal() {
         assert!(cmd.alpha > 0.0 && !cmd.belief_updated, "{cmd:?}");
     }
     assert_eq!(weights(&c), before);
+}
+
+#[test]
+fn the_map_goal_is_held_until_another_exceeds_it_by_the_margin() {
+    // Weights set by new sets (the replace merge), ticks idle so they stay as set.
+    let set = |c: &mut Controller, ahead: f64, side: f64| {
+        let goals = [
+            (Goal::new("reach", "ahead"), ahead),
+            (Goal::new("reach", "side"), side),
+        ];
+        c.set_goal_set(&Belief::from_weights(goals).unwrap());
+    };
+    let map_after = |c: &mut Controller, t_ms: u64| {
+        c.tick(&input(t_ms, 0.0, 0.0), &scene());
+        let (i, w) = c.map().unwrap();
+        (c.belief().goal(i).unwrap().object.as_str().to_owned(), w)
+    };
+    let mut cfg = paper_config();
+    cfg.observation.map_margin = 0.5;
+    let mut held = Controller::new(cfg).unwrap();
+    let mut argmax = controller(&["ahead", "side"]);
+    for c in [&mut held, &mut argmax] {
+        set(c, 0.6, 0.4);
+        assert_eq!(map_after(c, 0).0, "ahead");
+        // 0.55 against 0.45: the plain argmax moves; held, it waits for 1.5 × 0.45 = 0.675.
+        set(c, 0.45, 0.55);
+    }
+    assert_eq!(map_after(&mut argmax, 10), ("side".to_owned(), 0.55));
+    assert_eq!(map_after(&mut held, 10), ("ahead".to_owned(), 0.45));
+    assert_eq!(held.map().map(|(i, _)| i), Some(ParticleIndex(0)));
+    set(&mut held, 0.42, 0.58);
+    assert_eq!(map_after(&mut held, 20).0, "ahead", "0.58 ≤ 1.5 × 0.42");
+    set(&mut held, 0.38, 0.62);
+    assert_eq!(map_after(&mut held, 30), ("side".to_owned(), 0.62));
+    // Held now is "side": a set without it starts from the argmax again.
+    held.set_goal_set(&Belief::uniform([Goal::new("reach", "behind")]).unwrap());
+    assert_eq!(map_after(&mut held, 40).0, "behind");
 }

@@ -6,8 +6,8 @@
 use std::time::Duration;
 
 use goalfilter_core::{
-    Config, Controller, Goal, History, HumanInput, PerceivedState, Robot, RobotCommand,
-    SceneSource, StopReason, Twist,
+    Config, Controller, Goal, History, HumanInput, MergePolicy, PerceivedState, Robot,
+    RobotCommand, SceneSource, StopReason, Twist,
 };
 use goalfilter_llm::{TransitionJobs, TransitionRequest};
 use goalfilter_sim::{Truth, World, describe, evaluate, facts};
@@ -92,6 +92,14 @@ pub struct SessionConfig {
     /// Default 0.3 s.
     #[serde(rename = "anticipate_after_s", with = "goalfilter_core::serde_secs")]
     pub anticipate_after: Duration,
+    /// A goal of the current set that a new set does not hold stays in the belief when its
+    /// weight is above this and it is still possible, not done and not rejected; under the
+    /// `carry_over` merge it keeps its share of the old posterior (under `replace` it would
+    /// keep nothing, and nothing is kept). A transition samples its set afresh, and a goal the
+    /// person has been seen to pursue would otherwise go with the luck of one sample. Not in
+    /// the paper (1, off). Default 0.1, chosen on held-out simulated trials (issue 16,
+    /// ARCHITECTURE.md).
+    pub keep_weight: f64,
     /// Learn from finished episodes (off for the `ours-no-correction` ablation). Default on.
     pub learn: bool,
     /// Episodes are recorded at most this often, whatever the control rate. Default 10 ms.
@@ -142,6 +150,7 @@ impl Default for SessionConfig {
             anticipate: true,
             anticipate_weight: 0.5,
             anticipate_after: Duration::from_millis(300),
+            keep_weight: 0.1,
             learn: true,
             record_period: Duration::from_millis(10),
             transitions: true,
@@ -448,6 +457,8 @@ impl Session {
         if prior.is_empty() {
             return;
         }
+        let kept = self.kept_with(prior);
+        let prior = kept.as_ref().unwrap_or(prior);
         self.controller.set_goal_set(prior);
         self.marks = self
             .controller
@@ -463,6 +474,32 @@ impl Session {
         let signature = watch::signature(&facts);
         self.refresh_possible(&facts, signature);
         self.replan(now);
+    }
+
+    /// `prior` with the goals of the current set it lacks that are to stay
+    /// ([`SessionConfig::keep_weight`]), at prior weight 0 (the merge gives them their carried
+    /// share); `None` when there are none.
+    fn kept_with(&self, prior: &goalfilter_core::Belief) -> Option<goalfilter_core::Belief> {
+        if !matches!(self.cfg.core.merge, MergePolicy::CarryOver { .. }) {
+            return None;
+        }
+        let c = &self.controller;
+        let kept: Vec<(Goal, f64)> = (c.belief().iter().enumerate())
+            .filter(|&(i, (goal, w))| {
+                w > self.cfg.keep_weight
+                    && prior.position(goal).is_none()
+                    && c.possible().get(i).copied().unwrap_or(true)
+                    && self.marks.get(i).is_none_or(|m| !m.rejected && !m.done)
+            })
+            .map(|(_, (goal, _))| (goal.clone(), 0.0))
+            .collect();
+        if kept.is_empty() {
+            return None;
+        }
+        let goals = prior.iter().map(|(g, w)| (g.clone(), w)).chain(kept);
+        goalfilter_core::Belief::from_weights(goals)
+            .ok()
+            .map(|b| b.with_outside(prior.outside()))
     }
 
     /// Tells the controller which goals can still be pursued: those `facts` (the scene now,
@@ -644,7 +681,7 @@ impl Session {
         let active = !self.cfg.core.observation.is_idle(&human.twist);
         self.record(now, &human);
         self.watch_alignment(now, command.alignment, active);
-        let map = self.controller.belief().map().and_then(|(i, w)| {
+        let map = self.controller.map().and_then(|(i, w)| {
             self.controller
                 .belief()
                 .goals()

@@ -78,6 +78,12 @@ pub enum Condition {
     /// Ours without the evidence from rest: the belief is not updated while the human is idle,
     /// as in the paper (`observation.rest_evidence_per_s` = 0).
     OursNoRest,
+    /// Ours without keeping goals a new set lacks: a transition's set replaces the goals that
+    /// persist not ([`SessionConfig::keep_weight`] = 1).
+    OursNoKeep,
+    /// Ours with the MAP goal the plain argmax of the weights, as in the paper, not held
+    /// against near-equal rivals (`observation.map_margin` = 0).
+    OursArgmax,
 }
 
 /// The progress likelihood's strength in `ours-progress`, per metre moved toward a goal's
@@ -89,7 +95,7 @@ pub const PROGRESS_PER_M: f64 = 30.0;
 
 impl Condition {
     /// Every condition, by name.
-    pub const ALL: [Self; 20] = [
+    pub const ALL: [Self; 22] = [
         Self::Ours,
         Self::Teleop,
         Self::Static,
@@ -109,6 +115,8 @@ impl Condition {
         Self::OursProgressOnly,
         Self::OursNoAnticipation,
         Self::OursNoRest,
+        Self::OursNoKeep,
+        Self::OursArgmax,
         Self::OursPlus,
     ];
 
@@ -139,6 +147,8 @@ impl Condition {
             Self::OursProgressOnly => "ours-progress-only",
             Self::OursNoAnticipation => "ours-no-anticipation",
             Self::OursNoRest => "ours-no-rest",
+            Self::OursNoKeep => "ours-no-keep",
+            Self::OursArgmax => "ours-argmax",
             Self::OursPlus => "ours-plus",
         }
     }
@@ -179,6 +189,8 @@ impl Condition {
                 cfg.turns = Turns::OneAtATime;
                 cfg.learn = false;
                 cfg.anticipate = false;
+                cfg.keep_weight = 1.0;
+                cfg.core.observation.map_margin = 0.0;
             }
             Self::Oracle => {
                 cfg.core.arbitration = Arbitration::CosineSigmoid {
@@ -208,9 +220,10 @@ impl Condition {
                 let o = &mut cfg.core.observation;
                 (o.beta_per_s, o.switch_rate_per_s, o.feasibility) = (10.0, 0.0, false);
                 (o.open_world, o.average_assistance) = (false, false);
-                o.rest_evidence_per_s = 0.0;
+                (o.rest_evidence_per_s, o.map_margin) = (0.0, 0.0);
                 cfg.core.merge = MergePolicy::Replace;
                 cfg.anticipate = false;
+                cfg.keep_weight = 1.0;
             }
             Self::OursProgress => cfg.core.observation.progress_per_m = PROGRESS_PER_M,
             Self::OursPlus => {
@@ -224,6 +237,8 @@ impl Condition {
             }
             Self::OursNoAnticipation => cfg.anticipate = false,
             Self::OursNoRest => cfg.core.observation.rest_evidence_per_s = 0.0,
+            Self::OursNoKeep => cfg.keep_weight = 1.0,
+            Self::OursArgmax => cfg.core.observation.map_margin = 0.0,
         }
         cfg
     }

@@ -63,6 +63,19 @@ fn each_ablation_changes_one_thing() {
         with_observation(unaveraged.core.observation.clone()),
         unaveraged
     );
+    let argmax = Condition::OursArgmax.configure(SessionConfig::default(), &kitchen);
+    assert_eq!(argmax.core.observation.map_margin, 0.0);
+    assert!(ours.core.observation.map_margin > 0.0);
+    assert_eq!(with_observation(argmax.core.observation.clone()), argmax);
+    let no_keep = Condition::OursNoKeep.configure(SessionConfig::default(), &kitchen);
+    assert!(no_keep.keep_weight >= 1.0 && ours.keep_weight < 1.0);
+    assert_eq!(
+        SessionConfig {
+            keep_weight: ours.keep_weight,
+            ..no_keep
+        },
+        ours
+    );
     let unfitted = Condition::OursUnfitted.configure(SessionConfig::default(), &kitchen);
     let o = &unfitted.core.observation;
     assert_eq!(
@@ -71,9 +84,11 @@ fn each_ablation_changes_one_thing() {
             o.switch_rate_per_s,
             o.feasibility,
             o.open_world,
-            o.average_assistance
+            o.average_assistance,
+            o.map_margin,
+            unfitted.keep_weight
         ),
-        (10.0, 0.0, false, false, false)
+        (10.0, 0.0, false, false, false, 0.0, 1.0)
     );
     assert_eq!(unfitted.core.merge, goalfilter_core::MergePolicy::Replace);
     let plus = Condition::OursPlus.configure(SessionConfig::default(), &kitchen);
@@ -294,9 +309,9 @@ fn the_goals_possible_follow_the_scene_within_a_scene_check() {
             .iter()
             .zip(controller.possible())
         {
-            // Possible is feasible, less the goals done and over (a pick once lifted).
-            let over = goalfilter_core::facts::SceneFacts::over_when_done(goal)
-                && goalfilter_sim::evaluate(session.world(), goal) == goalfilter_sim::Truth::Holds;
+            // Possible is feasible, less the goals done and over (a pick once lifted: done
+            // once, it stays done though its object is lowered again).
+            let over = goalfilter_core::facts::SceneFacts::over_when_done(goal);
             assert!(
                 possible == facts.feasible(goal) || (over && !possible),
                 "{goal} at {t:?} with {:?} held since {since:?}: possible {possible}",

@@ -112,6 +112,7 @@ impl FileConfig {
         for (field, weight) in [
             ("confident_weight", self.session.confident_weight),
             ("anticipate_weight", self.session.anticipate_weight),
+            ("keep_weight", self.session.keep_weight),
         ] {
             if !(0.0..=1.0).contains(&weight) {
                 bail!("session.{field} = {weight}: expected a weight in [0, 1]");
@@ -276,6 +277,12 @@ mod tests {
         let text = format!("{err:#}");
         assert!(
             text.contains("f.toml") && text.contains("session.anticipate_weight = 1.5"),
+            "{text}"
+        );
+        let err = FileConfig::parse("f.toml", "[session]\nkeep_weight = -0.1\n").unwrap_err();
+        let text = format!("{err:#}");
+        assert!(
+            text.contains("f.toml") && text.contains("session.keep_weight = -0.1"),
             "{text}"
         );
     }

@@ -52,7 +52,8 @@ pub(crate) struct DemoArgs {
     /// (static, casper, oracle), or an ablation of ours: ours-static-set, ours-fixed-n,
     /// ours-no-cap, ours-no-correction, ours-no-persistence, ours-no-feasibility,
     /// ours-closed-world, ours-replace, ours-unaveraged, ours-unfitted, ours-no-anticipation,
-    /// ours-no-rest; or ours-progress (evidence from progress as well), ours-progress-only; or
+    /// ours-no-rest, ours-no-keep, ours-argmax; or ours-progress (evidence from progress as
+    /// well), ours-progress-only; or
     /// ours-plus (an arbitration of our own: more help the
     /// surer it is and the more the human agrees, carrying on along the plan when let go, and
     /// saying what it would carry on).

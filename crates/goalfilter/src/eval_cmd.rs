@@ -63,8 +63,8 @@ struct RunArgs {
     /// Conditions, comma-separated, or `all` (the default six and the ablations ours-static-set,
     /// ours-fixed-n, ours-no-cap, ours-no-correction, ours-no-persistence, ours-no-feasibility,
     /// ours-closed-world, ours-replace, ours-unaveraged, ours-unfitted, ours-no-anticipation,
-    /// ours-no-rest; and ours-progress, ours-progress-only: evidence from progress, with and
-    /// without the cosine).
+    /// ours-no-rest, ours-no-keep, ours-argmax; and ours-progress, ours-progress-only: evidence
+    /// from progress, with and without the cosine).
     #[arg(long, default_value = "teleop,static,casper,oracle,ours,ours-plus")]
     conditions: String,
     /// Repetitions of an out-of-distribution scene.

@@ -87,7 +87,7 @@ impl Session {
             self.stats.anticipations.1 += 1;
             self.install(&prior, now);
         }
-        let map = self.controller.belief().map().and_then(|(i, w)| {
+        let map = self.controller.map().and_then(|(i, w)| {
             let goal = self.controller.belief().goals().get(i.0)?;
             let open = self.marks.get(i.0).is_none_or(|m| !m.done && !m.rejected);
             (open && w >= self.cfg.anticipate_weight).then(|| goal.clone())

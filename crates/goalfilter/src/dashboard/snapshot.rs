@@ -295,7 +295,7 @@ impl Snapshot {
     ) {
         let world = session.world();
         let belief = session.controller().belief();
-        let map = belief.map().map(|(i, _)| i);
+        let map = session.controller().map().map(|(i, _)| i);
         let ws = &world.scene().workspace;
         let stats = &session.stats;
         self.t_s = now.as_secs_f64();
@@ -460,9 +460,12 @@ pub(crate) mod tests {
         let total: f64 = s.goals.iter().map(|g| g.weight).sum();
         assert!(s.outside > 0.0, "a sampled set leaves a share outside");
         assert!((total + s.outside - 1.0).abs() < 1e-9);
+        // The controller's MAP goal: the heaviest, or one held within the margin of it.
         let map = s.map.unwrap();
         let best = s.goals.iter().map(|g| g.weight).fold(0.0, f64::max);
-        assert_eq!(s.goals[map].weight, best, "map is the heaviest goal");
+        let margin = 1.0 + session.controller().config().observation.map_margin;
+        assert!(s.goals[map].weight * margin >= best, "{:?}", s.goals);
+        assert_eq!(Some(map), session.controller().map().map(|(i, _)| i.0));
         assert_eq!(s.human_m_per_s, [0.1, 0.0, 0.0]);
         assert!(s.human_active);
         assert!(!s.carrying, "the human drives");
