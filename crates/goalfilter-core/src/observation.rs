@@ -131,10 +131,10 @@ pub struct ObservationConfig {
     /// toward (above `arbitration.confidence`, 0.8) exceeds any other by a factor of 4, so
     /// no margin below 3 delays help. 0 is the plain argmax (the paper's).
     pub map_margin: f64,
-    /// Goals that one gripper cannot pursue from the state now (pick with the hand full, place
-    /// with it empty) or that their object does not afford (pick a fixture, open what has no
-    /// joint, push with the hand full, press what is no button: `SceneFacts::feasible`) get no
-    /// weight. Not in the paper (off there). On by default: with the fitted β it raised the
+    /// Goals that one gripper cannot pursue from the state now (pick with the hand full of
+    /// another object, place with it empty) or that their object does not afford (pick a
+    /// fixture, open what has no joint, push with the hand full, press what is no button:
+    /// `SceneFacts::feasible`) get no weight. Not in the paper (off there). On by default: with the fitted β it raised the
     /// accuracy (0.44 → 0.48 in distribution) and the per-goal recognition (0.42 → 0.66) and cut
     /// the MAP changes per goal (8.7 → 7.6); the affordances raised the accuracy out of
     /// distribution (0.38 → 0.45).
