@@ -11,7 +11,7 @@ use goalfilter_llm::{
     BuiltinProposer, Refused, TransitionAnswer, TransitionJobs, TransitionRequest,
     VirtualTransitions,
 };
-use goalfilter_session::{Condition, InlineSkills, SessionConfig, session, skill_work};
+use goalfilter_session::{Condition, InlineSkills, Session, SessionConfig, session, skill_work};
 use goalfilter_sim::builtin_scene;
 use goalfilter_skills::{SkillLibrary, load_starter_skills};
 
@@ -41,6 +41,21 @@ impl TransitionJobs for Spy {
     }
 }
 
+/// An `ours` session in the kitchen with the starter skills, `cfg` and `transitions`.
+fn kitchen(cfg: SessionConfig, transitions: Box<dyn TransitionJobs>) -> Session {
+    let mut library = SkillLibrary::in_memory().unwrap();
+    load_starter_skills(&mut library, 0).unwrap();
+    let skills = InlineSkills::new(skill_work(library).unwrap());
+    session(
+        builtin_scene("kitchen").unwrap(),
+        Condition::Ours,
+        cfg,
+        transitions,
+        Box::new(skills),
+    )
+    .unwrap()
+}
+
 #[test]
 fn a_goal_set_is_merged_once_under_carry_over() {
     let merge = MergePolicy::CarryOver {
@@ -61,17 +76,7 @@ fn a_goal_set_is_merged_once_under_carry_over() {
         ),
         priors: Rc::clone(&priors),
     };
-    let mut library = SkillLibrary::in_memory().unwrap();
-    load_starter_skills(&mut library, 0).unwrap();
-    let skills = InlineSkills::new(skill_work(library).unwrap());
-    let mut session = session(
-        builtin_scene("kitchen").unwrap(),
-        Condition::Ours,
-        cfg,
-        Box::new(transitions),
-        Box::new(skills),
-    )
-    .unwrap();
+    let mut session = kitchen(cfg, Box::new(transitions));
     // No input: the belief changes only when a goal set is installed.
     let mut checked = 0;
     for k in 0..1200u64 {
@@ -131,17 +136,7 @@ fn after_two_sets(keep_weight: f64) -> Belief {
         Box::new(ScriptedProposer::new(batches)),
         Duration::from_millis(500),
     );
-    let mut library = SkillLibrary::in_memory().unwrap();
-    load_starter_skills(&mut library, 0).unwrap();
-    let skills = InlineSkills::new(skill_work(library).unwrap());
-    let mut session = session(
-        builtin_scene("kitchen").unwrap(),
-        Condition::Ours,
-        cfg,
-        Box::new(transitions),
-        Box::new(skills),
-    )
-    .unwrap();
+    let mut session = kitchen(cfg, Box::new(transitions));
     let mut installed = 0;
     for k in 0..1000u64 {
         let before = session.controller().belief().goals().to_vec();
