@@ -353,6 +353,7 @@ impl Controller {
             return None;
         }
         let (radius_m, per_s) = (obs.rest_radius_m, obs.rest_evidence_per_s);
+        let (floor, cap) = (obs.weight_floor, obs.weight_cap);
         let ee_m = state.robot.world_from_ee.position_m;
         for ((at, tracker), goal) in self
             .rest_at
@@ -369,13 +370,9 @@ impl Controller {
         if !self.rest_at.contains(&Some(1.0)) {
             return None;
         }
-        let obs = &self.cfg.observation;
-        let map = self.belief.update(
-            &self.rest_at,
-            per_s * dt.as_secs_f64(),
-            obs.weight_floor,
-            obs.weight_cap,
-        );
+        let map = self
+            .belief
+            .update(&self.rest_at, per_s * dt.as_secs_f64(), floor, cap);
         Some(self.suppress_impossible(map))
     }
 

@@ -103,22 +103,23 @@ pub struct ObservationConfig {
     /// does not depend on the route the plan takes there, and fast travel says more than a
     /// nudge. Not in the paper: 0 (off) in `ours`, on in the `ours-progress` condition.
     pub progress_per_m: f64,
-    /// Evidence from rest: while the human's input is idle and no assistance moves the arm,
-    /// each update multiplies the weight of every goal that needs the hand where it is — its
-    /// next grasp or release, or for work along a way (a wipe's strokes) a waypoint of it,
-    /// within `rest_radius_m` ([`PlanTracker::rest_distance_m`](crate::PlanTracker::rest_distance_m))
-    /// — by `exp(rest_evidence_per_s · dt)` against the others and the goal outside the set. A hand comes to rest where its goal needs it: the transport ends and
-    /// then the grasp closes (Jeannerod 1984, "The timing of natural prehension movements",
-    /// J. Motor Behav. 16:235–254), the release opens, the button is pressed; in the
-    /// Boltzmann-rational user of Javdani et al. 2018, waiting costs nothing only where the goal
-    /// is reached. A rest anywhere else — a pause to think or to look — says nothing about
-    /// which goal: with no anchor near, every weight is multiplied alike and nothing changes.
-    /// The paper skips the update while the human is idle (0 here switches this off). Default
-    /// 10 per second within 3 cm (issue 16, ARCHITECTURE.md): on held-out simulated trials
-    /// (seed 2, 24 participants) the predictive log score of the true goal was best at 30 /s
-    /// within 8 cm (−1.34 against −1.45 here), but that belief, surer at rest, cost `ours-plus`
-    /// a second of control time (its rejections doubled) and `ours` half of one; 10 /s within
-    /// 3 cm keeps most of the gain in per-goal recognition and costs `ours-plus` nothing.
+    /// Evidence from rest: while the human's input is idle and no assistance moves the arm, each
+    /// update multiplies the weight of every goal that needs the hand where it is — its next grasp
+    /// or release, or for work along a way (a wipe's strokes) a waypoint of it, within
+    /// `rest_radius_m` ([`PlanTracker::rest_distance_m`](crate::PlanTracker::rest_distance_m)) — by
+    /// `exp(rest_evidence_per_s · dt)` against the others and the goal outside the set. A hand
+    /// comes to rest where its goal needs it: the transport ends and then the grasp closes
+    /// (Jeannerod 1984, "The timing of natural prehension movements", J. Motor Behav. 16:235–254),
+    /// the release opens, the button is pressed; in the Boltzmann-rational user of Javdani et al.
+    /// 2018, waiting costs nothing only where the goal is reached. A rest anywhere else — a pause
+    /// to think or to look — says nothing about which goal: with no anchor near, every weight is
+    /// multiplied alike and nothing changes. The paper skips the update while the human is idle (0
+    /// here switches this off). Default 10 per second within 3 cm (issue 16, ARCHITECTURE.md): on
+    /// held-out simulated trials (seed 2, 24 participants) the predictive log score of the true
+    /// goal was best at 30 /s within 8 cm (−1.34 against −1.45 here), but that belief, surer at
+    /// rest, cost `ours-plus` a second of control time (its rejections doubled) and `ours` half of
+    /// one; 10 /s within 3 cm keeps most of the gain in per-goal recognition and costs `ours-plus`
+    /// nothing.
     pub rest_evidence_per_s: f64,
     /// How near where a goal needs it the resting hand counts as there. Default 0.03 m (with
     /// `rest_evidence_per_s`).
@@ -131,10 +132,10 @@ pub struct ObservationConfig {
     /// toward (above `arbitration.confidence`, 0.8) exceeds any other by a factor of 4, so
     /// no margin below 3 delays help. 0 is the plain argmax (the paper's).
     pub map_margin: f64,
-    /// Goals that one gripper cannot pursue from the state now (pick with the hand full of
-    /// another object, place with it empty) or that their object does not afford (pick a
-    /// fixture, open what has no joint, push with the hand full, press what is no button:
-    /// `SceneFacts::feasible`) get no weight. Not in the paper (off there). On by default: with the fitted β it raised the
+    /// Goals that one gripper cannot pursue from the state now (pick with the hand full of another
+    /// object, place with it empty) or that their object does not afford (pick a fixture, open what
+    /// has no joint, push with the hand full, press what is no button: `SceneFacts::feasible`) get
+    /// no weight. Not in the paper (off there). On by default: with the fitted β it raised the
     /// accuracy (0.44 → 0.48 in distribution) and the per-goal recognition (0.42 → 0.66) and cut
     /// the MAP changes per goal (8.7 → 7.6); the affordances raised the accuracy out of
     /// distribution (0.38 → 0.45).

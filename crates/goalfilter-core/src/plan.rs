@@ -384,9 +384,10 @@ impl PlanTracker {
     /// How far the hand at `ee_m` is from where the goal needs it to rest: the plan's next
     /// grasp or release while one lies ahead (the hand stops to close or open the gripper);
     /// the nearest waypoint left when none does (work along a way: the strokes of a wipe, a
-    /// push); `goal_object` without a plan or when those waypoints' frames are not perceived.
-    /// `None` once the plan is finished or when nothing is perceived. What the rest evidence
-    /// judges ([`ObservationConfig::rest_evidence_per_s`](crate::observation::ObservationConfig)).
+    /// push); `goal_object` without a plan, once the plan is finished, or when those
+    /// waypoints' frames are not perceived; `None` when that is not perceived either. What the
+    /// rest evidence judges
+    /// ([`ObservationConfig::rest_evidence_per_s`](crate::observation::ObservationConfig)).
     /// Allocates nothing.
     pub fn rest_distance_m(
         &mut self,
