@@ -133,6 +133,7 @@ pub fn compress(samples: &[TrajectorySample], cfg: &CompressionConfig) -> Result
                 gripper: (changed || i + 1 == samples.len()).then_some(s.gripper),
                 tolerance_m: cfg.tolerance_m,
                 tolerance_rad: cfg.tolerance_rad,
+                extent_m: Vector3::zeros(),
             }
         })
         .collect())

@@ -39,9 +39,32 @@ pub struct Waypoint {
     pub tolerance_m: f64,
     /// Rotation within which it counts as reached, radians (when `orientation` is set).
     pub tolerance_rad: f64,
+    /// Half-extents, metres, in `frame`, of a box about `position_m` any point of which will do
+    /// (somewhere on a table, not its middle); zero, the default, is the point itself. The
+    /// tracker aims at the point of the box nearest the hand, as the cost to a goal with many
+    /// targets is the cost to the nearest (Dragan & Srinivasa 2013, §4; Javdani et al. 2015).
+    pub extent_m: Vector3<f64>,
 }
 
 impl Waypoint {
+    /// Where in the world the waypoint asks a hand at `ee_m` to be, its frame standing at
+    /// `world_from_frame`: its position, or with an [`extent_m`](Self::extent_m) the point of
+    /// its box nearest the hand. Allocates nothing.
+    #[inline]
+    pub fn nearest_m(&self, world_from_frame: &Pose, ee_m: &Vector3<f64>) -> Vector3<f64> {
+        let (p, e) = (&self.position_m, &self.extent_m);
+        if *e == Vector3::zeros() {
+            return world_from_frame.transform_point_m(p);
+        }
+        let in_frame_m = world_from_frame.inverse().transform_point_m(ee_m);
+        let nearest = Vector3::new(
+            in_frame_m.x.clamp(p.x - e.x, p.x + e.x),
+            in_frame_m.y.clamp(p.y - e.y, p.y + e.y),
+            in_frame_m.z.clamp(p.z - e.z, p.z + e.z),
+        );
+        world_from_frame.transform_point_m(&nearest)
+    }
+
     /// A position-only waypoint in the world frame with a 1 cm tolerance.
     pub fn world(x_m: f64, y_m: f64, z_m: f64) -> Self {
         Self {
@@ -51,6 +74,7 @@ impl Waypoint {
             gripper: None,
             tolerance_m: 0.01,
             tolerance_rad: 0.1,
+            extent_m: Vector3::zeros(),
         }
     }
 }
@@ -91,6 +115,9 @@ impl Plan {
             }
             if !(w.tolerance_rad.is_finite() && w.tolerance_rad > 0.0) {
                 return Err(bad(i, "tolerance_rad must be a positive angle"));
+            }
+            if !w.extent_m.iter().all(|v| v.is_finite() && *v >= 0.0) {
+                return Err(bad(i, "extent_m must be finite and not negative"));
             }
         }
         Ok(Self { waypoints })
@@ -233,19 +260,21 @@ pub struct PlanTracker {
     previous_m: Option<Vector3<f64>>,
 }
 
-/// Where `wp` is in the world now, or `None` when its frame's object is not perceived.
+/// Where `wp` asks the hand at `ee_m` to be in the world now ([`Waypoint::nearest_m`]), or
+/// `None` when its frame's object is not perceived.
 #[inline]
 fn resolve(
     wp: &Waypoint,
     state: &PerceivedState,
     cache: &mut Option<usize>,
+    ee_m: &Vector3<f64>,
 ) -> Option<(Vector3<f64>, Option<UnitQuaternion<f64>>)> {
     match &wp.frame {
-        Frame::World => Some((wp.position_m, wp.orientation)),
+        Frame::World => Some((wp.nearest_m(&Pose::IDENTITY, ee_m), wp.orientation)),
         Frame::Object(id) => state.find_object(id, cache).map(|object| {
             let world_from_object = &object.world_from_object;
             (
-                world_from_object.transform_point_m(&wp.position_m),
+                wp.nearest_m(world_from_object, ee_m),
                 wp.orientation.map(|q| world_from_object.orientation * q),
             )
         }),
@@ -304,7 +333,9 @@ impl PlanTracker {
         let ee = &state.robot.world_from_ee;
         if let Some(plan) = &self.plan {
             while let Some(wp) = plan.waypoints.get(self.current) {
-                let Some((target_m, target_q)) = resolve(wp, state, &mut self.frame_cache) else {
+                let Some((target_m, target_q)) =
+                    resolve(wp, state, &mut self.frame_cache, &ee.position_m)
+                else {
                     break;
                 };
                 let gripper_ok = wp.gripper.is_none_or(|g| g == state.robot.gripper);
@@ -320,9 +351,10 @@ impl PlanTracker {
                         .previous_m
                         .is_none_or(|p| (ee.position_m - target_m).dot(&(target_m - p)) >= 0.0)
                     && plan.waypoints.get(self.current + 1).is_some_and(|next| {
-                        resolve(next, state, &mut self.next_frame_cache).is_some_and(|(n, _)| {
-                            (n - ee.position_m).norm_squared() < (n - target_m).norm_squared()
-                        })
+                        resolve(next, state, &mut self.next_frame_cache, &ee.position_m)
+                            .is_some_and(|(n, _)| {
+                                (n - ee.position_m).norm_squared() < (n - target_m).norm_squared()
+                            })
                     });
                 if gripper_ok && (reached || passed) {
                     self.current += 1;
@@ -334,7 +366,9 @@ impl PlanTracker {
                 let beyond_m = if cfg.blend_through && gripper_ok {
                     plan.waypoints
                         .get(self.current + 1)
-                        .and_then(|next| resolve(next, state, &mut self.next_frame_cache))
+                        .and_then(|next| {
+                            resolve(next, state, &mut self.next_frame_cache, &target_m)
+                        })
                         .map_or(0.0, |(n, _)| (n - target_m).norm())
                 } else {
                     0.0
@@ -372,7 +406,12 @@ impl PlanTracker {
                 .iter()
                 .find(|w| w.gripper.is_some_and(|g| g != gripper))
                 .or(rest.last())?;
-            if let Some((at, _)) = resolve(anchor, state, &mut self.anchor_frame_cache) {
+            if let Some((at, _)) = resolve(
+                anchor,
+                state,
+                &mut self.anchor_frame_cache,
+                &state.robot.world_from_ee.position_m,
+            ) {
                 return Some(at);
             }
         }
@@ -400,7 +439,7 @@ impl PlanTracker {
             let gripper = state.robot.gripper;
             let cache = &mut self.anchor_frame_cache;
             let distance = |w: &Waypoint, cache: &mut Option<usize>| {
-                resolve(w, state, cache).map(|(at, _)| (at - ee_m).norm())
+                resolve(w, state, cache, ee_m).map(|(at, _)| (at - ee_m).norm())
             };
             let near = match rest
                 .iter()

@@ -39,6 +39,9 @@ Plan building
                                     in its frame
   orient(roll, pitch, yaw)          the end effector should be turned so at the last waypoint
                                     (in that waypoint's frame)
+  within(hx, hy, hz)                any point within +-hx, +-hy, +-hz of the last waypoint (in
+                                    its frame) will do, e.g. anywhere on a table: the robot
+                                    aims at the one nearest the hand
   grasp() / release()               the gripper is expected closed / open at the last waypoint
                                     (the human presses the button; the plan waits for it)
   rotate_about(frame, axis, point, angle, steps)
@@ -349,6 +352,24 @@ fn register_builders(lua: &Lua, state: &Rc<RefCell<RunState>>) -> mlua::Result<(
                 .last_mut()
                 .ok_or_else(|| mlua::Error::runtime("orient: no waypoint yet to turn"))?;
             last.orientation = Some(UnitQuaternion::from_euler_angles(roll, pitch, yaw));
+            Ok(())
+        })?,
+    )?;
+    let s = Rc::clone(state);
+    g.set(
+        "within",
+        lua.create_function(move |_, (hx, hy, hz): (f64, f64, f64)| {
+            if ![hx, hy, hz].iter().all(|h| h.is_finite() && *h >= 0.0) {
+                return Err(mlua::Error::runtime(
+                    "within: expected finite half-extents, none negative",
+                ));
+            }
+            let mut st = s.borrow_mut();
+            let last = st
+                .waypoints
+                .last_mut()
+                .ok_or_else(|| mlua::Error::runtime("within: no waypoint yet to widen"))?;
+            last.extent_m = Vector3::new(hx, hy, hz);
             Ok(())
         })?,
     )?;

@@ -171,6 +171,12 @@ fn misuse_of_the_api_is_an_error_value() {
         ("approach('world', vec(0, 0, 0))", "expected an object id"),
         ("approach('oven', vec(0, 0/0, 0))", "finite"),
         ("error('my own failure')", "my own failure"),
+        ("within(0.1, 0.1, 0)", "no waypoint yet"),
+        (
+            "move_to('oven', 0, 0, 0) within(0.1, -0.1, 0)",
+            "none negative",
+        ),
+        ("move_to('oven', 0, 0, 0) within(0/0, 0, 0)", "finite"),
     ] {
         let e = runner.plan("misuse", source, &goal, &scene).unwrap_err();
         assert!(matches!(e, SkillError::Runtime { .. }), "{source}: {e}");
@@ -201,4 +207,80 @@ fn misuse_of_the_api_is_an_error_value() {
             .plan("open_hinged", OPEN_HINGED, &goal, &scene)
             .is_ok()
     );
+}
+
+const PLACE: &str = include_str!("../../../skills/place.luau");
+
+/// A mug held over a 1 m × 1.4 m table, and a 22 cm plate on it.
+fn table_scene() -> SkillScene {
+    let rigid = |id: &str, at: Vector3<f64>, size: Vector3<f64>| SkillObject {
+        id: ObjectId::new(id),
+        world_from_object: Pose::from_position_m(at.x, at.y, at.z),
+        size_m: size,
+        affordances: Affordances {
+            surface: true,
+            graspable: id == "mug",
+            ..Affordances::default()
+        },
+        joint: None,
+    };
+    SkillScene {
+        objects: vec![
+            rigid(
+                "table",
+                Vector3::new(0.6, 0.0, 0.0),
+                Vector3::new(1.0, 1.4, 0.04),
+            ),
+            rigid(
+                "plate",
+                Vector3::new(0.5, 0.2, 0.03),
+                Vector3::new(0.22, 0.22, 0.02),
+            ),
+            rigid(
+                "mug",
+                Vector3::new(0.4, -0.3, 0.2),
+                Vector3::new(0.08, 0.08, 0.1),
+            ),
+        ],
+        world_from_ee: Pose::from_position_m(0.4, -0.3, 0.2),
+        gripper: Gripper::Closed,
+        held: Some(ObjectId::new("mug")),
+    }
+}
+
+#[test]
+fn placing_on_a_surface_may_end_anywhere_on_it_clear_of_its_edges() {
+    let runner = SkillRunner::new(Budget::default()).unwrap();
+    let scene = table_scene();
+    let on = |target: &str| {
+        runner
+            .plan(
+                "place",
+                PLACE,
+                &Goal::with_target("place", "mug", target),
+                &scene,
+            )
+            .unwrap()
+    };
+    // The table: its half-size less the mug's half-width and 2 cm, at every waypoint.
+    let table = on("table");
+    for w in table.waypoints() {
+        assert!(
+            (w.extent_m - Vector3::new(0.44, 0.64, 0.0)).norm() < 1e-12,
+            "{w:?}"
+        );
+    }
+    // Where the hand is, it is over the table: the release is right below it, 5 mm above the top.
+    let release = &table.waypoints()[1];
+    assert_eq!(release.gripper, Some(Gripper::Open));
+    let world_from_table = scene.objects[0].world_from_object;
+    let ee_m = scene.world_from_ee.position_m;
+    let below = release.nearest_m(&world_from_table, &ee_m);
+    assert!(
+        (below - Vector3::new(0.4, -0.3, 0.075)).norm() < 1e-12,
+        "{below}"
+    );
+    // The plate has 5 cm of room each way.
+    let plate = on("plate");
+    assert!((plate.waypoints()[1].extent_m - Vector3::new(0.05, 0.05, 0.0)).norm() < 1e-12);
 }

@@ -85,6 +85,9 @@ pub(crate) struct WaypointRecord {
     pub gripper: Option<Gripper>,
     pub tolerance_m: f64,
     pub tolerance_rad: f64,
+    /// Half-extents of the box any point of which will do; absent in logs before it (a point).
+    #[serde(default)]
+    pub extent_m: [f64; 3],
 }
 
 impl From<&Waypoint> for WaypointRecord {
@@ -99,6 +102,7 @@ impl From<&Waypoint> for WaypointRecord {
             gripper: w.gripper,
             tolerance_m: w.tolerance_m,
             tolerance_rad: w.tolerance_rad,
+            extent_m: w.extent_m.into(),
         }
     }
 }
@@ -119,6 +123,7 @@ impl From<&WaypointRecord> for Waypoint {
             gripper: w.gripper,
             tolerance_m: w.tolerance_m,
             tolerance_rad: w.tolerance_rad,
+            extent_m: Vector3::from(w.extent_m),
         }
     }
 }

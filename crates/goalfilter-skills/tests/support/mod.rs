@@ -34,9 +34,8 @@ pub fn follow(world: &mut World, plan: &Plan, goal: &Goal) -> Truth {
                         .world_from_object
                 }
             };
-            let at = (world_from_frame.transform_point_m(&w.position_m)
-                - perceived.robot.world_from_ee.position_m)
-                .norm();
+            let ee_m = perceived.robot.world_from_ee.position_m;
+            let at = (w.nearest_m(&world_from_frame, &ee_m) - ee_m).norm();
             if let Some(expected) = w.gripper
                 && at <= w.tolerance_m
             {

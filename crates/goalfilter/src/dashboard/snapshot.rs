@@ -8,7 +8,7 @@
 
 use std::fmt::Write as _;
 
-use goalfilter_core::{Frame, HistoryEvent, ParticleIndex};
+use goalfilter_core::{Frame, HistoryEvent, ParticleIndex, Pose};
 use goalfilter_session::{Session, StepReport, TransitionStats};
 use goalfilter_sim::World;
 use serde::{Serialize, Serializer};
@@ -227,17 +227,21 @@ fn fill_plan(out: &mut Vec<[f64; 3]>, session: &Session, map: Option<ParticleInd
         return;
     };
     let world = session.world();
+    // Each where it asks the hand to be: a waypoint with an extent, at its point nearest the hand.
+    let ee_m = world.world_from_ee().position_m;
     out.extend(
         plan.waypoints()
             .iter()
             .skip(tracker.current_waypoint())
-            .filter_map(|w| match &w.frame {
-                Frame::World => Some(xyz(&w.position_m)),
-                Frame::Object(id) => {
-                    let k = world.scene().index_of(id)?;
-                    let pose = world.objects().get(k)?.world_from_object;
-                    Some(xyz(&(pose.position_m + pose.orientation * w.position_m)))
-                }
+            .filter_map(|w| {
+                let world_from_frame = match &w.frame {
+                    Frame::World => Pose::IDENTITY,
+                    Frame::Object(id) => {
+                        let k = world.scene().index_of(id)?;
+                        world.objects().get(k)?.world_from_object
+                    }
+                };
+                Some(xyz(&w.nearest_m(&world_from_frame, &ee_m)))
             }),
     );
 }
