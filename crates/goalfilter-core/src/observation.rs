@@ -130,7 +130,11 @@ pub struct ObservationConfig {
     /// and fro with every tick's noise: a switch the person would see in the view and the
     /// assistance would follow, made on no evidence. A goal confident enough to be helped
     /// toward (above `arbitration.confidence`, 0.8) exceeds any other by a factor of 4, so
-    /// no margin below 3 delays help. 0 is the plain argmax (the paper's).
+    /// no margin below 3 delays help. 0 is the plain argmax (the paper's). Default 2 (a rival
+    /// must weigh three times the held goal), chosen on held-out trials (seed 2, 24
+    /// participants; margins 0.5, 1, 1.5, 2, 3): the margins from 1.5 up bring a trial's median
+    /// MAP changes per goal from 2.5 / 2.3 to 2 in and out of distribution, and 2 has the best
+    /// pooled accuracy of those (0.685 / 0.590, against 0.696 / 0.590 at 0.5).
     pub map_margin: f64,
     /// Goals that one gripper cannot pursue from the state now (pick with the hand full of another
     /// object, place with it empty) or that their object does not afford (pick a fixture, open what
@@ -183,7 +187,7 @@ impl Default for ObservationConfig {
             progress_per_m: 0.0,
             rest_evidence_per_s: 10.0,
             rest_radius_m: 0.03,
-            map_margin: 0.5,
+            map_margin: 2.0,
             feasibility: true,
             open_world: true,
             average_assistance: true,
