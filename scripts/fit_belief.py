@@ -5,9 +5,9 @@ Runs `goalfilter eval --conditions ours` once per point of a grid of observation
 (each written as a config file), reads `statistics.json` and prints, per point and analysis
 group, the figures the fit is judged on: the log score (mean natural log of the true goal's
 weight per step: the predictive log-likelihood of the true goal, the criterion), the
-paper's accuracy, per-goal recognition, MAP changes per goal, the expected calibration error
-and the threshold's precision. The point with the best log score pooled over the groups is
-printed last.
+paper's accuracy, per-goal recognition, MAP changes per goal (mean, and a trial's median), the
+expected calibration error and the threshold's precision. The point with the best log score
+pooled over the groups is printed last.
 
     python3 scripts/fit_belief.py [--binary target/release/goalfilter] \
         [--grid beta_per_s=10,3,1 switch_rate_per_s=0,0.3,1 merge.rule=carry_over \
@@ -37,8 +37,9 @@ def metric(group, name):
 def calibration(group):
     for c in group.get("calibration", []):
         if c["condition"] == "ours":
-            return c["calibration_error"], c["threshold_precision"]
-    return None, None
+            return (c["calibration_error"], c["threshold_precision"],
+                    c.get("median_map_changes_per_goal"))
+    return None, None, None
 
 
 def run_point(binary, settings, participants, seed, workdir):
@@ -68,13 +69,14 @@ def run_point(binary, settings, participants, seed, workdir):
         groups = json.load(f)
     rows = []
     for g in groups:
-        ece, precision = calibration(g)
+        ece, precision, median_changes = calibration(g)
         rows.append({
             "group": g["group"]["name"],
             "log_score": metric(g, "log_score"),
             "accuracy": metric(g, "goal_accuracy"),
             "recognition": metric(g, "goal_recognition"),
             "map_changes": metric(g, "map_changes_per_goal"),
+            "median_changes": median_changes,
             "ece": ece,
             "precision": precision,
             "success": metric(g, "success_rate"),
@@ -104,6 +106,7 @@ def main():
                 fmt = lambda v: "-" if v is None else f"{v:.3f}"
                 print(f"{label:40} {r['group']:16} log {fmt(r['log_score'])} acc {fmt(r['accuracy'])} "
                       f"rec {fmt(r['recognition'])} changes {fmt(r['map_changes'])} "
+                      f"(median {fmt(r['median_changes'])}) "
                       f"ece {fmt(r['ece'])} prec {fmt(r['precision'])} "
                       f"succ {fmt(r['success'])} control {fmt(r['control_s'])}", flush=True)
             scores = [r["log_score"] for r in rows if r["log_score"] is not None]

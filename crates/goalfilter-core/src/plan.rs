@@ -52,17 +52,30 @@ impl Waypoint {
     /// its box nearest the hand. Allocates nothing.
     #[inline]
     pub fn nearest_m(&self, world_from_frame: &Pose, ee_m: &Vector3<f64>) -> Vector3<f64> {
-        let (p, e) = (&self.position_m, &self.extent_m);
-        if *e == Vector3::zeros() {
-            return world_from_frame.transform_point_m(p);
+        if self.is_point() {
+            world_from_frame.transform_point_m(&self.position_m)
+        } else {
+            let in_frame_m = world_from_frame.inverse().transform_point_m(ee_m);
+            world_from_frame.transform_point_m(&self.nearest_in_frame_m(&in_frame_m))
         }
-        let in_frame_m = world_from_frame.inverse().transform_point_m(ee_m);
-        let nearest = Vector3::new(
+    }
+
+    /// True without an extent: the waypoint is its position.
+    #[inline]
+    fn is_point(&self) -> bool {
+        self.extent_m == Vector3::zeros()
+    }
+
+    /// The point of the box nearest `in_frame_m`, both in the waypoint's frame. Kept out of
+    /// line: most waypoints are points, and the tick's loop stays small.
+    #[inline(never)]
+    fn nearest_in_frame_m(&self, in_frame_m: &Vector3<f64>) -> Vector3<f64> {
+        let (p, e) = (&self.position_m, &self.extent_m);
+        Vector3::new(
             in_frame_m.x.clamp(p.x - e.x, p.x + e.x),
             in_frame_m.y.clamp(p.y - e.y, p.y + e.y),
             in_frame_m.z.clamp(p.z - e.z, p.z + e.z),
-        );
-        world_from_frame.transform_point_m(&nearest)
+        )
     }
 
     /// A position-only waypoint in the world frame with a 1 cm tolerance.
@@ -270,7 +283,8 @@ fn resolve(
     ee_m: &Vector3<f64>,
 ) -> Option<(Vector3<f64>, Option<UnitQuaternion<f64>>)> {
     match &wp.frame {
-        Frame::World => Some((wp.nearest_m(&Pose::IDENTITY, ee_m), wp.orientation)),
+        Frame::World if wp.is_point() => Some((wp.position_m, wp.orientation)),
+        Frame::World => Some((wp.nearest_in_frame_m(ee_m), wp.orientation)),
         Frame::Object(id) => state.find_object(id, cache).map(|object| {
             let world_from_object = &object.world_from_object;
             (

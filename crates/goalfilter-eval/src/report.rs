@@ -200,17 +200,22 @@ fn calibration_table(out: &mut String, g: &GroupAnalysis) {
         out,
         "Calibration over every step of every trial with a MAP goal (pooled): the expected \
          calibration error of the MAP weight (ten bins; 0 is perfect) and, above the assistance \
-         threshold ({threshold}), the share of steps whose MAP goal was right.\n\n\
-         | condition | calibration error | right above {threshold} |\n|---|---|---|"
+         threshold ({threshold}), the share of steps whose MAP goal was right; and the median \
+         over the trials of a trial's MAP changes per goal.\n\n\
+         | condition | calibration error | right above {threshold} | median MAP changes per goal |\n\
+         |---|---|---|---|"
     );
+    let or_dash = |v: Option<f64>, decimals: usize| {
+        v.map_or_else(|| "–".to_owned(), |v| format!("{v:.decimals$}"))
+    };
     for c in &g.calibration {
         let _ = writeln!(
             out,
-            "| {} | {:.3} | {} |",
+            "| {} | {:.3} | {} | {} |",
             c.condition,
             c.calibration_error,
-            c.threshold_precision
-                .map_or_else(|| "–".to_owned(), |p| format!("{p:.3}"))
+            or_dash(c.threshold_precision, 3),
+            or_dash(c.median_map_changes_per_goal, 2)
         );
     }
     if let Some(ours) = g.calibration.iter().find(|c| c.condition == "ours") {

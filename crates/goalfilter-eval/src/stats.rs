@@ -20,6 +20,22 @@ pub fn mean_se(values: &[f64]) -> Option<(f64, f64)> {
     Some((mean, (var / n as f64).sqrt()))
 }
 
+/// The median (the mean of the middle two for an even count); `None` for no values or any
+/// NaN.
+pub fn median(values: &[f64]) -> Option<f64> {
+    if values.is_empty() || values.iter().any(|v| v.is_nan()) {
+        return None;
+    }
+    let mut sorted = values.to_vec();
+    sorted.sort_by(f64::total_cmp);
+    let n = sorted.len();
+    Some(if n % 2 == 1 {
+        sorted[n / 2]
+    } else {
+        f64::midpoint(sorted[n / 2 - 1], sorted[n / 2])
+    })
+}
+
 /// A repeated-measures ANOVA's result.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Anova {
@@ -139,6 +155,14 @@ mod tests {
         assert!((se - (32.0_f64 / 7.0).sqrt() / 8f64.sqrt()).abs() < 1e-12);
         assert_eq!(mean_se(&[3.0]), Some((3.0, 0.0)));
         assert_eq!(mean_se(&[]), None);
+    }
+
+    #[test]
+    fn median_of_odd_and_even_counts_and_of_nothing() {
+        assert_eq!(median(&[3.0, 1.0, 2.0]), Some(2.0));
+        assert_eq!(median(&[4.0, 1.0, 3.0, 2.0]), Some(2.5));
+        assert_eq!(median(&[]), None);
+        assert_eq!(median(&[1.0, f64::NAN]), None);
     }
 
     #[test]

@@ -149,6 +149,9 @@ pub struct CalibrationAnalysis {
     pub threshold: f64,
     /// Above the threshold, the share of steps whose MAP goal was right.
     pub threshold_precision: Option<f64>,
+    /// The median over the trials of a trial's MAP changes per goal: how often the belief's
+    /// choice changes in a typical trial (the mean is pulled up by a few restless ones).
+    pub median_map_changes_per_goal: Option<f64>,
     /// The pooled table.
     pub table: Calibration,
 }
@@ -408,11 +411,16 @@ pub fn analyse(rows: &[TrialRow], conditions: &[String], threshold: f64) -> Vec<
                         .filter(|r| r.condition == *c && group.scenes.contains(&r.scene))
                         .collect();
                     let table = pooled_calibration(&these)?;
+                    let changes: Vec<f64> = these
+                        .iter()
+                        .filter_map(|r| r.map_changes_per_goal)
+                        .collect();
                     Some(CalibrationAnalysis {
                         condition: c.clone(),
                         calibration_error: table.expected_error()?,
                         threshold,
                         threshold_precision: table.precision_above(threshold),
+                        median_map_changes_per_goal: crate::stats::median(&changes),
                         table,
                     })
                 })
