@@ -59,5 +59,5 @@ pub use planner::{PlanOutcome, SkillPlanner};
 pub use record::{Provenance, RunStats, SkillKey, SkillVersion};
 pub use sandbox::{Budget, Sandbox};
 pub use starter::{STARTER_SKILLS, StarterSkill, load_starter_skills};
-pub use synth::{DemonstrationWriter, DemonstrationWriterConfig};
+pub use synth::{DemonstrationWriter, DemonstrationWriterConfig, task_waypoints};
 pub use writer::{FixedWriter, Previous, SkillWriter, WriteRequest, WrittenSkill, learn};

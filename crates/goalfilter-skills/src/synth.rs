@@ -17,7 +17,7 @@ use goalfilter_core::{Frame, Goal, Gripper, Plan};
 use nalgebra::Vector3;
 
 use crate::api::{SkillObject, SkillRunner, SkillScene};
-use crate::demonstration::{DemoWaypoint, anchor_of};
+use crate::demonstration::{DemoWaypoint, Demonstration, anchor_of};
 use crate::error::SkillError;
 use crate::record::Provenance;
 use crate::sandbox::Budget;
@@ -34,6 +34,14 @@ pub struct DemonstrationWriterConfig {
     pub refine_tolerance_m: f64,
     /// Arc resolution of `rotate_about`, radians per step. Default 10°.
     pub rad_per_step: f64,
+    /// Of the way to the first grasp or release (or to the end, where the gripper never
+    /// changes), only the part within this distance of it is the task's approach; the way
+    /// before it went from wherever the hand happened to be, and a skill that kept it would
+    /// send the hand back along it from wherever it is next time (a place learnt from a cup
+    /// carried up to a wall hook, kept whole, led a block being stacked 24 cm aside and under
+    /// the table first). Default 0.15 m: more than the approach of any starter skill (a pick
+    /// comes down from 8 cm above the object's top), less than a move across the table.
+    pub approach_m: f64,
 }
 
 impl Default for DemonstrationWriterConfig {
@@ -42,6 +50,7 @@ impl Default for DemonstrationWriterConfig {
             fit_tolerance_m: 0.01,
             refine_tolerance_m: 0.03,
             rad_per_step: 10f64.to_radians(),
+            approach_m: 0.15,
         }
     }
 }
@@ -88,17 +97,15 @@ impl SkillWriter for DemonstrationWriter {
             .scene
             .object(anchor_of(request.goal))
             .ok_or_else(|| fail(format!("no object {:?} in the scene", demo.anchor)))?;
-        // Where the hand happened to be when the episode began is not part of the task (the
-        // robot starts wherever it is); the gripper state there is where the task starts from.
-        let (start, task) = (&demo.waypoints[0], &demo.waypoints[1..]);
-        let start_gripper = start.gripper.unwrap_or(request.scene.gripper);
+        let start_gripper = demo.waypoints[0].gripper.unwrap_or(request.scene.gripper);
+        let task = task_waypoints(demo, start_gripper, &self.cfg);
         let Some(previous) = request.previous.map(|p| p.source) else {
             return Ok(WrittenSkill {
                 source: synthesise(request.goal, task, anchor, &self.cfg),
                 provenance: Provenance::Demonstration,
                 note: format!(
-                    "from a demonstration of {} waypoints ({} in the plan: the hand's start \
-                     is not part of the task)",
+                    "from a demonstration of {} waypoints ({} in the plan: the way from where \
+                     the hand started is not part of the task)",
                     demo.waypoints.len(),
                     task.len()
                 ),
@@ -126,6 +133,33 @@ impl SkillWriter for DemonstrationWriter {
             note,
         })
     }
+}
+
+/// The waypoints of `demo` that are the task: not where the hand happened to be when the
+/// episode began (the robot starts wherever it is), nor the way from there until the hand came
+/// within [`DemonstrationWriterConfig::approach_m`] of the first waypoint that changes the
+/// gripper from `start_gripper` (the last waypoint, where none does). The rest is kept whole,
+/// however far it goes: a door's arc, a push, a wipe's strokes. Never empty for a demonstration
+/// of two waypoints or more.
+pub fn task_waypoints<'a>(
+    demo: &'a Demonstration,
+    start_gripper: Gripper,
+    cfg: &DemonstrationWriterConfig,
+) -> &'a [DemoWaypoint] {
+    let task = demo.waypoints.get(1..).unwrap_or_default();
+    let Some(last) = task.len().checked_sub(1) else {
+        return task;
+    };
+    let first_change = task
+        .iter()
+        .position(|w| w.gripper.is_some_and(|g| g != start_gripper))
+        .unwrap_or(last);
+    let at = task[first_change].position();
+    let near = task[..first_change]
+        .iter()
+        .position(|w| (w.position() - at).norm() <= cfg.approach_m)
+        .unwrap_or(first_change);
+    &task[near..]
 }
 
 /// The previous plan's waypoints, re-expressed in the anchor's frame as the scene has it.

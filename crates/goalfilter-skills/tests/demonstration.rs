@@ -11,7 +11,7 @@ use goalfilter_skills::synth::points_distance_m;
 use goalfilter_skills::{
     Budget, Demonstration, DemonstrationWriter, DemonstrationWriterConfig, Match, Previous,
     Provenance, SkillLibrary, SkillRunner, SkillScene, SkillWriter, WriteRequest, learn,
-    object_kinds,
+    object_kinds, task_waypoints,
 };
 use nalgebra::{UnitQuaternion, Vector3};
 
@@ -60,25 +60,23 @@ fn world_path(plan: &Plan, scene: &SkillScene) -> Vec<Vector3<f64>> {
         .collect()
 }
 
-/// Every still demonstration waypoint after the first (where the hand happened to start), placed
-/// on the moved anchor, lies within `tol_m` of the plan's path.
+/// Every still demonstration waypoint of the task (not the hand's start, nor its way from
+/// there to the approach: [`task_waypoints`]), placed on the moved anchor, lies within `tol_m`
+/// of the plan's path.
 fn assert_reproduces(demo: &Demonstration, plan: &Plan, scene: &SkillScene, tol_m: f64) {
     let anchor: Pose = scene
         .object(&ObjectId::new(demo.anchor.as_str()))
         .unwrap()
         .world_from_object;
     let path = world_path(plan, scene);
-    for (i, w) in demo
-        .waypoints
-        .iter()
-        .enumerate()
-        .filter(|(_, w)| !w.anchor_moving)
-    {
+    let start_gripper = demo.waypoints[0].gripper.unwrap_or(scene.gripper);
+    let task = task_waypoints(demo, start_gripper, &DemonstrationWriterConfig::default());
+    for (i, w) in task.iter().enumerate().filter(|(_, w)| !w.anchor_moving) {
         let p = anchor.transform_point_m(&w.position());
         let d = points_distance_m(&p, &path);
         assert!(
             d < tol_m,
-            "{}: waypoint {i} is {d:.4} m from the plan",
+            "{}: task waypoint {i} is {d:.4} m from the plan",
             demo.goal
         );
     }
