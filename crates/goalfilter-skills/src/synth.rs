@@ -35,7 +35,8 @@ pub struct DemonstrationWriterConfig {
     /// Arc resolution of `rotate_about`, radians per step. Default 10°.
     pub rad_per_step: f64,
     /// Of the way to the first grasp or release (or to the end, where the gripper never
-    /// changes), only the part within this distance of it is the task's approach; the way
+    /// changes), only the part from where it comes within this distance of it or of the anchor
+    /// object is the task's approach; the way
     /// before it went from wherever the hand happened to be, and a skill that kept it would
     /// send the hand back along it from wherever it is next time (a place learnt from a cup
     /// carried up to a wall hook, kept whole, led a block being stacked 24 cm aside and under
@@ -138,9 +139,9 @@ impl SkillWriter for DemonstrationWriter {
 /// The waypoints of `demo` that are the task: not where the hand happened to be when the
 /// episode began (the robot starts wherever it is), nor the way from there until the hand came
 /// within [`DemonstrationWriterConfig::approach_m`] of the first waypoint that changes the
-/// gripper from `start_gripper` (the last waypoint, where none does). The rest is kept whole,
-/// however far it goes: a door's arc, a push, a wipe's strokes. Never empty for a demonstration
-/// of two waypoints or more.
+/// gripper from `start_gripper` (the last waypoint, where none does) or of the anchor object.
+/// The rest is kept whole, however far it goes: a door's arc, a push, a wipe's strokes. Never
+/// empty for a demonstration of two waypoints or more.
 pub fn task_waypoints<'a>(
     demo: &'a Demonstration,
     start_gripper: Gripper,
@@ -157,7 +158,10 @@ pub fn task_waypoints<'a>(
     let at = task[first_change].position();
     let near = task[..first_change]
         .iter()
-        .position(|w| (w.position() - at).norm() <= cfg.approach_m)
+        .position(|w| {
+            let p = w.position();
+            (p - at).norm() <= cfg.approach_m || p.norm() <= cfg.approach_m
+        })
         .unwrap_or(first_change);
     &task[near..]
 }
@@ -528,6 +532,59 @@ fn fit_segment(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn demo(points: &[([f64; 3], Option<Gripper>)]) -> Demonstration {
+        Demonstration {
+            goal: "place(cup, hook)".to_owned(),
+            anchor: "hook".to_owned(),
+            waypoints: points
+                .iter()
+                .map(|&(position_m, gripper)| DemoWaypoint {
+                    position_m,
+                    rpy_rad: None,
+                    gripper,
+                    anchor_moving: false,
+                })
+                .collect(),
+        }
+    }
+
+    #[test]
+    fn the_task_is_the_approach_within_reach_of_the_first_grip_change_and_all_after_it() {
+        let cfg = DemonstrationWriterConfig::default();
+        let closed = Some(Gripper::Closed);
+        // Start, a turn 33 cm from the hook, 10 cm below it, the release above it, a lift.
+        let place = demo(&[
+            ([-0.40, 0.10, -0.20], closed),
+            ([-0.24, 0.08, -0.16], None),
+            ([0.0, 0.0, -0.04], None),
+            ([0.0, 0.0, 0.06], Some(Gripper::Open)),
+            ([0.0, 0.0, 0.20], Some(Gripper::Open)),
+        ]);
+        let task = task_waypoints(&place, Gripper::Closed, &cfg);
+        assert_eq!(task.len(), 3, "{task:?}");
+        assert_eq!(task[0].position_m, [0.0, 0.0, -0.04]);
+        // A wipe never changes the gripper: the way to the plate goes, the strokes stay, though
+        // the first of them is farther than 15 cm from where they end (it is near the plate).
+        let wipe = demo(&[
+            ([-0.5, 0.0, 0.3], closed),
+            ([-0.3, 0.0, 0.2], None),
+            ([-0.12, 0.0, 0.0], None),
+            ([0.1, 0.0, 0.0], None),
+            ([0.02, 0.0, 0.0], closed),
+        ]);
+        let task = task_waypoints(&wipe, Gripper::Closed, &cfg);
+        assert_eq!(task.len(), 3, "{task:?}");
+        assert_eq!(task[0].position_m, [-0.12, 0.0, 0.0]);
+        // All of the way counts with a radius that reaches it; a lone waypoint stays.
+        let far = DemonstrationWriterConfig {
+            approach_m: 10.0,
+            ..cfg
+        };
+        assert_eq!(task_waypoints(&place, Gripper::Closed, &far).len(), 4);
+        let lone = demo(&[([0.0, 0.0, 0.0], closed), ([0.0, 0.0, 0.1], closed)]);
+        assert_eq!(task_waypoints(&lone, Gripper::Closed, &cfg).len(), 1);
+    }
 
     #[test]
     fn an_arc_is_recognised_with_its_centre_axis_and_angle() {
