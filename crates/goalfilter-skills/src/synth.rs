@@ -1,6 +1,7 @@
 //! The offline skill writer: a script synthesised from a demonstration's waypoints.
 //!
-//! Waypoints become `move_to` calls in the anchor's frame (or, where the anchor itself was
+//! Only the task is written ([`task_waypoints`]): not the way the hand took to the task's
+//! approach, which depended on where it happened to come from. Waypoints become `move_to` calls in the anchor's frame (or, where the anchor itself was
 //! moving, in the world relative to where the anchor stands when the plan is made). Runs of
 //! waypoints that fit an arc become `rotate_about`, and a straight pull along a drawer's axis
 //! becomes `slide_along`; when the arc's axis is the anchor's hinge, the script reads the hinge
@@ -35,13 +36,13 @@ pub struct DemonstrationWriterConfig {
     /// Arc resolution of `rotate_about`, radians per step. Default 10°.
     pub rad_per_step: f64,
     /// Of the way to the first grasp or release (or to the end, where the gripper never
-    /// changes), only the part from where it comes within this distance of it or of the anchor
-    /// object is the task's approach; the way
-    /// before it went from wherever the hand happened to be, and a skill that kept it would
-    /// send the hand back along it from wherever it is next time (a place learnt from a cup
-    /// carried up to a wall hook, kept whole, led a block being stacked 24 cm aside and under
-    /// the table first). Default 0.15 m: more than the approach of any starter skill (a pick
-    /// comes down from 8 cm above the object's top), less than a move across the table.
+    /// changes), only the part from where it comes within this distance of it or of the
+    /// anchor object is the task's approach ([`task_waypoints`]). The way before went from
+    /// wherever the hand happened to be, and a skill that kept it would send the hand back
+    /// along it from wherever it is next time: a place learnt from a cup carried up to a wall
+    /// hook, kept whole, led a block being stacked 24 cm aside and under the table first.
+    /// Default 0.15 m: more than the approach of any starter skill (a pick comes down from
+    /// 8 cm above the object's top), less than a move across the table.
     pub approach_m: f64,
 }
 
