@@ -30,7 +30,7 @@ impl Config {
     /// Checks every part.
     ///
     /// # Errors
-    /// [`Error::Config`] naming the first field out of range.
+    /// [`Error::Config`](crate::Error::Config) naming the first field out of range.
     pub fn validate(&self) -> Result<()> {
         self.observation.validate()?;
         self.arbitration.validate()?;

@@ -52,7 +52,7 @@
 //! (the human's input and its smoothing), [`belief`] and [`observation`] (the weight update),
 //! [`arbitration`] (blending rules), [`plan`] (plans and the tracker that turns them into `a_R`),
 //! [`transition`] (bins, coverage, prior, merge), [`proposer`] (the `GoalProposer` seam and the
-//! transition loop), [`history`], [`facts`] (what a transition may know of the scene), [`seams`] (`Robot`, `SceneSource` and their fakes), [`compress`] (trajectories to
+//! transition loop), [`history`], [`facts`] (what a transition may know of the scene), [`seams`] (`Robot`, `SceneSource` and their fakes), [`compress`](mod@compress) (trajectories to
 //! waypoints), [`controller`] (the tick), [`config`], [`alloc_counter`] (proof of no allocation),
 //! [`workload`] (the synthetic workload that tests and benchmarks share).
 #![deny(clippy::print_stdout, clippy::print_stderr, clippy::dbg_macro)]

@@ -1,5 +1,5 @@
 //! The state description: the templated text the transition model reads (paper §3: "there is a
-//! [label] located at [position] and oriented with [orientation]"), with joint states,
+//! \[label\] located at \[position\] and oriented with \[orientation\]"), with joint states,
 //! containment and what the gripper holds.
 //!
 //! Objects come in scene order and numbers are rounded (centimetres as metres with two decimals,

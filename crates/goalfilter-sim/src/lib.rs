@@ -1,7 +1,7 @@
 //! goalfilter-sim: a deterministic kinematic tabletop simulator to assist in.
 //!
 //! Scenes hold what a robot would perceive (objects with poses, sizes, affordances and one-joint
-//! articulations); a [`World`](world::World) steps them at a fixed rate under an end-effector
+//! articulations); a [`World`] steps them at a fixed rate under an end-effector
 //! twist and a gripper command, with grasping, doors and drawers driven through their handles,
 //! and a few semantic effects (pouring, wiping, pressing, pushing) that household goals need.
 //! Goal predicates say whether an `ACTION(OBJECT)` goal holds in a world state.
