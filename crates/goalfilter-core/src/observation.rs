@@ -231,15 +231,13 @@ impl ObservationConfig {
             "at least 1",
         )?;
         check(
-            self.beta_per_s.is_finite() && self.beta_per_s >= 0.0 && self.beta_per_s <= 1000.0,
+            (0.0..=1000.0).contains(&self.beta_per_s),
             "observation.beta_per_s",
             self.beta_per_s.to_string(),
             "a number in [0, 1000]",
         )?;
         check(
-            self.switch_rate_per_s.is_finite()
-                && self.switch_rate_per_s >= 0.0
-                && self.switch_rate_per_s <= 100.0,
+            (0.0..=100.0).contains(&self.switch_rate_per_s),
             "observation.switch_rate_per_s",
             self.switch_rate_per_s.to_string(),
             "a rate in [0, 100] per second",
@@ -288,29 +286,25 @@ impl ObservationConfig {
     /// [`Self::validate`] for the evidence beyond the cosine and the MAP goal's margin.
     fn validate_evidence(&self) -> Result<()> {
         check(
-            self.progress_per_m.is_finite()
-                && self.progress_per_m >= 0.0
-                && self.progress_per_m <= 10_000.0,
+            (0.0..=10_000.0).contains(&self.progress_per_m),
             "observation.progress_per_m",
             self.progress_per_m.to_string(),
             "a number in [0, 10000] per metre",
         )?;
         check(
-            self.rest_evidence_per_s.is_finite()
-                && self.rest_evidence_per_s >= 0.0
-                && self.rest_evidence_per_s <= 1000.0,
+            (0.0..=1000.0).contains(&self.rest_evidence_per_s),
             "observation.rest_evidence_per_s",
             self.rest_evidence_per_s.to_string(),
             "a rate in [0, 1000] per second",
         )?;
         check(
-            self.rest_radius_m.is_finite() && self.rest_radius_m > 0.0 && self.rest_radius_m <= 1.0,
+            self.rest_radius_m > 0.0 && self.rest_radius_m <= 1.0,
             "observation.rest_radius_m",
             self.rest_radius_m.to_string(),
             "a distance in (0, 1] metres",
         )?;
         check(
-            self.map_margin.is_finite() && (0.0..=10.0).contains(&self.map_margin),
+            (0.0..=10.0).contains(&self.map_margin),
             "observation.map_margin",
             self.map_margin.to_string(),
             "a number in [0, 10]",
@@ -471,11 +465,27 @@ mod tests {
             "{msg}"
         );
         assert!(ObservationConfig::default().validate().is_ok());
-        let cfg = ObservationConfig {
-            map_margin: f64::NAN,
-            ..ObservationConfig::default()
-        };
-        let msg = cfg.validate().unwrap_err().to_string();
-        assert!(msg.contains("observation.map_margin"), "{msg}");
+        // Not a number, and infinity, are out of every range.
+        type Set = fn(&mut ObservationConfig, f64);
+        let fields: [(&str, Set); 6] = [
+            ("observation.map_margin", |c, v| c.map_margin = v),
+            ("observation.beta_per_s", |c, v| c.beta_per_s = v),
+            ("observation.switch_rate_per_s", |c, v| {
+                c.switch_rate_per_s = v
+            }),
+            ("observation.progress_per_m", |c, v| c.progress_per_m = v),
+            ("observation.rest_evidence_per_s", |c, v| {
+                c.rest_evidence_per_s = v
+            }),
+            ("observation.rest_radius_m", |c, v| c.rest_radius_m = v),
+        ];
+        for (field, set) in fields {
+            for bad in [f64::NAN, f64::INFINITY, -1.0] {
+                let mut cfg = ObservationConfig::default();
+                set(&mut cfg, bad);
+                let msg = cfg.validate().unwrap_err().to_string();
+                assert!(msg.contains(field), "{field} = {bad}: {msg}");
+            }
+        }
     }
 }
