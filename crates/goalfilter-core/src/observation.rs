@@ -455,6 +455,7 @@ mod tests {
 
     #[test]
     fn validate_names_the_field() {
+        type Set = fn(&mut ObservationConfig, f64);
         let cfg = ObservationConfig {
             weight_cap: 0.3,
             ..ObservationConfig::default()
@@ -466,16 +467,15 @@ mod tests {
         );
         assert!(ObservationConfig::default().validate().is_ok());
         // Not a number, and infinity, are out of every range.
-        type Set = fn(&mut ObservationConfig, f64);
         let fields: [(&str, Set); 6] = [
             ("observation.map_margin", |c, v| c.map_margin = v),
             ("observation.beta_per_s", |c, v| c.beta_per_s = v),
             ("observation.switch_rate_per_s", |c, v| {
-                c.switch_rate_per_s = v
+                c.switch_rate_per_s = v;
             }),
             ("observation.progress_per_m", |c, v| c.progress_per_m = v),
             ("observation.rest_evidence_per_s", |c, v| {
-                c.rest_evidence_per_s = v
+                c.rest_evidence_per_s = v;
             }),
             ("observation.rest_radius_m", |c, v| c.rest_radius_m = v),
         ];

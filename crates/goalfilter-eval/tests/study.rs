@@ -141,6 +141,44 @@ fn teleop_never_blends_and_oracle_knows_the_goal() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// Each group's median MAP changes per goal in `out/statistics.json` is the median of its
+/// trials' values.
+fn assert_medians_match(out: &Path, rows: &[goalfilter_eval::TrialRow]) {
+    let text = std::fs::read_to_string(out.join("statistics.json")).unwrap();
+    let groups: serde_json::Value = serde_json::from_str(&text).unwrap();
+    for g in groups.as_array().unwrap() {
+        let scenes: Vec<&str> = g["group"]["scenes"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|s| s.as_str().unwrap())
+            .collect();
+        let ours = g["calibration"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|c| c["condition"] == "ours")
+            .unwrap();
+        let mut changes: Vec<f64> = rows
+            .iter()
+            .filter(|r| r.condition == "ours" && scenes.contains(&r.scene.as_str()))
+            .filter_map(|r| r.map_changes_per_goal)
+            .collect();
+        changes.sort_by(f64::total_cmp);
+        let n = changes.len();
+        let want = if n % 2 == 1 {
+            changes[n / 2]
+        } else {
+            f64::midpoint(changes[n / 2 - 1], changes[n / 2])
+        };
+        let got = ours["median_map_changes_per_goal"].as_f64().unwrap();
+        assert!(
+            (got - want).abs() < 1e-12,
+            "{scenes:?}: {got} against {want}"
+        );
+    }
+}
+
 #[test]
 fn the_report_has_the_papers_structure_and_every_plot() {
     let dir = temp_dir("report");
@@ -218,41 +256,7 @@ fn the_report_has_the_papers_structure_and_every_plot() {
     }
     let png = std::fs::read(out.join("time.png")).unwrap();
     assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
-    // Each group's median MAP changes per goal is the median of its trials' values.
-    let text = std::fs::read_to_string(out.join("statistics.json")).unwrap();
-    let groups: serde_json::Value = serde_json::from_str(&text).unwrap();
-    for g in groups.as_array().unwrap() {
-        let scenes: Vec<&str> = g["group"]["scenes"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(|s| s.as_str().unwrap())
-            .collect();
-        let ours = g["calibration"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .find(|c| c["condition"] == "ours")
-            .unwrap();
-        let mut changes: Vec<f64> = run
-            .rows
-            .iter()
-            .filter(|r| r.condition == "ours" && scenes.contains(&r.scene.as_str()))
-            .filter_map(|r| r.map_changes_per_goal)
-            .collect();
-        changes.sort_by(f64::total_cmp);
-        let n = changes.len();
-        let want = if n % 2 == 1 {
-            changes[n / 2]
-        } else {
-            f64::midpoint(changes[n / 2 - 1], changes[n / 2])
-        };
-        let got = ours["median_map_changes_per_goal"].as_f64().unwrap();
-        assert!(
-            (got - want).abs() < 1e-12,
-            "{scenes:?}: {got} against {want}"
-        );
-    }
+    assert_medians_match(&out, &run.rows);
     assert!(report.contains("| median MAP changes per goal |"));
     let _ = std::fs::remove_dir_all(&dir);
 }
