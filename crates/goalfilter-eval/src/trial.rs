@@ -83,6 +83,8 @@ pub struct TrialRow {
     pub assist_inference_ratio: Option<f64>,
     /// Goals rejected.
     pub rejected: u64,
+    /// Plans the participant corrected (worked against while their goal was confident).
+    pub corrected: u64,
     /// Transitions answered.
     pub transitions: u64,
     /// Skill versions learnt.
@@ -410,6 +412,7 @@ fn run_trial(
             .assist_inference_ratio
             .filter(|_| condition.infers()),
         rejected: summary.goals_rejected,
+        corrected: summary.plans_corrected,
         transitions: summary.transitions,
         skills_learnt: summary.skills_learnt,
         skill_failures: summary.skill_failures,

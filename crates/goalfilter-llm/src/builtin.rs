@@ -25,8 +25,16 @@ pub struct BuiltinConfig {
     pub rewording: f64,
     /// Factor on goals already completed.
     pub completed_factor: f64,
-    /// Goals rejected this recently are left out.
+    /// Goals rejected this recently have their weight multiplied by `rejected_factor`.
     pub rejected_for: Duration,
+    /// Factor on goals rejected within `rejected_for`. A rejection is the session's guess
+    /// that the person went elsewhere, and it is often wrong (on the default study about
+    /// three in ten were of the participant's own goal), so it weakens a goal rather than
+    /// ruling it out. 0.3: on held-out simulated trials (seed 2) the mean of the in- and
+    /// out-of-distribution goal accuracy was 0.653 with 0 (left out), 0.655 with 0.3 and
+    /// 0.658 with 1 — within noise of each other — and 0.3 keeps a right rejection worth
+    /// something.
+    pub rejected_factor: f64,
     /// With "none aligned" feedback, weights are raised to this power (flattening) and the tail
     /// is multiplied by `1 / broaden` — the proposal broadens.
     pub broaden: f64,
@@ -39,6 +47,7 @@ impl Default for BuiltinConfig {
             rewording: 0.2,
             completed_factor: 0.1,
             rejected_for: Duration::from_secs(30),
+            rejected_factor: 0.3,
             broaden: 0.5,
         }
     }
@@ -90,7 +99,7 @@ impl BuiltinProposer {
             }
             let since = context.now.saturating_sub(cfg.rejected_for);
             if context.history.rejected_since(goal, since) {
-                *w = 0.0;
+                *w *= cfg.rejected_factor;
             }
         }
         table.retain(|(_, w)| *w > 0.0);

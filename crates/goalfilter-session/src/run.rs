@@ -77,8 +77,10 @@ pub struct Summary {
     pub goals_completed: usize,
     /// Completions the session recognised: a goal of its set whose predicate turned true.
     pub goals_recognised: usize,
-    /// Goals rejected (the human overrode a confident goal's assistance).
+    /// Goals rejected (a confident goal lost its weight while the human drove).
     pub goals_rejected: u64,
+    /// Plans corrected (the human worked against a confident goal's assistance).
+    pub plans_corrected: u64,
     /// Transitions answered.
     pub transitions: u64,
     /// Transitions asked ahead for a goal's aftermath (`SessionConfig::anticipate`), on top of
@@ -300,6 +302,7 @@ pub fn run(
         goals_completed: device.goals_done().unwrap_or(s.completed.len()),
         goals_recognised: s.completed.len(),
         goals_rejected: s.rejected,
+        plans_corrected: s.corrections,
         transitions: s.transitions.1,
         transitions_ahead: s.anticipations.0,
         transitions_ahead_used: s.anticipations.1,

@@ -68,10 +68,11 @@ pub struct SessionConfig {
     /// "None aligned" for this long is reported and triggers a transition. Default 1 s.
     #[serde(rename = "none_aligned_after_s", with = "goalfilter_core::serde_secs")]
     pub none_aligned_after: Duration,
-    /// The human working against a confident MAP goal's assistance for this long rejects it.
-    /// Default 0.5 s.
-    #[serde(rename = "reject_after_s", with = "goalfilter_core::serde_secs")]
-    pub reject_after: Duration,
+    /// The human working against a confident MAP goal's assistance for this long corrects its
+    /// plan: the episode is learnt from as a correction. It does not reject the goal (issue 16,
+    /// `session/watch.rs`). Default 0.5 s.
+    #[serde(rename = "override_after_s", with = "goalfilter_core::serde_secs")]
+    pub override_after: Duration,
     /// Weight above which the MAP goal counts as confident. Default 0.8 (the paper's threshold).
     pub confident_weight: f64,
     /// A goal that was confident and whose weight fell below this while the human kept
@@ -143,7 +144,7 @@ impl Default for SessionConfig {
             core: Config::default(),
             transition_period: Duration::from_secs(5),
             none_aligned_after: Duration::from_secs(1),
-            reject_after: Duration::from_millis(500),
+            override_after: Duration::from_millis(500),
             confident_weight: 0.8,
             collapse_weight: 0.05,
             scene_check_period: Duration::from_millis(500),
@@ -206,6 +207,8 @@ pub struct SessionStats {
     pub completed: Vec<(Goal, Duration)>,
     /// Goals rejected.
     pub rejected: u64,
+    /// Plans the human corrected (worked against while their goal was confident).
+    pub corrections: u64,
     /// Skill versions learnt, and writer refusals.
     pub learnt: (u64, u64),
     /// Skills that failed while planning (the goal then got the straight line).
@@ -300,7 +303,8 @@ pub struct Session {
     scene_signature: (String, Option<Duration>),
     /// The scene's discrete state when the controller was last told which goals are possible.
     possible_signature: String,
-    rejected_in_episode: Vec<Goal>,
+    /// Goals rejected, or whose plan the human corrected, since the last completion.
+    corrected_in_episode: Vec<Goal>,
     last_step: Option<Duration>,
     last_input: Option<HumanInput>,
     last_request: Option<Duration>,
@@ -357,7 +361,7 @@ impl Session {
             marks: Vec::new(),
             scene_signature: (String::new(), None),
             possible_signature: String::new(),
-            rejected_in_episode: Vec::new(),
+            corrected_in_episode: Vec::new(),
             last_step: None,
             last_input: None,
             last_request: None,

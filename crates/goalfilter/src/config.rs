@@ -259,7 +259,7 @@ mod tests {
             msg.contains("a.toml") && msg.contains("transition_period_s"),
             "{msg}"
         );
-        let err = FileConfig::parse("b.toml", "[session]\nreject_after_s = -1.0\n").unwrap_err();
+        let err = FileConfig::parse("b.toml", "[session]\noverride_after_s = -1.0\n").unwrap_err();
         assert!(
             format!("{err:#}").contains("expected a number of seconds"),
             "{err:#}"

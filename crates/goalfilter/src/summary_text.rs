@@ -86,11 +86,12 @@ pub(crate) fn lines(s: &Summary, latency: Latency) -> Vec<String> {
     };
     out.push(format!(
         "goal prediction {} of the assisted-or-inferring time; {} ({} failed{ahead}), {} \
-         rejected, {} learnt, {} failed",
+         rejected, {} corrected, {} learnt, {} failed",
         pct(s.goal_accuracy),
         plural(s.transitions, "transition"),
         s.transitions_failed,
         plural(s.goals_rejected, "goal"),
+        plural(s.plans_corrected, "plan"),
         plural(s.skills_learnt, "skill version"),
         plural(s.skill_failures, "skill run"),
     ));
@@ -140,6 +141,7 @@ mod tests {
             goals_completed: 0,
             goals_recognised: 0,
             goals_rejected: 0,
+            plans_corrected: 0,
             transitions: 4,
             transitions_ahead: 0,
             transitions_ahead_used: 0,

@@ -83,7 +83,7 @@ fn the_next_goal_of_every_first_task_is_proposed() {
 }
 
 #[test]
-fn a_completed_goal_loses_weight_and_a_rejected_one_is_left_out() {
+fn a_completed_goal_and_a_rejected_one_lose_weight() {
     let world = World::new(builtin_scene("kitchen").unwrap(), SimConfig::default());
     let open_oven: goalfilter_core::Goal = "open(oven)".parse().unwrap();
     let before = propose(&world, &History::default(), 5);
@@ -104,10 +104,50 @@ fn a_completed_goal_loses_weight_and_a_rejected_one_is_left_out() {
         goal: open_oven.clone(),
         t: Duration::from_secs(590),
     });
+    let rejected = propose(&world, &history, 5);
+    let w_rejected = rejected
+        .position(&open_oven)
+        .and_then(|i| rejected.weight(i))
+        .unwrap_or(0.0);
     assert!(
-        propose(&world, &history, 5).position(&open_oven).is_none(),
-        "rejected 10 s ago"
+        w_rejected < 0.6 * w_before,
+        "rejected 10 s ago: {w_before} → {w_rejected}"
     );
+}
+
+#[test]
+fn a_rejected_goal_keeps_its_weight_times_the_rejected_factor_for_a_while() {
+    let world = World::new(builtin_scene("kitchen").unwrap(), SimConfig::default());
+    let open_oven: goalfilter_core::Goal = "open(oven)".parse().unwrap();
+    let facts = facts(&world);
+    let current = Belief::default();
+    let weight_at = |history: &History, now: Duration| {
+        let context = ProposalContext {
+            description: "",
+            facts: &facts,
+            history,
+            current: &current,
+            none_aligned: false,
+            now,
+            seed: 1,
+        };
+        let table = BuiltinProposer::default().distribution(&context);
+        table.iter().find(|(g, _)| *g == open_oven).map(|(_, w)| *w)
+    };
+    let before = weight_at(&History::default(), Duration::from_mins(10)).unwrap();
+    let mut history = History::default();
+    history.push(HistoryEvent::Rejected {
+        goal: open_oven.clone(),
+        t: Duration::from_secs(590),
+    });
+    let cfg = goalfilter_llm::BuiltinConfig::default();
+    let soon = weight_at(&history, Duration::from_mins(10)).unwrap();
+    assert!(
+        (soon - cfg.rejected_factor * before).abs() < 1e-12,
+        "{before} → {soon}"
+    );
+    let later = weight_at(&history, Duration::from_secs(590) + cfg.rejected_for * 2).unwrap();
+    assert!((later - before).abs() < 1e-12, "{before} → {later}");
 }
 
 #[test]

@@ -54,6 +54,7 @@ fn a_virtual_session_replays_to_the_same_commands_and_figures() {
         "goals_completed",
         "goals_recognised",
         "goals_rejected",
+        "plans_corrected",
         "transitions",
         "steps",
     ] {

@@ -105,7 +105,7 @@ impl Session {
             objects: self.world().objects().len(),
             anchor: k,
             start,
-            corrected: self.rejected_in_episode.contains(goal),
+            corrected: self.corrected_in_episode.contains(goal),
             compression: self.cfg.core.compression,
             at_unix_ms: self.at_unix_ms(now),
         };

@@ -95,13 +95,17 @@ impl Session {
             goal: goal.clone(),
             t: now,
         });
-        self.rejected_in_episode.push(goal);
+        self.corrected_in_episode.push(goal);
         self.stats.rejected += 1;
         self.trigger = true;
     }
 
     /// The human working against a confident MAP goal's assistance (cosine < 0) for
-    /// `reject_after` rejects it.
+    /// `override_after` corrects that goal's plan: the episode, once its goal is done, is
+    /// learnt from as a correction. It does not reject the goal. Measured on the default
+    /// study (seed 1, `ours`): of 38 such overrides, 30 were of the participant's own goal,
+    /// whose plan led elsewhere for a moment (around an object to push it, past a waypoint);
+    /// the belief, which counts the same input, is left to judge the goal.
     pub(super) fn watch_override(
         &mut self,
         now: Duration,
@@ -111,15 +115,18 @@ impl Session {
         let against = map.and_then(|(goal, w)| {
             let i = self.controller.belief().position(goal)?.0;
             let cos = self.controller.cosines().get(i).copied().flatten()?;
-            (*w > self.cfg.confident_weight && active && cos < 0.0).then_some(i)
+            (*w > self.cfg.confident_weight && active && cos < 0.0).then_some(goal)
         });
-        let Some(i) = against else {
+        let Some(goal) = against else {
             self.against_since = None;
             return;
         };
         let since = *self.against_since.get_or_insert(now);
-        if now.saturating_sub(since) >= self.cfg.reject_after {
-            self.reject(i, now);
+        if now.saturating_sub(since) >= self.cfg.override_after
+            && !self.corrected_in_episode.contains(goal)
+        {
+            self.corrected_in_episode.push(goal.clone());
+            self.stats.corrections += 1;
             self.against_since = None;
         }
     }
@@ -196,7 +203,7 @@ impl Session {
             let facts = facts(self.world());
             let signature = signature(&facts);
             self.refresh_possible(&facts, signature);
-            self.rejected_in_episode.clear();
+            self.corrected_in_episode.clear();
             self.episode = None;
             self.replan(now);
         }
