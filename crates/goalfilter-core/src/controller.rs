@@ -415,11 +415,20 @@ impl Controller {
                 *a_r = Twist::ZERO;
                 fault = Some(Fault::ObjectStateNotFinite);
             }
+            // Held in place, the action's linear part is no direction to judge the human by.
+            let evidence = if tracker.holds_position() {
+                Twist {
+                    linear_m_per_s: nalgebra::Vector3::zeros(),
+                    ..*a_r
+                }
+            } else {
+                *a_r
+            };
             // An average that has nothing yet starts at the first sample, as the window does.
             *mean = if step >= 1.0 || *mean == Twist::ZERO {
-                *a_r
+                evidence
             } else {
-                mean.scaled(1.0 - step).plus(&a_r.scaled(step))
+                mean.scaled(1.0 - step).plus(&evidence.scaled(step))
             };
         }
         fault
@@ -478,7 +487,8 @@ impl Controller {
         }
         // The cosine's update while the human drives and their smoothed input has a direction;
         // while they are idle, only the evidence from rest (when it applies).
-        let mut updated = active && direction.is_some();
+        let drives = self.cfg.observation.drives_subspace(&input.twist);
+        let mut updated = active && direction.is_some() && drives;
         let map = if updated {
             self.update_belief(dt)
         } else if active {

@@ -324,13 +324,28 @@ impl ObservationConfig {
 
     /// True when the human's raw input is below both idle thresholds.
     pub fn is_idle(&self, twist: &Twist) -> bool {
-        let below = |v: &Vector3<f64>, threshold: f64| {
-            let threshold = threshold.max(f64::MIN_POSITIVE);
-            v.norm_squared() < threshold * threshold
-        };
         below(&twist.linear_m_per_s, self.idle_linear_m_per_s)
             && below(&twist.angular_rad_per_s, self.idle_angular_rad_per_s)
     }
+
+    /// True when the human's raw input drives the part of the twist the cosine is taken on:
+    /// on the linear sub-space, its linear part above the idle threshold. A person only
+    /// turning the hand (tilting a pot over a mug) says nothing about where it should go,
+    /// and the smoothed input's linear part then is the fading tail of the motion before —
+    /// millimetres per second whose direction is noise, which the cosine would count in
+    /// full. On the linear and angular sub-space, any input above idle.
+    pub fn drives_subspace(&self, twist: &Twist) -> bool {
+        match self.subspace {
+            CosineSubspace::Linear => !below(&twist.linear_m_per_s, self.idle_linear_m_per_s),
+            CosineSubspace::LinearAngular { .. } => !self.is_idle(twist),
+        }
+    }
+}
+
+/// True when `v` is shorter than `threshold` (a threshold of 0 counts only exact zeros).
+fn below(v: &Vector3<f64>, threshold: f64) -> bool {
+    let threshold = threshold.max(f64::MIN_POSITIVE);
+    v.norm_squared() < threshold * threshold
 }
 
 /// Vectors shorter than this (squared: 1e-24) have no direction.

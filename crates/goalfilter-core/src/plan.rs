@@ -271,6 +271,9 @@ pub struct PlanTracker {
     anchor_frame_cache: Option<usize>,
     /// Where the last waypoint passed was, in the world, when it was passed.
     previous_m: Option<Vector3<f64>>,
+    /// The last action steered toward a waypoint the hand is already at, within its position
+    /// tolerance, while its orientation or gripper is still to come.
+    holds_position: bool,
 }
 
 /// Where `wp` asks the hand at `ee_m` to be in the world now ([`Waypoint::nearest_m`]), or
@@ -320,6 +323,14 @@ impl PlanTracker {
         self.current
     }
 
+    /// True when the last [`PlanTracker::assistive_action`] steered toward a waypoint the hand
+    /// is already at, within its position tolerance, while its orientation or gripper is still
+    /// to come (the tilt of a pour, a grasp): the linear part of that action only keeps the
+    /// hand in place, and its direction is the few millimetres the hand happens to be off.
+    pub fn holds_position(&self) -> bool {
+        self.holds_position
+    }
+
     /// True when a plan was followed to its end.
     pub fn is_finished(&self) -> bool {
         self.plan
@@ -345,6 +356,7 @@ impl PlanTracker {
         cfg: &TrackerConfig,
     ) -> Twist {
         let ee = &state.robot.world_from_ee;
+        self.holds_position = false;
         if let Some(plan) = &self.plan {
             while let Some(wp) = plan.waypoints.get(self.current) {
                 let Some((target_m, target_q)) =
@@ -376,6 +388,7 @@ impl PlanTracker {
                     self.frame_cache = self.next_frame_cache.take();
                     continue;
                 }
+                self.holds_position = position_ok;
                 // A via-point: slow down for what comes after it, not for it.
                 let beyond_m = if cfg.blend_through && gripper_ok {
                     plan.waypoints

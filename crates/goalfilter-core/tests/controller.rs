@@ -545,3 +545,54 @@ fn the_map_goal_is_held_until_another_exceeds_it_by_the_margin() {
     held.set_goal_set(&Belief::uniform([Goal::new("reach", "behind")]).unwrap());
     assert_eq!(map_after(&mut held, 40).0, "behind");
 }
+
+#[test]
+fn turning_the_hand_alone_says_nothing_on_the_linear_sub_space() {
+    let state = scene();
+    let mut c = controller(&["ahead", "side"]);
+    for k in 0..20 {
+        c.tick(&input(10 * k, 0.1, 0.0), &state);
+    }
+    let before = weights(&c);
+    // Only a tilt: the smoothed input's linear part is the fading tail of the motion before.
+    for k in 20..60 {
+        let mut i = input(10 * k, 0.0, 0.0);
+        i.twist.angular_rad_per_s = nalgebra::Vector3::new(1.0, 0.0, 0.0);
+        let cmd = c.tick(&i, &state);
+        assert!(!cmd.belief_updated, "tick {k}");
+    }
+    assert_eq!(weights(&c), before);
+    // Moving again counts again.
+    assert!(c.tick(&input(600, 0.1, 0.0), &state).belief_updated);
+}
+
+#[test]
+fn a_plan_holding_the_hand_at_a_waypoint_gives_no_linear_evidence() {
+    // "ahead" has a plan whose first waypoint is where the hand is, with a quarter turn to
+    // make there: its action only keeps the hand in place while the turn is made.
+    let state = scene();
+    let mut c = controller(&["ahead", "side"]);
+    let mut turn = Waypoint::world(0.004, 0.0, 0.0);
+    turn.orientation = Some(nalgebra::UnitQuaternion::from_euler_angles(
+        std::f64::consts::FRAC_PI_2,
+        0.0,
+        0.0,
+    ));
+    let plan = Plan::new(vec![turn, Waypoint::world(1.0, 0.0, 0.0)]).unwrap();
+    c.set_plan(&Goal::new("reach", "ahead"), Some(plan))
+        .unwrap();
+    // The human drifts away from "ahead" by a few millimetres per second: against the
+    // plan's station-keeping, but that is no evidence about the goal.
+    for k in 0..50 {
+        c.tick(&input(10 * k, -0.005, 0.0), &state);
+    }
+    assert!(c.tracker(ParticleIndex(0)).unwrap().holds_position());
+    assert!(
+        c.assistive_actions()[0].linear_m_per_s.x > 0.0,
+        "it still steers"
+    );
+    assert_eq!(c.evidence_cosines()[0], None);
+    let w = weights(&c);
+    // "side" is orthogonal to the drift (cosine 0): the two stay as they were.
+    assert!((w[0] - w[1]).abs() < 1e-9, "{w:?}");
+}
