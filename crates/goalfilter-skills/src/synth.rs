@@ -140,9 +140,12 @@ impl SkillWriter for DemonstrationWriter {
 /// The waypoints of `demo` that are the task: not where the hand happened to be when the
 /// episode began (the robot starts wherever it is), nor the way from there until the hand came
 /// within [`DemonstrationWriterConfig::approach_m`] of the first waypoint that changes the
-/// gripper from `start_gripper` (the last waypoint, where none does) or of the anchor object.
-/// The rest is kept whole, however far it goes: a door's arc, a push, a wipe's strokes. Never
-/// empty for a demonstration of two waypoints or more.
+/// gripper from `start_gripper` (the last waypoint, where none does) or of the anchor object
+/// for the last time before it: a detour first (the person came near, went off toward
+/// something else, came back) is not part of the task either — kept, a pick learnt from one
+/// sent the hand 34 cm aside before every grasp. From there on the rest is kept whole,
+/// however far it goes: a door's arc, a push, a wipe's strokes. Never empty for a
+/// demonstration of two waypoints or more.
 pub fn task_waypoints<'a>(
     demo: &'a Demonstration,
     start_gripper: Gripper,
@@ -157,14 +160,15 @@ pub fn task_waypoints<'a>(
         .position(|w| w.gripper.is_some_and(|g| g != start_gripper))
         .unwrap_or(last);
     let at = task[first_change].position();
-    let near = task[..first_change]
+    let near = |w: &DemoWaypoint| {
+        let p = w.position();
+        (p - at).norm() <= cfg.approach_m || p.norm() <= cfg.approach_m
+    };
+    let from = task[..first_change]
         .iter()
-        .position(|w| {
-            let p = w.position();
-            (p - at).norm() <= cfg.approach_m || p.norm() <= cfg.approach_m
-        })
-        .unwrap_or(first_change);
-    &task[near..]
+        .rposition(|w| !near(w))
+        .map_or(0, |i| i + 1);
+    &task[from..]
 }
 
 /// The previous plan's waypoints, re-expressed in the anchor's frame as the scene has it.
@@ -585,6 +589,18 @@ mod tests {
         assert_eq!(task_waypoints(&place, Gripper::Closed, &far).len(), 4);
         let lone = demo(&[([0.0, 0.0, 0.0], closed), ([0.0, 0.0, 0.1], closed)]);
         assert_eq!(task_waypoints(&lone, Gripper::Closed, &cfg).len(), 1);
+        // Near the hook, off 34 cm toward something else, back: the task starts after the
+        // detour.
+        let detour = demo(&[
+            ([-0.40, 0.10, -0.20], closed),
+            ([0.02, -0.07, 0.12], None),
+            ([0.17, -0.29, 0.07], None),
+            ([0.0, 0.0, 0.08], None),
+            ([0.0, 0.0, 0.06], Some(Gripper::Open)),
+        ]);
+        let task = task_waypoints(&detour, Gripper::Closed, &cfg);
+        assert_eq!(task.len(), 2, "{task:?}");
+        assert_eq!(task[0].position_m, [0.0, 0.0, 0.08]);
     }
 
     #[test]
