@@ -44,6 +44,13 @@ pub struct DemonstrationWriterConfig {
     /// Default 0.15 m: more than the approach of any starter skill (a pick comes down from
     /// 8 cm above the object's top), less than a move across the table.
     pub approach_m: f64,
+    /// Waypoints this close to the grasp or release they lead to are the person's corrective
+    /// sub-movements homing in on it (Meyer et al. 1988: an aimed movement is a primary
+    /// sub-movement and corrections near its end), not the way: they are dropped
+    /// ([`settled`]). Kept, a pick learnt from a hand that overshot 2 cm below the grasp and
+    /// came back asked every later hand to go 2 cm below first. Default 3 cm: three times a
+    /// waypoint's tolerance, well inside a pick's approach from above (8 cm).
+    pub settle_m: f64,
 }
 
 impl Default for DemonstrationWriterConfig {
@@ -53,6 +60,7 @@ impl Default for DemonstrationWriterConfig {
             refine_tolerance_m: 0.03,
             rad_per_step: 10f64.to_radians(),
             approach_m: 0.15,
+            settle_m: 0.03,
         }
     }
 }
@@ -100,10 +108,14 @@ impl SkillWriter for DemonstrationWriter {
             .object(anchor_of(request.goal))
             .ok_or_else(|| fail(format!("no object {:?} in the scene", demo.anchor)))?;
         let start_gripper = demo.waypoints[0].gripper.unwrap_or(request.scene.gripper);
-        let task = task_waypoints(demo, start_gripper, &self.cfg);
+        let task = settled(
+            task_waypoints(demo, start_gripper, &self.cfg),
+            start_gripper,
+            &self.cfg,
+        );
         let Some(previous) = request.previous.map(|p| p.source) else {
             return Ok(WrittenSkill {
-                source: synthesise(request.goal, task, anchor, &self.cfg),
+                source: synthesise(request.goal, &task, anchor, &self.cfg),
                 provenance: Provenance::Demonstration,
                 note: format!(
                     "from a demonstration of {} waypoints ({} in the plan: the way from where \
@@ -121,11 +133,11 @@ impl SkillWriter for DemonstrationWriter {
             {
                 Ok(plan) => {
                     let old = plan_in_anchor_frame(&plan, request.scene, anchor);
-                    merge(&old, request.scene.gripper, task, start_gripper, &self.cfg)
+                    merge(&old, request.scene.gripper, &task, start_gripper, &self.cfg)
                         .map_err(fail)?
                 }
                 Err(e) => (
-                    task.to_vec(),
+                    task,
                     format!("the previous version failed ({e}); replaced by the demonstration"),
                 ),
             };
@@ -169,6 +181,39 @@ pub fn task_waypoints<'a>(
         .rposition(|w| !near(w))
         .map_or(0, |i| i + 1);
     &task[from..]
+}
+
+/// `task` without the waypoints that lie within [`DemonstrationWriterConfig::settle_m`] of
+/// the grasp or release they lead to (the gripper's state before the first is
+/// `start_gripper`). Only plain waypoints go: one with an orientation, or on a moving anchor,
+/// stays, and so does all of a way that ends without a change of grip (a push, a wipe).
+pub fn settled(
+    task: &[DemoWaypoint],
+    start_gripper: Gripper,
+    cfg: &DemonstrationWriterConfig,
+) -> Vec<DemoWaypoint> {
+    let mut out = Vec::with_capacity(task.len());
+    let mut state = start_gripper;
+    for (i, w) in task.iter().enumerate() {
+        let plain = w.gripper.is_none() && w.rpy_rad.is_none() && !w.anchor_moving;
+        // The grip change this waypoint leads to, within its own segment.
+        let change = task[i + 1..]
+            .iter()
+            .take_while(|n| n.gripper.is_none_or(|g| g == state))
+            .count();
+        let homing = plain
+            && task.get(i + 1 + change).is_some_and(|c| {
+                c.gripper.is_some_and(|g| g != state)
+                    && (c.position() - w.position()).norm() <= cfg.settle_m
+            });
+        if let Some(g) = w.gripper {
+            state = g;
+        }
+        if !homing {
+            out.push(w.clone());
+        }
+    }
+    out
 }
 
 /// The previous plan's waypoints, re-expressed in the anchor's frame as the scene has it.
@@ -601,6 +646,44 @@ mod tests {
         let task = task_waypoints(&detour, Gripper::Closed, &cfg);
         assert_eq!(task.len(), 2, "{task:?}");
         assert_eq!(task[0].position_m, [0.0, 0.0, 0.08]);
+    }
+
+    #[test]
+    fn corrections_homing_in_on_a_grasp_are_dropped_and_the_way_there_and_after_stays() {
+        let cfg = DemonstrationWriterConfig::default();
+        let closed = Some(Gripper::Closed);
+        // From 8 cm above, 2 cm past the grasp and 1 cm short of it, the grasp, the lift, and
+        // a release: the overshoot and the correction go; the approach, the lift and the
+        // waypoints after the grasp (which lead to the release, 20 cm on) stay.
+        let pick = demo(&[
+            ([0.0, 0.0, 0.08], None),
+            ([0.0, 0.0, -0.015], None),
+            ([0.0, 0.01, 0.015], None),
+            ([0.0, 0.0, 0.005], closed),
+            ([0.0, 0.0, 0.06], None),
+            ([0.2, 0.0, 0.06], None),
+            ([0.2, 0.0, 0.02], Some(Gripper::Open)),
+        ]);
+        let kept = settled(&pick.waypoints, Gripper::Open, &cfg);
+        let z: Vec<[f64; 3]> = kept.iter().map(|w| w.position_m).collect();
+        assert_eq!(
+            z,
+            [
+                [0.0, 0.0, 0.08],
+                [0.0, 0.0, 0.005],
+                [0.0, 0.0, 0.06],
+                [0.2, 0.0, 0.06],
+                [0.2, 0.0, 0.02]
+            ],
+            "{kept:?}"
+        );
+        // A way with no change of grip (a wipe's strokes) keeps everything.
+        let wipe = demo(&[
+            ([0.0, 0.0, 0.0], None),
+            ([0.01, 0.0, 0.0], None),
+            ([0.0, 0.0, 0.0], None),
+        ]);
+        assert_eq!(settled(&wipe.waypoints, Gripper::Closed, &cfg).len(), 3);
     }
 
     #[test]
