@@ -362,7 +362,7 @@ impl Controller {
             .zip(self.belief.goals())
         {
             *at = tracker
-                .rest_distance_m(state, goal.destination(), &ee_m)
+                .rest_distance_m(state, goal.destination(), &ee_m, goal.target.is_some())
                 .filter(|d| d.is_finite())
                 .map(|d| if d <= radius_m { 1.0 } else { 0.0 });
         }

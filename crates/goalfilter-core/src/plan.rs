@@ -451,8 +451,12 @@ impl PlanTracker {
     /// grasp or release while one lies ahead (the hand stops to close or open the gripper);
     /// the nearest waypoint left when none does (work along a way: the strokes of a wipe, a
     /// push); `goal_object` without a plan, once the plan is finished, or when those
-    /// waypoints' frames are not perceived; `None` when that is not perceived either. What the
-    /// rest evidence judges
+    /// waypoints' frames are not perceived; `None` when that is not perceived either. With
+    /// `from_above` (a goal that puts what the hand holds onto, into or over `goal_object`: a
+    /// place, a stack, a pour) a hand above `goal_object` is as far from it as it is aside: the
+    /// held thing is between them, so without a plan such a goal's hand never rests at the
+    /// object's middle (a block stacked on another, out of distribution, was recognised at
+    /// rest only by a skill borrowed from another goal). What the rest evidence judges
     /// ([`ObservationConfig::rest_evidence_per_s`](crate::observation::ObservationConfig)).
     /// Allocates nothing.
     pub fn rest_distance_m(
@@ -460,6 +464,7 @@ impl PlanTracker {
         state: &PerceivedState,
         goal_object: &ObjectId,
         ee_m: &Vector3<f64>,
+        from_above: bool,
     ) -> Option<f64> {
         if let Some(plan) = &self.plan {
             let rest = plan.waypoints.get(self.current..)?;
@@ -484,7 +489,14 @@ impl PlanTracker {
         }
         state
             .find_object(goal_object, &mut self.goal_object_cache)
-            .map(|o| (o.world_from_object.position_m - ee_m).norm())
+            .map(|o| {
+                let off = o.world_from_object.position_m - ee_m;
+                if from_above && off.z <= 0.0 {
+                    off.xy().norm()
+                } else {
+                    off.norm()
+                }
+            })
     }
 }
 
@@ -727,8 +739,24 @@ mod tests {
         let here = Vector3::zeros();
         // No plan: the goal's object, a metre away.
         let mut straight = PlanTracker::new();
-        let d = straight.rest_distance_m(&state, &box_id, &here).unwrap();
+        let d = straight
+            .rest_distance_m(&state, &box_id, &here, false)
+            .unwrap();
         assert!((d - 1.0).abs() < 1e-12, "{d}");
+        // Putting something onto it: 20 cm above its middle is at it; 20 cm below is not.
+        let above = Vector3::new(1.0, 0.01, 0.2);
+        let d = straight
+            .rest_distance_m(&state, &box_id, &above, true)
+            .unwrap();
+        assert!((d - 0.01).abs() < 1e-12, "{d}");
+        let below = Vector3::new(1.0, 0.01, -0.2);
+        let d = straight
+            .rest_distance_m(&state, &box_id, &below, true)
+            .unwrap();
+        assert!(
+            (d - (0.2f64.powi(2) + 0.01f64.powi(2)).sqrt()).abs() < 1e-12,
+            "{d}"
+        );
         // A grasp ahead: its waypoint, past the nearer via-point.
         let grasp = Waypoint {
             gripper: Some(Gripper::Closed),
@@ -738,7 +766,7 @@ mod tests {
         pick.set_plan(Some(
             Plan::new(vec![Waypoint::world(0.0, 0.1, 0.0), grasp]).unwrap(),
         ));
-        let d = pick.rest_distance_m(&state, &box_id, &here).unwrap();
+        let d = pick.rest_distance_m(&state, &box_id, &here, false).unwrap();
         assert!((d - 0.5).abs() < 1e-12, "{d}");
         // No grip ahead (the strokes of a wipe): the nearest waypoint left.
         let mut wipe = PlanTracker::new();
@@ -750,7 +778,7 @@ mod tests {
             ])
             .unwrap(),
         ));
-        let d = wipe.rest_distance_m(&state, &box_id, &here).unwrap();
+        let d = wipe.rest_distance_m(&state, &box_id, &here, false).unwrap();
         assert!((d - 0.02).abs() < 1e-12, "{d}");
     }
 }
