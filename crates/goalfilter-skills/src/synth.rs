@@ -47,10 +47,9 @@ pub struct DemonstrationWriterConfig {
     /// Waypoints this close to the grasp or release they lead to are the person's corrective
     /// sub-movements homing in on it (Meyer et al. 1988: an aimed movement is a primary
     /// sub-movement and corrections near its end), not the way: they are dropped
-    /// ([`settled`]), and so are those this close to the waypoint after them (the hand
-    /// wavering on its way). Kept, a pick learnt from a hand that overshot 2 cm below the
-    /// grasp and came back asked every later hand to go 2 cm below first. Default 3 cm: three
-    /// times a waypoint's tolerance, well inside a pick's approach from above (8 cm).
+    /// ([`settled`]). Kept, a pick learnt from a hand that overshot 2 cm below the grasp and
+    /// came back asked every later hand to go 2 cm below first. Default 3 cm: three times a
+    /// waypoint's tolerance, well inside a pick's approach from above (8 cm).
     pub settle_m: f64,
 }
 
@@ -186,11 +185,8 @@ pub fn task_waypoints<'a>(
 
 /// `task` without the waypoints that lie within [`DemonstrationWriterConfig::settle_m`] of
 /// the grasp or release they lead to (the gripper's state before the first is
-/// `start_gripper`), nor those within it of the waypoint kept after them: a hand that wavers
-/// by 2 cm on its way above an object left three waypoints there, and a plan that asks the
-/// next hand to visit all three holds it up where it need not stop. Only plain waypoints go:
-/// one with an orientation, on a moving anchor, or that changes the grip stays, and so does
-/// the last.
+/// `start_gripper`). Only plain waypoints go: one with an orientation, or on a moving anchor,
+/// stays, and so does all of a way that ends without a change of grip (a push, a wipe).
 pub fn settled(
     task: &[DemoWaypoint],
     start_gripper: Gripper,
@@ -217,19 +213,7 @@ pub fn settled(
             out.push(w.clone());
         }
     }
-    // Then, from the end, a plain waypoint within `settle_m` of the one kept after it.
-    let mut kept: Vec<DemoWaypoint> = Vec::with_capacity(out.len());
-    for w in out.into_iter().rev() {
-        let plain = w.gripper.is_none() && w.rpy_rad.is_none() && !w.anchor_moving;
-        let close = kept
-            .last()
-            .is_some_and(|n| (n.position() - w.position()).norm() <= cfg.settle_m);
-        if !(plain && close) {
-            kept.push(w);
-        }
-    }
-    kept.reverse();
-    kept
+    out
 }
 
 /// The previous plan's waypoints, re-expressed in the anchor's frame as the scene has it.
@@ -693,20 +677,10 @@ mod tests {
             ],
             "{kept:?}"
         );
-        // Wavering by 2 cm 8 cm above: only the last of the three stays.
-        let wavering = demo(&[
-            ([0.0, -0.02, 0.08], None),
-            ([0.0, 0.02, 0.07], None),
-            ([0.0, 0.0, 0.078], None),
-            ([0.0, 0.0, 0.005], closed),
-        ]);
-        let kept = settled(&wavering.waypoints, Gripper::Open, &cfg);
-        assert_eq!(kept.len(), 2, "{kept:?}");
-        assert_eq!(kept[0].position_m, [0.0, 0.0, 0.078]);
-        // A way with no change of grip (a wipe's strokes) keeps its strokes.
+        // A way with no change of grip (a wipe's strokes) keeps everything.
         let wipe = demo(&[
             ([0.0, 0.0, 0.0], None),
-            ([0.1, 0.0, 0.0], None),
+            ([0.01, 0.0, 0.0], None),
             ([0.0, 0.0, 0.0], None),
         ]);
         assert_eq!(settled(&wipe.waypoints, Gripper::Closed, &cfg).len(), 3);
