@@ -85,7 +85,9 @@ fn over_the_table_the_assistance_goes_straight_down_and_waits_for_the_release() 
     assert!(v.z < 0.0 && v.x.abs() < 1e-12 && v.y.abs() < 1e-12, "{v}");
     // Where it would rest to let go: 2 cm above the table below the hand.
     let ee_m = state.robot.world_from_ee.position_m;
-    let d = tracker.rest_distance_m(&state, &table, &ee_m, true).unwrap();
+    let d = tracker
+        .rest_distance_m(&state, &table, &ee_m, true)
+        .unwrap();
     assert!((d - 0.28).abs() < 1e-12, "{d}");
     // Down there with the gripper still closed, it waits; once open it lifts, from there.
     state.robot.world_from_ee.position_m = Vector3::new(0.65, 0.3, 0.02);
