@@ -70,8 +70,13 @@ pub struct SessionConfig {
     pub none_aligned_after: Duration,
     /// The human working against a confident MAP goal's assistance for this long corrects its
     /// plan: the episode is learnt from as a correction. It does not reject the goal (issue 16,
-    /// `session/watch.rs`). Default 0.5 s.
-    #[serde(rename = "override_after_s", with = "goalfilter_core::serde_secs")]
+    /// `session/watch.rs`). Default 0.5 s. Files written before it was renamed may still call
+    /// it `reject_after_s`.
+    #[serde(
+        rename = "override_after_s",
+        alias = "reject_after_s",
+        with = "goalfilter_core::serde_secs"
+    )]
     pub override_after: Duration,
     /// Weight above which the MAP goal counts as confident. Default 0.8 (the paper's threshold).
     pub confident_weight: f64,

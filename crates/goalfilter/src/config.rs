@@ -236,6 +236,15 @@ mod tests {
     }
 
     #[test]
+    fn a_file_that_still_calls_the_override_time_reject_after_loads() {
+        let old = FileConfig::parse("old.toml", "[session]\nreject_after_s = 0.8\n").unwrap();
+        assert_eq!(
+            old.session.override_after,
+            std::time::Duration::from_millis(800)
+        );
+    }
+
+    #[test]
     fn an_unknown_key_is_named_with_its_file_and_line() {
         let err = FileConfig::parse("my.toml", "[observation]\nbeta_per_s = 5.0\nbetta = 1.0\n")
             .unwrap_err();
