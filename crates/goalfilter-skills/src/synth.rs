@@ -1,8 +1,10 @@
 //! The offline skill writer: a script synthesised from a demonstration's waypoints.
 //!
 //! Only the task is written ([`task_waypoints`]): not the way the hand took to the task's
-//! approach, which depended on where it happened to come from. Waypoints become `move_to` calls in the anchor's frame (or, where the anchor itself was
-//! moving, in the world relative to where the anchor stands when the plan is made). Runs of
+//! approach, which depended on where it happened to come from, nor the person's corrections
+//! homing in on a grasp or release ([`settled`]). Waypoints become `move_to` calls in the
+//! anchor's frame (or, where the anchor itself was moving, in the world relative to where the
+//! anchor stands when the plan is made). Runs of
 //! waypoints that fit an arc become `rotate_about`, and a straight pull along a drawer's axis
 //! becomes `slide_along`; when the arc's axis is the anchor's hinge, the script reads the hinge
 //! from the object at run time (`j.axis`, `j.origin`), so it is a hinge motion, not a copy.
