@@ -20,7 +20,8 @@ Tasks and participants are copied as they are, so the same study runs on every c
     goalfilter eval --scenes /tmp/perturbed/mirror --out /tmp/r-mirror
 
 A copy whose objects leave the workspace, or collide, is reported by `goalfilter scene check`;
-choose smaller factors. Only the standard library is used; nothing here is read by
+choose smaller factors. Vectors are read one key per line, as `scenes/` writes them (a joint
+written as an inline table is copied unchanged, and the check will not notice). Only the standard library is used; nothing here is read by
 goalfilter itself.
 """
 
@@ -31,7 +32,7 @@ import sys
 import tomllib
 
 VECTOR = re.compile(
-    r"^(\s*)(position_m|axis|origin_m|handle_m|home_m)\s*=\s*\[([^\]]*)\](.*)$"
+    r"^(\s*)(position_m|axis|origin_m|handle_m|home_m|min_m|max_m)\s*=\s*\[([^\]]*)\](.*)$"
 )
 YAW = re.compile(r"^(\s*)yaw_deg\s*=\s*([-+0-9.eE]+)(.*)$")
 NAME = re.compile(r'^(name|scene)\s*=\s*"([^"]+)"(.*)$')
@@ -44,12 +45,19 @@ def number(x):
     return "0.0" if text in ("-0.0", "0.0") else text
 
 
-def perturb_line(line, kind, joint_type, centre, args):
+def perturb_line(line, kind, joint_type, workspace, args):
+    lo, hi = workspace
+    centre = [(lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2]
     m = VECTOR.match(line)
     if m:
         indent, key, values, rest = m.groups()
         v = [float(x) for x in values.split(",")]
-        if kind == "mirror":
+        if key in ("min_m", "max_m"):
+            if kind == "mirror":
+                # The workspace's bounds swap in y as they change sign.
+                other = hi if key == "min_m" else lo
+                v = [v[0], -other[1], v[2]]
+        elif kind == "mirror":
             if key == "axis" and joint_type == "revolute":
                 v = [-v[0], v[1], -v[2]]
             else:
@@ -74,9 +82,8 @@ def perturb_scene(path, kind, args):
     """The perturbed text of the scene file at `path`."""
     with open(path, "rb") as f:
         scene = tomllib.load(f)
-    workspace = scene.get("workspace", {})
-    lo, hi = workspace.get("min_m", [0, 0, 0]), workspace.get("max_m", [0, 0, 0])
-    centre = [(lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2]
+    bounds = scene.get("workspace", {})
+    workspace = (bounds.get("min_m", [0, 0, 0]), bounds.get("max_m", [0, 0, 0]))
     out, joint_type = [], None
     with open(path) as f:
         for line in f:
@@ -85,7 +92,7 @@ def perturb_scene(path, kind, args):
             m = re.match(r'^\s*type\s*=\s*"(\w+)"', line)
             if m:
                 joint_type = m.group(1)
-            out.append(perturb_line(line, kind, joint_type, centre, args))
+            out.append(perturb_line(line, kind, joint_type, workspace, args))
     return "".join(renamed(out, kind))
 
 
