@@ -21,8 +21,8 @@ Tasks and participants are copied as they are, so the same study runs on every c
 
 A copy whose objects leave the workspace, or collide, is reported by `goalfilter scene check`;
 choose smaller factors. Vectors are read one key per line, as `scenes/` writes them (a joint
-written as an inline table is copied unchanged, and the check will not notice). Only the standard library is used; nothing here is read by
-goalfilter itself.
+written as an inline table is copied unchanged, and the check will not notice). Only the
+standard library is used; nothing here is read by goalfilter itself.
 """
 
 import argparse
@@ -36,6 +36,8 @@ VECTOR = re.compile(
 )
 YAW = re.compile(r"^(\s*)yaw_deg\s*=\s*([-+0-9.eE]+)(.*)$")
 NAME = re.compile(r'^(name|scene)\s*=\s*"([^"]+)"(.*)$')
+OBJECT = re.compile(r"^\s*\[\[objects\]\]")
+JOINT_TYPE = re.compile(r'^\s*type\s*=\s*"(\w+)"')
 
 
 def number(x):
@@ -80,19 +82,25 @@ def perturb_line(line, kind, joint_type, workspace, args):
 
 def perturb_scene(path, kind, args):
     """The perturbed text of the scene file at `path`."""
-    with open(path, "rb") as f:
-        scene = tomllib.load(f)
+    try:
+        with open(path, "rb") as f:
+            scene = tomllib.load(f)
+    except (OSError, tomllib.TOMLDecodeError) as e:
+        sys.exit(f"{path}: {e} (expected a scene file, as `goalfilter scene check` reads)")
     bounds = scene.get("workspace", {})
     workspace = (bounds.get("min_m", [0, 0, 0]), bounds.get("max_m", [0, 0, 0]))
     out, joint_type = [], None
     with open(path) as f:
-        for line in f:
-            if re.match(r"^\s*\[\[objects\]\]", line):
+        for line_no, line in enumerate(f, start=1):
+            if OBJECT.match(line):
                 joint_type = None
-            m = re.match(r'^\s*type\s*=\s*"(\w+)"', line)
+            m = JOINT_TYPE.match(line)
             if m:
                 joint_type = m.group(1)
-            out.append(perturb_line(line, kind, joint_type, workspace, args))
+            try:
+                out.append(perturb_line(line, kind, joint_type, workspace, args))
+            except (ValueError, IndexError):
+                sys.exit(f"{path}:{line_no}: {line.strip()!r}: expected three numbers")
     return "".join(renamed(out, kind))
 
 
