@@ -292,7 +292,7 @@ pub fn run_chain(
                 source,
             };
             let library = if let Some(t) = &carried {
-                SkillLibrary::open(&t.0).map_err(library_error)?
+                SkillLibrary::open_scratch(&t.0).map_err(library_error)?
             } else {
                 let mut l = SkillLibrary::in_memory().map_err(library_error)?;
                 load_starter_skills(&mut l, 0).map_err(library_error)?;

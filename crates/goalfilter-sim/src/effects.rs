@@ -108,7 +108,11 @@ pub(crate) fn release(world: &mut World) {
 
 /// The support an object would come to rest on if dropped from where it is: the highest
 /// surface top or open container floor under its centre whose resting height is at most
-/// `rise_m` above its current centre. Returns the support and the resting centre height.
+/// `rise_m` above its current centre, or a surface (not a container) whose top is below its
+/// centre however deep its bottom went into it: the kinematic hand can push a held object into another, which a
+/// real one cannot, and a block let go sunk 2 cm into the block it was stacked on would
+/// otherwise fall through it to the table and stand inside it. Returns the support and the
+/// resting centre height.
 pub(crate) fn support_below(world: &World, i: usize, rise_m: f64) -> Option<(Support, f64)> {
     let object = &world.scene.objects[i];
     let pose = world.objects[i].world_from_object;
@@ -131,8 +135,8 @@ pub(crate) fn support_below(world: &World, i: usize, rise_m: f64) -> Option<(Sup
             .joint
             .as_ref()
             .is_none_or(|joint| joint.fraction_open(runtime.joint_value) >= 0.5);
-        let mut consider = |support: Support, z: f64| {
-            if z <= centre.z + rise_m && best.is_none_or(|(_, b)| z > b) {
+        let mut consider = |support: Support, z: f64, reach: bool| {
+            if (reach || z <= centre.z + rise_m) && best.is_none_or(|(_, b)| z > b) {
                 best = Some((support, z));
             }
         };
@@ -140,10 +144,14 @@ pub(crate) fn support_below(world: &World, i: usize, rise_m: f64) -> Option<(Sup
             consider(
                 Support::In(j),
                 bottom_z(other, &other_pose) + FLOOR_M + half_z,
+                false,
             );
         }
         if other.affordances.surface {
-            consider(Support::On(j), top_z(other, &other_pose) + half_z);
+            let top = top_z(other, &other_pose);
+            // Not a container's top: what sinks into a container is in it.
+            let sunk_in = top <= centre.z && !other.affordances.container;
+            consider(Support::On(j), top + half_z, sunk_in);
         }
     }
     best

@@ -226,6 +226,16 @@ impl ScriptedOperator {
         }
     }
 
+    /// Where the held object `o`'s centre is from the hand (zero when `o` is not held): a person
+    /// puts the object where it should go, not the hand, so a block grasped 2 cm above its
+    /// centre is let go 2 cm higher than one grasped at its centre.
+    fn held_offset(&self, o: usize) -> Vector3<f64> {
+        match self.world.held() {
+            Held::Object { index, .. } if index == o => self.centre(o) - self.ee(),
+            _ => Vector3::zeros(),
+        }
+    }
+
     /// Puts the held object `o` on or in `t` (on a big surface, back where `o` started).
     fn put(&mut self, o: usize, t: usize) -> bool {
         let target = &self.world.scene().objects[t];
@@ -242,7 +252,7 @@ impl ScriptedOperator {
         } else {
             self.top(t) + half + 0.005
         };
-        self.travel(Vector3::new(spot.x, spot.y, z)) && {
+        self.travel(Vector3::new(spot.x, spot.y, z) - self.held_offset(o)) && {
             self.set_gripper(Gripper::Open);
             let here = self.ee();
             self.go(here + Vector3::new(0.0, 0.0, 0.02)) && self.home()
@@ -310,7 +320,7 @@ impl ScriptedOperator {
             return false;
         };
         let c = self.centre(surface);
-        let z = self.top(surface) + self.half(o).z + 0.005;
+        let z = self.top(surface) + self.half(o).z + 0.005 - self.held_offset(o).z;
         self.travel(Vector3::new(c.x, c.y, z))
             && (0..8).all(|k| {
                 let dx = if k % 2 == 0 { 0.05 } else { -0.05 };

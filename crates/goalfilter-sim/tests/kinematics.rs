@@ -180,6 +180,38 @@ fn released_objects_settle_on_or_in_what_is_below() {
 }
 
 #[test]
+fn a_block_let_go_sunk_into_another_rests_on_it_not_inside_it() {
+    let mut w = world("storage");
+    let (red, blue, table) = (
+        index(&w, "block_red"),
+        index(&w, "block_blue"),
+        index(&w, "table"),
+    );
+    let red_at = w.objects()[red].world_from_object.position_m;
+    let blue_at = w.objects()[blue].world_from_object.position_m;
+    w.teleport_ee(Pose::from_position_m(red_at.x, red_at.y, red_at.z));
+    w.step(&command(Twist::ZERO, Gripper::Closed));
+    // The kinematic hand pushes the red block 2 cm into the blue one (its centre 0.5 cm above
+    // the blue block's top at 0.05 m): a real block would have stood on it.
+    w.teleport_ee(Pose::from_position_m(blue_at.x, blue_at.y, 0.055));
+    w.step(&command(Twist::ZERO, Gripper::Open));
+    assert_eq!(w.objects()[red].support, Support::On(blue));
+    assert!((w.objects()[red].world_from_object.position_m.z - 0.075).abs() < 1e-12);
+    assert_eq!(
+        evaluate(&w, &goal("stack(block_red, block_blue)")),
+        Truth::Holds
+    );
+    // Sunk below the blue block's top it is beside or under it, not on it: it falls to the
+    // table (where the scene check would call the two an overlap).
+    let red_at = w.objects()[red].world_from_object.position_m;
+    w.teleport_ee(Pose::from_position_m(red_at.x, red_at.y, red_at.z));
+    w.step(&command(Twist::ZERO, Gripper::Closed));
+    w.teleport_ee(Pose::from_position_m(blue_at.x + 0.04, blue_at.y, 0.045));
+    w.step(&command(Twist::ZERO, Gripper::Open));
+    assert_eq!(w.objects()[red].support, Support::On(table));
+}
+
+#[test]
 fn speed_and_workspace_limits_hold() {
     let mut w = world("kitchen");
     let start = w.world_from_ee().position_m;

@@ -172,6 +172,22 @@ impl SkillLibrary {
         Self::init(conn, name)
     }
 
+    /// Opens a scratch library at `path`, a file nothing needs after the process: as
+    /// [`SkillLibrary::open`], but without waiting for the disk at each save
+    /// (`synchronous=OFF`), so a crash may lose what was saved. The study's out-of-distribution
+    /// chains carry their skills in one: on a disk that takes milliseconds per sync, syncing
+    /// made the study four times slower.
+    ///
+    /// # Errors
+    /// As [`SkillLibrary::open`].
+    pub fn open_scratch(path: &Path) -> Result<Self, SkillError> {
+        let lib = Self::open(path)?;
+        lib.conn
+            .pragma_update(None, "synchronous", "OFF")
+            .map_err(|e| lib.err(format!("cannot configure: {e}")))?;
+        Ok(lib)
+    }
+
     /// A library that lives in memory (tests, and `--fast` runs that keep nothing).
     ///
     /// # Errors

@@ -318,3 +318,25 @@ fn files_that_are_not_libraries_are_named_in_the_error() {
     assert!(e.contains("schema version 9"), "{e}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_scratch_library_keeps_its_versions_for_the_next_open_and_is_checked_as_any() {
+    let dir = std::env::temp_dir().join(format!("goalfilter-scratch-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("chain.sqlite");
+    let _ = std::fs::remove_file(&path);
+    {
+        let mut lib = SkillLibrary::open_scratch(&path).unwrap();
+        lib.save(&version("pick(cup)", "rigid", "-- a", 10))
+            .unwrap();
+    }
+    // What one trial saved, the next trial's open finds (the study's chains rely on it).
+    let lib = SkillLibrary::open_scratch(&path).unwrap();
+    assert_eq!(lib.head("pick(cup)").unwrap().unwrap().source, "-- a");
+    drop(lib);
+    let text = dir.join("notes.sqlite");
+    std::fs::write(&text, "not a database\n".repeat(100)).unwrap();
+    let e = SkillLibrary::open_scratch(&text).unwrap_err().to_string();
+    assert!(e.contains("notes.sqlite"), "{e}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
