@@ -557,6 +557,12 @@ impl InputDevice for SimulatedOperator {
             && size > 1e-3
             && self.watches(now, dt_s, view.arm_twist, &error, size, offered)
         {
+            // Watching, it is not trying to get there: an arm that stops short of the spot
+            // is no hand stuck on a hinge, and the time does not count toward taking the spot
+            // as reached (it would let a block go where the arm stopped).
+            if let Some(a) = self.attempt.as_mut() {
+                a.best.1 = now;
+            }
             return Some(still);
         }
         self.phase = if self.correcting {

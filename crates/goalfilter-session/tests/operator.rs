@@ -482,3 +482,80 @@ fn an_announcement_of_its_own_goal_makes_it_let_go_more_often() {
     // goes to waiting at waypoints it cannot reach, where it does not let go).
     assert!(4 * own > 5 * none, "{own} against {none}");
 }
+
+/// An operator that lets go and watches an arm carry a block back toward the spot it was
+/// pulled away from does not let the block go on the way, however long the arm takes: the
+/// time it watches is not time stuck short of the spot (it once released a block 6 cm from
+/// the block it was to be stacked on because the arm it watched had stopped there).
+#[test]
+fn watching_the_arm_it_does_not_take_the_spot_as_reached_and_let_the_block_go_short_of_it() {
+    use goalfilter_core::{Pose, RobotCommand, Twist};
+    let mut world = goalfilter_sim::World::new(
+        builtin_scene("storage").unwrap(),
+        goalfilter_sim::SimConfig::default(),
+    );
+    let index = |w: &goalfilter_sim::World, id: &str| {
+        w.scene()
+            .index_of(&goalfilter_core::ObjectId::new(id))
+            .unwrap()
+    };
+    let (red, blue) = (index(&world, "block_red"), index(&world, "block_blue"));
+    let blue_at = world.objects()[blue].world_from_object.position_m;
+    // Where the hand lets the red block go: its bottom just above the blue block's top.
+    let spot = Vector3::new(blue_at.x, blue_at.y, blue_at.z + 0.025 + 0.025 + 0.005);
+    let cfg = OperatorConfig {
+        trust_rate_per_s: 1000.0,
+        fine_trust_rate_per_s: 1000.0,
+        noise: 0.0,
+        patience: Duration::from_mins(10),
+        ..OperatorConfig::default()
+    };
+    let goals: Vec<Goal> = ["pick(block_red)", "stack(block_red, block_blue)"]
+        .iter()
+        .map(|g| g.parse().unwrap())
+        .collect();
+    let mut operator = SimulatedOperator::new(goals, cfg);
+    let period = Duration::from_millis(10);
+    let (mut arm, mut pulled, mut watched_s) = (Twist::ZERO, false, 0.0);
+    let mut pushed = Twist::ZERO;
+    for k in 0..6000u32 {
+        let view = DeviceView {
+            now: period * k,
+            world: &world,
+            arm_twist: arm,
+            offer: None,
+        };
+        let input = operator.poll(&view).unwrap();
+        let ee = world.world_from_ee().position_m;
+        let holds =
+            matches!(world.held(), goalfilter_sim::Held::Object { index, .. } if index == red);
+        if holds && input.gripper == Gripper::Open {
+            let off_m = (ee - spot).norm();
+            assert!(off_m < 0.02, "let go {off_m:.3} m from the spot, at {k}");
+            assert!(pulled && watched_s > 1.5, "{pulled} {watched_s}");
+            return;
+        }
+        if holds && !pulled && (ee - spot).norm() < 0.02 {
+            // Pulled 6 cm back (as a wrong plan would), past where it had come.
+            world.teleport_ee(Pose::from_position_m(ee.x - 0.06, ee.y, ee.z));
+            pulled = true;
+        }
+        arm = if input.twist.linear_m_per_s.norm() > 1e-3 {
+            pushed = input.twist;
+            input.twist
+        } else if pulled {
+            watched_s += period.as_secs_f64();
+            // Let go, the arm creeps back toward the spot at 6 mm/s.
+            let v = (spot - ee).normalize() * 0.006;
+            Twist::linear(v.x, v.y, v.z)
+        } else {
+            // Before the pull, let go, it carries on as last pushed.
+            pushed
+        };
+        world.step(&RobotCommand {
+            twist: arm,
+            gripper: input.gripper,
+        });
+    }
+    panic!("it never let the block go");
+}

@@ -25,7 +25,8 @@ pub(super) struct Attempt {
 impl Attempt {
     /// Moves past the waypoints it has reached (and stayed at as long as it would): within
     /// 1 cm, or as close as it gets when something holds the hand (a door's handle keeps it on
-    /// the door's arc): no progress for a second. `gripper` becomes what the waypoints passed
+    /// the door's arc): no progress for a second of its own driving (the time it watches the
+    /// arm does not count). `gripper` becomes what the waypoints passed
     /// set. Where the gripper changes, it first stops until it sees the hand at rest there
     /// (`at_rest`, with `grips_at_rest`): true while it waits for that.
     pub(super) fn advance(
