@@ -109,10 +109,10 @@ pub(crate) fn release(world: &mut World) {
 /// The support an object would come to rest on if dropped from where it is: the highest
 /// surface top or open container floor under its centre whose resting height is at most
 /// `rise_m` above its current centre, or a surface (not a container) whose top is below its
-/// centre however deep its bottom went into it: the kinematic hand can push a held object into another, which a
-/// real one cannot, and a block let go sunk 2 cm into the block it was stacked on would
-/// otherwise fall through it to the table and stand inside it. Returns the support and the
-/// resting centre height.
+/// centre however deep its bottom went into it: the kinematic hand can push a held object into
+/// another, which a real one cannot, and a block let go sunk 2 cm into the block it was stacked
+/// on would otherwise fall through it to the table and stand inside it. Returns the support and
+/// the resting centre height.
 pub(crate) fn support_below(world: &World, i: usize, rise_m: f64) -> Option<(Support, f64)> {
     let object = &world.scene.objects[i];
     let pose = world.objects[i].world_from_object;

@@ -3,7 +3,9 @@
 //! Every change is a new version that names its parent; nothing is overwritten, so a bad
 //! refinement can always be traced and undone. The file uses WAL with `synchronous=FULL`: once
 //! [`SkillLibrary::save`] has returned, the version survives a crash or a `kill -9` (the
-//! durability test checks exactly that). Time is an argument (`*_unix_ms`), never read here.
+//! durability test checks exactly that); only a scratch library
+//! ([`SkillLibrary::open_scratch`], the study's temporary ones) gives that up for speed. Time
+//! is an argument (`*_unix_ms`), never read here.
 //!
 //! Retrieval ([`SkillLibrary::retrieve`]): the exact label first (`open(oven)`), then a skill for
 //! the same action and the same object kind (`open(microwave)` may reuse `open(oven)`'s code,
@@ -175,8 +177,8 @@ impl SkillLibrary {
     /// Opens a scratch library at `path`, a file nothing needs after the process: as
     /// [`SkillLibrary::open`], but without waiting for the disk at each save
     /// (`synchronous=OFF`), so a crash may lose what was saved. The study's out-of-distribution
-    /// chains carry their skills in one: on a disk that takes milliseconds per sync, syncing
-    /// made the study four times slower.
+    /// chains carry their skills in one: on a disk that took milliseconds per sync, syncing
+    /// made the default study 2.5 times slower (76 s against 30 s).
     ///
     /// # Errors
     /// As [`SkillLibrary::open`].
