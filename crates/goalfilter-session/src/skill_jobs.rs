@@ -15,8 +15,8 @@ use std::time::Duration;
 use goalfilter_core::compress::CompressionConfig;
 use goalfilter_core::{Goal, Plan, Pose};
 use goalfilter_skills::{
-    EpisodeSample, PlanOutcome, Recorder, SkillError, SkillPlanner, SkillScene, SkillWriter,
-    WriteRequest, object_kinds,
+    EpisodeSample, Match, PlanOutcome, Provenance, Recorder, SkillError, SkillPlanner, SkillScene,
+    SkillWriter, WriteRequest, object_kinds,
 };
 
 use crate::error::SessionError;
@@ -130,18 +130,33 @@ impl SkillWork {
         }
     }
 
-    /// Learns from an episode when the library had no skill for its goal, or the human
-    /// corrected the one it had.
+    /// Learns from an episode when the library had no skill for its goal, or only one learnt
+    /// from another goal's demonstration (found by action and object kind), or the human
+    /// corrected the one it had. A skill demonstrated on other objects fits this goal by
+    /// chance: `place(cup, hook)`'s waypoints, in the hook's frame, sent a block being stacked
+    /// to the middle of the block below, and the block's own demonstration was never learnt.
+    /// The goal then gets its own skill written from its demonstration, as the paper writes a
+    /// skill for a goal the library has none for; a generic skill (a starter or a language
+    /// model's, written for the kind) is kept as it is.
     pub fn learn(&mut self, request: &LearnRequest) -> SkillAnswer {
         let goal = request.goal.clone();
-        let by_kind = match request.start.object(&goal.object).map(object_kinds) {
+        let mut by_kind = match request.start.object(&goal.object).map(object_kinds) {
             Some(kinds) => match self.planner.library.retrieve(&goal, &kinds) {
                 Ok(found) => found,
                 Err(e) => return SkillAnswer::LibraryFailed(e),
             },
             None => None,
         };
-        if by_kind.is_some() && !request.corrected {
+        let borrowed = by_kind.as_ref().is_some_and(|r| {
+            r.matched == Match::Kind
+                && matches!(
+                    r.version.provenance,
+                    Provenance::Demonstration | Provenance::Refined
+                )
+        });
+        if borrowed {
+            by_kind = None;
+        } else if by_kind.is_some() && !request.corrected {
             return SkillAnswer::Learnt {
                 goal,
                 outcome: Ok(None),

@@ -169,3 +169,42 @@ fn a_worker_that_cannot_start_is_an_error() {
         .to_string();
     assert!(err.contains("no sandbox"), "{err}");
 }
+
+/// A skill learnt from another object's demonstration, found by action and kind, does not stop
+/// a goal from getting its own skill from its own demonstration; a generic skill (a starter,
+/// written for the kind) does, unless the person corrected it.
+#[test]
+fn a_goal_served_by_a_skill_learnt_on_another_object_learns_its_own() {
+    let mut library = SkillLibrary::in_memory().unwrap();
+    load_starter_skills(&mut library, 0).unwrap();
+    let mut work = skill_work(library).unwrap();
+    let learn = |work: &mut SkillWork, goal: &str, corrected: bool| {
+        let request = LearnRequest {
+            goal: goal.parse().unwrap(),
+            corrected,
+            ..lesson()
+        };
+        match work.learn(&request) {
+            SkillAnswer::Learnt { outcome, .. } => outcome.unwrap(),
+            other => panic!("{other:?}"),
+        }
+    };
+    // Nothing for juggling: the bread's demonstration is learnt.
+    assert_eq!(learn(&mut work, "juggle(bread)", false), Some(1));
+    // The mustard would get the bread's skill by kind; its own demonstration is learnt all
+    // the same, as a skill of its own (not a refinement of the bread's).
+    let own = learn(&mut work, "juggle(mustard)", false);
+    assert!(own.is_some(), "{own:?}");
+    let head = work
+        .planner
+        .library
+        .head("juggle(mustard)")
+        .unwrap()
+        .expect("its own skill");
+    assert_eq!(head.parent, None);
+    // A pick is served by the starter skill for its kind: nothing is learnt unless corrected.
+    assert_eq!(learn(&mut work, "pick(bread)", false), None);
+    assert!(learn(&mut work, "pick(bread)", true).is_some());
+    // And the mustard's own skill, now found exactly, is kept unless corrected.
+    assert_eq!(learn(&mut work, "juggle(mustard)", false), None);
+}

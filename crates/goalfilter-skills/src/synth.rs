@@ -50,8 +50,12 @@ pub struct DemonstrationWriterConfig {
     /// sub-movements homing in on it (Meyer et al. 1988: an aimed movement is a primary
     /// sub-movement and corrections near its end), not the way: they are dropped
     /// ([`settled`]). Kept, a pick learnt from a hand that overshot 2 cm below the grasp and
-    /// came back asked every later hand to go 2 cm below first. Default 3 cm: three times a
-    /// waypoint's tolerance, well inside a pick's approach from above (8 cm).
+    /// came back asked every later hand to go 2 cm below first. Default 6 cm, inside a pick's
+    /// approach from above (8 cm). It was 3 cm: a stack learnt from a person driving one axis
+    /// at a time kept nine waypoints, corrections 4–5 cm from the release among them, and
+    /// every later hand was led through the zigzag. Measured on the default study (seed 1),
+    /// control time out of distribution, 3 cm → 6 cm: `ours` 13.8 → 13.4 s, `ours-plus`
+    /// 13.2 → 12.8 s, `oracle` 13.0 → 12.8 s; in distribution (starter skills) unchanged.
     pub settle_m: f64,
 }
 
@@ -62,7 +66,7 @@ impl Default for DemonstrationWriterConfig {
             refine_tolerance_m: 0.03,
             rad_per_step: 10f64.to_radians(),
             approach_m: 0.15,
-            settle_m: 0.03,
+            settle_m: 0.06,
         }
     }
 }
@@ -188,7 +192,9 @@ pub fn task_waypoints<'a>(
 /// `task` without the waypoints that lie within [`DemonstrationWriterConfig::settle_m`] of
 /// the grasp or release they lead to (the gripper's state before the first is
 /// `start_gripper`). Only plain waypoints go: one with an orientation, or on a moving anchor,
-/// stays, and so does all of a way that ends without a change of grip (a push, a wipe).
+/// stays, and so does all of a way that ends without a change of grip (a push, a wipe). A
+/// waypoint straight above the spot goes too: the hand then comes down to it on the slant, as
+/// the simulated people drive (keeping it, control time out of distribution rose 0.1–0.8 s).
 pub fn settled(
     task: &[DemoWaypoint],
     start_gripper: Gripper,
@@ -655,8 +661,8 @@ mod tests {
         let cfg = DemonstrationWriterConfig::default();
         let closed = Some(Gripper::Closed);
         // From 8 cm above, 2 cm past the grasp and 1 cm short of it, the grasp, the lift, and
-        // a release: the overshoot and the correction go; the approach, the lift and the
-        // waypoints after the grasp (which lead to the release, 20 cm on) stay.
+        // a release: the overshoot and the correction go, and so does the hold 4 cm above the
+        // release; the approach, the lift and the way on (20 cm) stay.
         let pick = demo(&[
             ([0.0, 0.0, 0.08], None),
             ([0.0, 0.0, -0.015], None),
@@ -674,9 +680,25 @@ mod tests {
                 [0.0, 0.0, 0.08],
                 [0.0, 0.0, 0.005],
                 [0.0, 0.0, 0.06],
-                [0.2, 0.0, 0.06],
                 [0.2, 0.0, 0.02]
             ],
+            "{kept:?}"
+        );
+        // Driven one axis at a time, the release is homed in on by 4–5 cm corrections along
+        // x and z: they go; the carry from 15 cm off stays.
+        let zigzag = demo(&[
+            ([-0.136, 0.029, 0.045], None),
+            ([0.032, 0.016, 0.076], None),
+            ([-0.016, 0.016, 0.076], None),
+            ([-0.016, 0.016, 0.037], None),
+            ([0.022, 0.012, 0.084], None),
+            ([0.017, 0.009, 0.035], Some(Gripper::Open)),
+        ]);
+        let kept = settled(&zigzag.waypoints, Gripper::Closed, &cfg);
+        let z: Vec<[f64; 3]> = kept.iter().map(|w| w.position_m).collect();
+        assert_eq!(
+            z,
+            [[-0.136, 0.029, 0.045], [0.017, 0.009, 0.035]],
             "{kept:?}"
         );
         // A way with no change of grip (a wipe's strokes) keeps everything.
