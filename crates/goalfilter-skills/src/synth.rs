@@ -169,7 +169,7 @@ pub fn task_waypoints<'a>(
     start_gripper: Gripper,
     cfg: &DemonstrationWriterConfig,
 ) -> &'a [DemoWaypoint] {
-    let task = demo.waypoints.get(1..).unwrap_or_default();
+    let task = last_attempt(demo.waypoints.get(1..).unwrap_or_default(), start_gripper);
     let Some(last) = task.len().checked_sub(1) else {
         return task;
     };
@@ -186,6 +186,28 @@ pub fn task_waypoints<'a>(
         .iter()
         .rposition(|w| !near(w))
         .map_or(0, |i| i + 1);
+    &task[from..]
+}
+
+/// The last attempt in `task`: from the waypoint where the gripper last came back to
+/// `start` before its last change away from it. A person who let a block go beside its target,
+/// picked it up again and then stacked it demonstrated the stack once, the second time; kept
+/// whole, the skill would let go where the first attempt failed. A task with no such return (a
+/// pick, a door opened and let go) is kept whole.
+fn last_attempt(task: &[DemoWaypoint], start: Gripper) -> &[DemoWaypoint] {
+    let mut state = start;
+    let (mut back, mut from) = (None, 0);
+    for (i, w) in task.iter().enumerate() {
+        let Some(g) = w.gripper.filter(|&g| g != state) else {
+            continue;
+        };
+        state = g;
+        if g == start {
+            back = Some(i);
+        } else if let Some(b) = back.take() {
+            from = b;
+        }
+    }
     &task[from..]
 }
 
@@ -654,6 +676,40 @@ mod tests {
         let task = task_waypoints(&detour, Gripper::Closed, &cfg);
         assert_eq!(task.len(), 2, "{task:?}");
         assert_eq!(task[0].position_m, [0.0, 0.0, 0.08]);
+        // Let go 6 cm beside the target, picked up again, then stacked: the task is the
+        // second attempt, from the new grasp.
+        let again = demo(&[
+            ([-0.30, 0.0, 0.10], closed),
+            ([0.06, 0.0, 0.06], Some(Gripper::Open)),
+            ([0.06, 0.0, 0.12], None),
+            ([0.06, 0.0, 0.02], closed),
+            ([0.02, 0.0, 0.09], None),
+            ([0.0, 0.0, 0.06], Some(Gripper::Open)),
+        ]);
+        let task = task_waypoints(&again, Gripper::Closed, &cfg);
+        let at: Vec<[f64; 3]> = task.iter().map(|w| w.position_m).collect();
+        assert_eq!(
+            at,
+            [[0.06, 0.0, 0.02], [0.02, 0.0, 0.09], [0.0, 0.0, 0.06]],
+            "{task:?}"
+        );
+        // A door grasped, let go, grasped again and swung open: the second grasp on.
+        let door = demo(&[
+            ([0.0, 0.0, 0.3], None),
+            ([0.1, 0.0, 0.0], closed),
+            ([0.1, 0.02, 0.0], Some(Gripper::Open)),
+            ([0.1, 0.0, 0.0], closed),
+            ([0.05, 0.08, 0.0], None),
+            ([0.0, 0.1, 0.0], Some(Gripper::Open)),
+        ]);
+        assert_eq!(task_waypoints(&door, Gripper::Open, &cfg).len(), 4);
+        // A pick, and a push (closed behind, driven, opened): no second attempt, kept whole.
+        let push = demo(&[
+            ([0.0, 0.0, 0.3], None),
+            ([-0.1, 0.0, 0.0], closed),
+            ([0.1, 0.0, 0.0], Some(Gripper::Open)),
+        ]);
+        assert_eq!(task_waypoints(&push, Gripper::Open, &cfg).len(), 2);
     }
 
     #[test]
