@@ -20,11 +20,14 @@ use goalfilter_core::{Frame, Goal, Gripper, Plan};
 use nalgebra::Vector3;
 
 use crate::api::{SkillObject, SkillRunner, SkillScene};
-use crate::demonstration::{DemoWaypoint, Demonstration, anchor_of};
+use crate::demonstration::{DemoWaypoint, anchor_of};
 use crate::error::SkillError;
 use crate::record::Provenance;
 use crate::sandbox::Budget;
 use crate::writer::{SkillWriter, WriteRequest, WrittenSkill};
+
+mod task;
+pub use task::{settled, task_waypoints};
 
 /// Tolerances of the demonstration writer.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -153,97 +156,6 @@ impl SkillWriter for DemonstrationWriter {
             note,
         })
     }
-}
-
-/// The waypoints of `demo` that are the task: not where the hand happened to be when the
-/// episode began (the robot starts wherever it is), nor the way from there until the hand came
-/// within [`DemonstrationWriterConfig::approach_m`] of the first waypoint that changes the
-/// gripper from `start_gripper` (the last waypoint, where none does) or of the anchor object
-/// for the last time before it: a detour first (the person came near, went off toward
-/// something else, came back) is not part of the task either — kept, a pick learnt from one
-/// sent the hand 34 cm aside before every grasp. From there on the rest is kept whole,
-/// however far it goes: a door's arc, a push, a wipe's strokes. Never empty for a
-/// demonstration of two waypoints or more.
-pub fn task_waypoints<'a>(
-    demo: &'a Demonstration,
-    start_gripper: Gripper,
-    cfg: &DemonstrationWriterConfig,
-) -> &'a [DemoWaypoint] {
-    let task = last_attempt(demo.waypoints.get(1..).unwrap_or_default(), start_gripper);
-    let Some(last) = task.len().checked_sub(1) else {
-        return task;
-    };
-    let first_change = task
-        .iter()
-        .position(|w| w.gripper.is_some_and(|g| g != start_gripper))
-        .unwrap_or(last);
-    let at = task[first_change].position();
-    let near = |w: &DemoWaypoint| {
-        let p = w.position();
-        (p - at).norm() <= cfg.approach_m || p.norm() <= cfg.approach_m
-    };
-    let from = task[..first_change]
-        .iter()
-        .rposition(|w| !near(w))
-        .map_or(0, |i| i + 1);
-    &task[from..]
-}
-
-/// The last attempt in `task`: from the waypoint where the gripper last came back to
-/// `start` before its last change away from it. A person who let a block go beside its target,
-/// picked it up again and then stacked it demonstrated the stack once, the second time; kept
-/// whole, the skill would let go where the first attempt failed. A task with no such return (a
-/// pick, a door opened and let go) is kept whole.
-fn last_attempt(task: &[DemoWaypoint], start: Gripper) -> &[DemoWaypoint] {
-    let mut state = start;
-    let (mut back, mut from) = (None, 0);
-    for (i, w) in task.iter().enumerate() {
-        let Some(g) = w.gripper.filter(|&g| g != state) else {
-            continue;
-        };
-        state = g;
-        if g == start {
-            back = Some(i);
-        } else if let Some(b) = back.take() {
-            from = b;
-        }
-    }
-    &task[from..]
-}
-
-/// `task` without the waypoints that lie within [`DemonstrationWriterConfig::settle_m`] of
-/// the grasp or release they lead to (the gripper's state before the first is
-/// `start_gripper`). Only plain waypoints go: one with an orientation, or on a moving anchor,
-/// stays, and so does all of a way that ends without a change of grip (a push, a wipe). A
-/// waypoint straight above the spot goes too: the hand then comes down to it on the slant, as
-/// the simulated people drive (keeping it, control time out of distribution rose 0.1–0.8 s).
-pub fn settled(
-    task: &[DemoWaypoint],
-    start_gripper: Gripper,
-    cfg: &DemonstrationWriterConfig,
-) -> Vec<DemoWaypoint> {
-    let mut out = Vec::with_capacity(task.len());
-    let mut state = start_gripper;
-    for (i, w) in task.iter().enumerate() {
-        let plain = w.gripper.is_none() && w.rpy_rad.is_none() && !w.anchor_moving;
-        // The grip change this waypoint leads to, within its own segment.
-        let change = task[i + 1..]
-            .iter()
-            .take_while(|n| n.gripper.is_none_or(|g| g == state))
-            .count();
-        let homing = plain
-            && task.get(i + 1 + change).is_some_and(|c| {
-                c.gripper.is_some_and(|g| g != state)
-                    && (c.position() - w.position()).norm() <= cfg.settle_m
-            });
-        if let Some(g) = w.gripper {
-            state = g;
-        }
-        if !homing {
-            out.push(w.clone());
-        }
-    }
-    out
 }
 
 /// The previous plan's waypoints, re-expressed in the anchor's frame as the scene has it.
@@ -612,159 +524,6 @@ fn fit_segment(
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    fn demo(points: &[([f64; 3], Option<Gripper>)]) -> Demonstration {
-        Demonstration {
-            goal: "place(cup, hook)".to_owned(),
-            anchor: "hook".to_owned(),
-            waypoints: points
-                .iter()
-                .map(|&(position_m, gripper)| DemoWaypoint {
-                    position_m,
-                    rpy_rad: None,
-                    gripper,
-                    anchor_moving: false,
-                })
-                .collect(),
-        }
-    }
-
-    #[test]
-    fn the_task_is_the_approach_within_reach_of_the_first_grip_change_and_all_after_it() {
-        let cfg = DemonstrationWriterConfig::default();
-        let closed = Some(Gripper::Closed);
-        // Start, a turn 33 cm from the hook, 10 cm below it, the release above it, a lift.
-        let place = demo(&[
-            ([-0.40, 0.10, -0.20], closed),
-            ([-0.24, 0.08, -0.16], None),
-            ([0.0, 0.0, -0.04], None),
-            ([0.0, 0.0, 0.06], Some(Gripper::Open)),
-            ([0.0, 0.0, 0.20], Some(Gripper::Open)),
-        ]);
-        let task = task_waypoints(&place, Gripper::Closed, &cfg);
-        assert_eq!(task.len(), 3, "{task:?}");
-        assert_eq!(task[0].position_m, [0.0, 0.0, -0.04]);
-        // A wipe never changes the gripper: the way to the plate goes, the strokes stay, though
-        // the first of them is farther than 15 cm from where they end (it is near the plate).
-        let wipe = demo(&[
-            ([-0.5, 0.0, 0.3], closed),
-            ([-0.3, 0.0, 0.2], None),
-            ([-0.12, 0.0, 0.0], None),
-            ([0.1, 0.0, 0.0], None),
-            ([0.02, 0.0, 0.0], closed),
-        ]);
-        let task = task_waypoints(&wipe, Gripper::Closed, &cfg);
-        assert_eq!(task.len(), 3, "{task:?}");
-        assert_eq!(task[0].position_m, [-0.12, 0.0, 0.0]);
-        // All of the way counts with a radius that reaches it; a lone waypoint stays.
-        let far = DemonstrationWriterConfig {
-            approach_m: 10.0,
-            ..cfg
-        };
-        assert_eq!(task_waypoints(&place, Gripper::Closed, &far).len(), 4);
-        let lone = demo(&[([0.0, 0.0, 0.0], closed), ([0.0, 0.0, 0.1], closed)]);
-        assert_eq!(task_waypoints(&lone, Gripper::Closed, &cfg).len(), 1);
-        // Near the hook, off 34 cm toward something else, back: the task starts after the
-        // detour.
-        let detour = demo(&[
-            ([-0.40, 0.10, -0.20], closed),
-            ([0.02, -0.07, 0.12], None),
-            ([0.17, -0.29, 0.07], None),
-            ([0.0, 0.0, 0.08], None),
-            ([0.0, 0.0, 0.06], Some(Gripper::Open)),
-        ]);
-        let task = task_waypoints(&detour, Gripper::Closed, &cfg);
-        assert_eq!(task.len(), 2, "{task:?}");
-        assert_eq!(task[0].position_m, [0.0, 0.0, 0.08]);
-        // Let go 6 cm beside the target, picked up again, then stacked: the task is the
-        // second attempt, from the new grasp.
-        let again = demo(&[
-            ([-0.30, 0.0, 0.10], closed),
-            ([0.06, 0.0, 0.06], Some(Gripper::Open)),
-            ([0.06, 0.0, 0.12], None),
-            ([0.06, 0.0, 0.02], closed),
-            ([0.02, 0.0, 0.09], None),
-            ([0.0, 0.0, 0.06], Some(Gripper::Open)),
-        ]);
-        let task = task_waypoints(&again, Gripper::Closed, &cfg);
-        let at: Vec<[f64; 3]> = task.iter().map(|w| w.position_m).collect();
-        assert_eq!(
-            at,
-            [[0.06, 0.0, 0.02], [0.02, 0.0, 0.09], [0.0, 0.0, 0.06]],
-            "{task:?}"
-        );
-        // A door grasped, let go, grasped again and swung open: the second grasp on.
-        let door = demo(&[
-            ([0.0, 0.0, 0.3], None),
-            ([0.1, 0.0, 0.0], closed),
-            ([0.1, 0.02, 0.0], Some(Gripper::Open)),
-            ([0.1, 0.0, 0.0], closed),
-            ([0.05, 0.08, 0.0], None),
-            ([0.0, 0.1, 0.0], Some(Gripper::Open)),
-        ]);
-        assert_eq!(task_waypoints(&door, Gripper::Open, &cfg).len(), 4);
-        // A pick, and a push (closed behind, driven, opened): no second attempt, kept whole.
-        let push = demo(&[
-            ([0.0, 0.0, 0.3], None),
-            ([-0.1, 0.0, 0.0], closed),
-            ([0.1, 0.0, 0.0], Some(Gripper::Open)),
-        ]);
-        assert_eq!(task_waypoints(&push, Gripper::Open, &cfg).len(), 2);
-    }
-
-    #[test]
-    fn corrections_homing_in_on_a_grasp_are_dropped_and_the_way_there_and_after_stays() {
-        let cfg = DemonstrationWriterConfig::default();
-        let closed = Some(Gripper::Closed);
-        // From 8 cm above, 2 cm past the grasp and 1 cm short of it, the grasp, the lift, and
-        // a release: the overshoot and the correction go, and so does the hold 4 cm above the
-        // release; the approach, the lift and the way on (20 cm) stay.
-        let pick = demo(&[
-            ([0.0, 0.0, 0.08], None),
-            ([0.0, 0.0, -0.015], None),
-            ([0.0, 0.01, 0.015], None),
-            ([0.0, 0.0, 0.005], closed),
-            ([0.0, 0.0, 0.06], None),
-            ([0.2, 0.0, 0.06], None),
-            ([0.2, 0.0, 0.02], Some(Gripper::Open)),
-        ]);
-        let kept = settled(&pick.waypoints, Gripper::Open, &cfg);
-        let z: Vec<[f64; 3]> = kept.iter().map(|w| w.position_m).collect();
-        assert_eq!(
-            z,
-            [
-                [0.0, 0.0, 0.08],
-                [0.0, 0.0, 0.005],
-                [0.0, 0.0, 0.06],
-                [0.2, 0.0, 0.02]
-            ],
-            "{kept:?}"
-        );
-        // Driven one axis at a time, the release is homed in on by 4–5 cm corrections along
-        // x and z: they go; the carry from 15 cm off stays.
-        let zigzag = demo(&[
-            ([-0.136, 0.029, 0.045], None),
-            ([0.032, 0.016, 0.076], None),
-            ([-0.016, 0.016, 0.076], None),
-            ([-0.016, 0.016, 0.037], None),
-            ([0.022, 0.012, 0.084], None),
-            ([0.017, 0.009, 0.035], Some(Gripper::Open)),
-        ]);
-        let kept = settled(&zigzag.waypoints, Gripper::Closed, &cfg);
-        let z: Vec<[f64; 3]> = kept.iter().map(|w| w.position_m).collect();
-        assert_eq!(
-            z,
-            [[-0.136, 0.029, 0.045], [0.017, 0.009, 0.035]],
-            "{kept:?}"
-        );
-        // A way with no change of grip (a wipe's strokes) keeps everything.
-        let wipe = demo(&[
-            ([0.0, 0.0, 0.0], None),
-            ([0.01, 0.0, 0.0], None),
-            ([0.0, 0.0, 0.0], None),
-        ]);
-        assert_eq!(settled(&wipe.waypoints, Gripper::Closed, &cfg).len(), 3);
-    }
 
     #[test]
     fn an_arc_is_recognised_with_its_centre_axis_and_angle() {
