@@ -206,9 +206,35 @@ fn add_phase(
     }
 }
 
+/// Steps `session` without the person until it is ready ([`Session::ready`]) or its
+/// `first_set_wait` has passed; the session time at which the person starts, and whether the
+/// pacer was interrupted first.
+fn get_ready(
+    session: &mut Session,
+    period: Duration,
+    pacer: &mut dyn Pacer,
+) -> Result<(Duration, bool), SessionError> {
+    let mut now = Duration::ZERO;
+    while !session.ready() && now < session.cfg.first_set_wait {
+        if pacer.interrupted() {
+            return Ok((now, true));
+        }
+        pacer.wait_until(now);
+        session.step(now, None)?;
+        now += period;
+    }
+    Ok((now, false))
+}
+
 /// Steps `session` every `period` until `device` is finished or `limit` passes. `pacer` says
 /// when a step is due and measures what it cost; `on_step` sees every step and the session after
 /// it (status line, log, a belief trace).
+///
+/// First the session gets ready ([`Session::ready`]): it steps without the person, who is not
+/// yet asked for input, until its first goal set is in or
+/// [`SessionConfig::first_set_wait`](crate::SessionConfig::first_set_wait) has passed. The
+/// person starts then; the summary's times and `limit` count from there, while the steps keep
+/// the session's own clock.
 ///
 /// # Errors
 /// As [`Session::step`].
@@ -220,7 +246,8 @@ pub fn run(
     pacer: &mut dyn Pacer,
     on_step: &mut dyn FnMut(StepTiming, &StepReport, &Session),
 ) -> Result<Summary, SessionError> {
-    let mut now = Duration::ZERO;
+    let (start, mut interrupted) = get_ready(session, period, pacer)?;
+    let mut now = start;
     let mut arm = Twist::ZERO;
     // Room for the whole run up front (at most a million steps; more grow the buffers).
     let steps = usize::try_from(limit.as_nanos() / period.as_nanos().max(1))
@@ -230,11 +257,10 @@ pub fn run(
     let mut watch_ns: Vec<u64> = Vec::with_capacity(steps);
     let mut misses = 0u64;
     let mut poll_max = Duration::ZERO;
-    let mut interrupted = false;
     let mut tally = InferenceTally::new(session.cfg.confident_weight);
     let mut by_phase: Option<crate::ControlByPhase> = None;
     let mut offer: Option<goalfilter_core::Goal> = None;
-    while now < limit && !device.finished() {
+    while !interrupted && now < start + limit && !device.finished() {
         if pacer.interrupted() {
             interrupted = true;
             break;
@@ -282,13 +308,13 @@ pub fn run(
     watch_ns.sort_unstable();
     let s = &session.stats;
     let period_s = period.as_secs_f64();
-    let success = device.succeeded() == Some(true) && !interrupted && now <= limit;
+    let success = device.succeeded() == Some(true) && !interrupted && now <= start + limit;
     let ended = Ending::of(interrupted, success, device.finished());
     let answered = s.transitions.1;
     Ok(Summary {
         success,
         ended,
-        total_time_s: now.as_secs_f64(),
+        total_time_s: now.saturating_sub(start).as_secs_f64(),
         control_time_s: s.control_steps as f64 * period_s,
         control_by_phase: by_phase,
         goal_accuracy: tally.accuracy(),

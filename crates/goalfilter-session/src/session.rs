@@ -106,6 +106,15 @@ pub struct SessionConfig {
     /// the paper (1, off). Default 0.1, chosen on held-out simulated trials (issue 16,
     /// ARCHITECTURE.md).
     pub keep_weight: f64,
+    /// Before the person takes the stick, the session asks for its first goal set and waits
+    /// for the answer, at most this long: the paper's particle filter holds its goals and
+    /// their prior `w_0` "at the start of the interaction". The run counts its times from when
+    /// the person starts ([`crate::run()`]). A session that needs no goal set from the
+    /// transition model (teleop, a told or fixed set) starts at once; so does every session
+    /// with 0 (the version before, whose first goal set came a transition's latency into
+    /// the first goal). Default 30 s.
+    #[serde(rename = "first_set_wait_s", with = "goalfilter_core::serde_secs")]
+    pub first_set_wait: Duration,
     /// Learn from finished episodes (off for the `ours-no-correction` ablation). Default on.
     pub learn: bool,
     /// Episodes are recorded at most this often, whatever the control rate. Default 10 ms.
@@ -157,6 +166,7 @@ impl Default for SessionConfig {
             anticipate_weight: 0.5,
             anticipate_after: Duration::from_millis(300),
             keep_weight: 0.1,
+            first_set_wait: Duration::from_secs(30),
             learn: true,
             record_period: Duration::from_millis(10),
             transitions: true,
@@ -387,6 +397,16 @@ impl Session {
     pub fn with_anticipation(mut self, jobs: Box<dyn TransitionJobs>) -> Self {
         self.anticipation = Some(anticipate::Anticipation::new(jobs));
         self
+    }
+
+    /// Whether the person may start: the session needs no goal set from the transition model
+    /// (teleop, a told or fixed set), or its first transition has been answered (with a set or
+    /// an error), or it does not wait for one ([`SessionConfig::first_set_wait`] 0).
+    pub fn ready(&self) -> bool {
+        self.cfg.first_set_wait.is_zero()
+            || !self.cfg.transitions
+            || self.cfg.goals != GoalSource::Proposed
+            || self.stats.transitions.1 > 0
     }
 
     /// The world.

@@ -35,6 +35,10 @@ pub enum Condition {
     /// The true goal is told (as SAPS's users said theirs), the same skills, and SAPS-style
     /// blending by agreement (α = 0.5·sigmoid(10·(cos − 0.5))): an upper bound on inference.
     Oracle,
+    /// The true goal is told, as in [`Condition::Oracle`], with `ours-plus`' arbitration and
+    /// announcement ([`Condition::OursPlus`]): what that arbitration gives with perfect
+    /// inference, so that the gap between the two is inference's.
+    OraclePlus,
     /// Ours with the goal set proposed once, at the start, and never again.
     OursStaticSet,
     /// Ours without the Good–Turing stop: every transition counts a fixed number of proposals
@@ -95,7 +99,7 @@ pub const PROGRESS_PER_M: f64 = 30.0;
 
 impl Condition {
     /// Every condition, by name.
-    pub const ALL: [Self; 22] = [
+    pub const ALL: [Self; 23] = [
         Self::Ours,
         Self::Teleop,
         Self::Static,
@@ -118,6 +122,7 @@ impl Condition {
         Self::OursNoKeep,
         Self::OursArgmax,
         Self::OursPlus,
+        Self::OraclePlus,
     ];
 
     /// The condition called `name`.
@@ -150,12 +155,13 @@ impl Condition {
             Self::OursNoKeep => "ours-no-keep",
             Self::OursArgmax => "ours-argmax",
             Self::OursPlus => "ours-plus",
+            Self::OraclePlus => "oracle-plus",
         }
     }
 
     /// True for the conditions that infer a goal (whose goal accuracy means something).
     pub fn infers(self) -> bool {
-        !matches!(self, Self::Teleop | Self::Oracle)
+        !matches!(self, Self::Teleop | Self::Oracle | Self::OraclePlus)
     }
 
     /// The session settings of this condition on `scene`, from `cfg` (ours).
@@ -200,6 +206,14 @@ impl Condition {
                 };
                 cfg.goals = GoalSource::Told;
                 // Told, the goal is never outside the set.
+                cfg.core.observation.open_world = false;
+                cfg.transitions = false;
+            }
+            Self::OraclePlus => {
+                cfg.core.arbitration =
+                    Arbitration::defaults_of("agree_and_carry").unwrap_or_default();
+                cfg.announce = true;
+                cfg.goals = GoalSource::Told;
                 cfg.core.observation.open_world = false;
                 cfg.transitions = false;
             }

@@ -104,6 +104,16 @@ fn each_ablation_changes_one_thing() {
         back, ours,
         "ours-plus changes the arbitration and announces what it would carry on, nothing else"
     );
+    let oracle = Condition::Oracle.configure(SessionConfig::default(), &kitchen);
+    let mut oracle_plus = Condition::OraclePlus.configure(SessionConfig::default(), &kitchen);
+    assert_eq!(oracle_plus.core.arbitration, plus.core.arbitration);
+    assert!(oracle_plus.announce && !Condition::OraclePlus.infers());
+    oracle_plus.core.arbitration = oracle.core.arbitration;
+    oracle_plus.announce = false;
+    assert_eq!(
+        oracle_plus, oracle,
+        "oracle-plus is oracle with ours-plus' arbitration and announcement"
+    );
     for c in Condition::ALL {
         assert_eq!(Condition::from_name(c.name()), Some(c));
     }

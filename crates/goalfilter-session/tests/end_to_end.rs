@@ -105,7 +105,9 @@ fn the_operator_completes_the_kitchen_scenario_with_and_without_assistance() {
 
 /// Three operators (seeds 1–3): each is as successful with assistance as without, and together
 /// they need less control time with it, and at least 15 % less with `ours-plus`'s arbitration.
-/// (Since the simulator grasps a handle as a bar 2 cm thick: ours 205.2 s, ours-plus 164.0 s,
+/// (Since the first goal set is in before the operator starts: ours 205.0 s, ours-plus
+/// 158.1 s, teleop 207.9 s. Since the simulator grasps a handle as a bar 2 cm thick: ours
+/// 205.2 s, ours-plus 164.0 s,
 /// teleop 207.9 s. Before, as a point, a bottle beside the oven door's handle took grasps meant
 /// for the door, and it cost teleoperation most: ours 205.2 s, ours-plus 172.7 s, teleop
 /// 227.1 s — the 5 % this test asked of `ours` until then came partly from that defect. Measured with the evidence from rest and the goal sets asked ahead: ours

@@ -47,10 +47,11 @@ fn repetition(library: &Path, seed: u64) -> Summary {
     summary
 }
 
-/// Measured: 18.2 → 15.1 s, 18.0 → 15.3 s and 18.8 → 14.3 s of control for seeds 1–3 (−19 %
-/// over the three). With `ours-plus` instead, which must infer the goal, the same skills give
-/// 17.6 → 16.2, 16.8 → 16.8 and 17.4 → 16.6 s (−4 %): out of distribution the belief is sure
-/// too seldom for the skills to be used.
+/// Measured: 18.4 → 12.2 s, 17.9 → 11.4 s and 18.8 → 12.2 s of control for seeds 1–3 (−34 %
+/// over the three). With `oracle-plus` (told the goal, `ours-plus`' arbitration) 13.6 → 8.5,
+/// 15.4 → 5.9 and 14.6 → 7.4 s (−50 %); with `ours-plus`, which must infer the goal, 17.9 →
+/// 15.5, 17.5 → 15.3 and 17.9 → 15.3 s (−13 %): out of distribution the belief is sure too
+/// late for the skills to be used much.
 #[test]
 fn skills_learnt_in_the_first_repetition_cut_control_time_in_the_next() {
     let dir = std::env::temp_dir().join(format!("goalfilter-learning-{}", std::process::id()));

@@ -64,7 +64,8 @@ struct RunArgs {
     /// ours-fixed-n, ours-no-cap, ours-no-correction, ours-no-persistence, ours-no-feasibility,
     /// ours-closed-world, ours-replace, ours-unaveraged, ours-unfitted, ours-no-anticipation,
     /// ours-no-rest, ours-no-keep, ours-argmax; and ours-progress, ours-progress-only: evidence
-    /// from progress, with and without the cosine).
+    /// from progress, with and without the cosine; and oracle-plus: told the goal, with
+    /// ours-plus' arbitration).
     #[arg(long, default_value = "teleop,static,casper,oracle,ours,ours-plus")]
     conditions: String,
     /// Repetitions of an out-of-distribution scene.

@@ -67,8 +67,11 @@ fn a_real_time_session_replays_to_the_same_commands() {
     // Answers arrive when the worker threads finish; the log says at which step.
     let log = dir().join("real-time.jsonl");
     let (recorded, replayed) = record_and_replay(&log, &["--seconds", "3"]);
-    assert_eq!(recorded["steps"], 300);
+    // Three seconds of the person's, after the steps that waited for the first goal set.
+    assert!(recorded["steps"].as_u64().unwrap() >= 300, "{recorded}");
+    assert_eq!(replayed["commands_recorded"], 300, "{replayed}");
     assert_eq!(replayed["commands_identical"], 300, "{replayed}");
+    assert_eq!(recorded["steps"], replayed["steps"]);
     assert_eq!(recorded["transitions"], replayed["transitions"]);
     assert_eq!(recorded["control_time_s"], replayed["control_time_s"]);
 }
