@@ -19,6 +19,7 @@ use crate::skill_jobs::{PlanRequest, SkillAnswer, SkillJobs};
 
 mod anticipate;
 mod episode;
+mod truth;
 mod watch;
 
 use episode::Episode;
@@ -115,6 +116,14 @@ pub struct SessionConfig {
     /// the first goal). Default 30 s.
     #[serde(rename = "first_set_wait_s", with = "goalfilter_core::serde_secs")]
     pub first_set_wait: Duration,
+    /// With the goal told ([`GoalSource::Told`]: `oracle`, `oracle-plus`), it is told this
+    /// long after the person starts it; until then the belief holds the goal told before. A
+    /// told goal with a delay is an inference that is always right and recognises each goal
+    /// that late: `eval --conditions teleop,oracle-plus` over a few values shows how fast
+    /// inference must be for an arbitration to save what it does told at once. Not in the
+    /// paper. Default 0.
+    #[serde(rename = "told_after_s", with = "goalfilter_core::serde_secs")]
+    pub told_after: Duration,
     /// Learn from finished episodes (off for the `ours-no-correction` ablation). Default on.
     pub learn: bool,
     /// Episodes are recorded at most this often, whatever the control rate. Default 10 ms.
@@ -167,6 +176,7 @@ impl Default for SessionConfig {
             anticipate_after: Duration::from_millis(300),
             keep_weight: 0.1,
             first_set_wait: Duration::from_secs(30),
+            told_after: Duration::ZERO,
             learn: true,
             record_period: Duration::from_millis(10),
             transitions: true,
@@ -308,6 +318,8 @@ pub struct Session {
     controller: Controller,
     transitions: Box<dyn TransitionJobs>,
     anticipation: Option<anticipate::Anticipation>,
+    /// The goal the person was last said to pursue ([`Session::tell`]), and since when.
+    told_since: Option<(goalfilter_core::Goal, Duration)>,
     skills: Box<dyn SkillJobs>,
     history: History,
     perceived: PerceivedState,
@@ -370,6 +382,7 @@ impl Session {
             controller,
             transitions,
             anticipation: None,
+            told_since: None,
             skills,
             history: History::default(),
             perceived: PerceivedState::default(),
@@ -568,50 +581,6 @@ impl Session {
         self.possible_signature = signature;
         self.kinds.held.clone_from(&facts.held);
         renamed.is_some()
-    }
-
-    /// The person names their goal (`None`: they have none now). With [`GoalSource::Told`] a
-    /// new goal becomes the whole goal set; otherwise the session does not listen.
-    pub fn tell(&mut self, goal: Option<&goalfilter_core::Goal>, now: Duration) {
-        if self.cfg.goals != GoalSource::Told {
-            return;
-        }
-        let Some(goal) = goal else { return };
-        if self.controller.belief().goals() == std::slice::from_ref(goal) {
-            return;
-        }
-        if let Ok(prior) = goalfilter_core::Belief::uniform([goal.clone()]) {
-            self.install(&prior, now);
-        }
-    }
-
-    /// True when `map` counts as a right prediction of the person's `truth`: the same goal (in
-    /// any wording the same states complete: `stack(x, t)` and `place(x, t)` onto a rigid `t`
-    /// that is no container, [`SceneFacts::same_goal`](goalfilter_core::facts::SceneFacts::same_goal)),
-    /// or under a [`GoalSource::Fixed`] set of objects, a goal heading for the same object.
-    pub fn predicts(&self, truth: &goalfilter_core::Goal, map: &goalfilter_core::Goal) -> bool {
-        match self.cfg.goals {
-            GoalSource::Fixed(_) => map.object == *goalfilter_skills::anchor_of(truth),
-            GoalSource::Proposed | GoalSource::Told => self.kinds.same_goal(truth, map),
-        }
-    }
-
-    /// The weight the belief gives the person's `truth` (0 when no goal of the set is it, in any
-    /// wording [`Session::predicts`] accepts; `None` without a goal set).
-    pub fn weight_of(&self, truth: &goalfilter_core::Goal) -> Option<f64> {
-        let belief = self.controller.belief();
-        (!belief.is_empty()).then(|| {
-            let exact = belief.position(truth).map(|i| i.0);
-            exact
-                .or_else(|| {
-                    belief
-                        .goals()
-                        .iter()
-                        .position(|g| self.kinds.same_goal(truth, g))
-                })
-                .and_then(|i| belief.weights().get(i).copied())
-                .unwrap_or(0.0)
-        })
     }
 
     fn transitions_step(&mut self, now: Duration) {

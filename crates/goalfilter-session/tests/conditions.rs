@@ -104,19 +104,22 @@ fn each_ablation_changes_one_thing() {
         back, ours,
         "ours-plus changes the arbitration and announces what it would carry on, nothing else"
     );
+    for c in Condition::ALL {
+        assert_eq!(Condition::from_name(c.name()), Some(c));
+    }
+}
+
+#[test]
+fn oracle_plus_is_the_oracle_with_ours_plus_arbitration_and_announcement() {
+    let kitchen = builtin_scene("kitchen").unwrap();
+    let plus = Condition::OursPlus.configure(SessionConfig::default(), &kitchen);
     let oracle = Condition::Oracle.configure(SessionConfig::default(), &kitchen);
     let mut oracle_plus = Condition::OraclePlus.configure(SessionConfig::default(), &kitchen);
     assert_eq!(oracle_plus.core.arbitration, plus.core.arbitration);
     assert!(oracle_plus.announce && !Condition::OraclePlus.infers());
     oracle_plus.core.arbitration = oracle.core.arbitration;
     oracle_plus.announce = false;
-    assert_eq!(
-        oracle_plus, oracle,
-        "oracle-plus is oracle with ours-plus' arbitration and announcement"
-    );
-    for c in Condition::ALL {
-        assert_eq!(Condition::from_name(c.name()), Some(c));
-    }
+    assert_eq!(oracle_plus, oracle);
 }
 
 /// A session of `condition` in the kitchen with the starter skills and `transitions` (by
@@ -334,4 +337,45 @@ fn the_goals_possible_follow_the_scene_within_a_scene_check() {
         checked > 100,
         "{checked} impossible goals seen: {summary:?}"
     );
+}
+
+#[test]
+fn a_goal_told_late_goes_in_that_long_after_the_person_starts_it() {
+    let truth = builtin_scenario("kitchen").unwrap().tasks[0].goals.clone();
+    for late in [Duration::ZERO, Duration::from_millis(1500)] {
+        let mut library = SkillLibrary::in_memory().unwrap();
+        load_starter_skills(&mut library, 0).unwrap();
+        let session = goalfilter_session::session(
+            builtin_scene("kitchen").unwrap(),
+            Condition::OraclePlus,
+            SessionConfig {
+                told_after: late,
+                ..SessionConfig::default()
+            },
+            Box::new(goalfilter_llm::VirtualTransitions::new(
+                Box::new(goalfilter_llm::BuiltinProposer::default()),
+                Duration::from_secs(2),
+            )),
+            Box::new(goalfilter_session::InlineSkills::new(
+                goalfilter_session::skill_work(library).unwrap(),
+            )),
+        )
+        .unwrap();
+        let (mut sets, mut first_told, mut step) = (Vec::new(), None, 0u128);
+        let summary = drive(session, Duration::from_secs(90), &mut |_, session| {
+            let goals = session.controller().belief().goals().to_vec();
+            if !goals.is_empty() {
+                first_told.get_or_insert(step);
+            }
+            if goals.first() != sets.last() {
+                sets.extend(goals);
+            }
+            step += 1;
+        });
+        assert!(summary.success, "{summary:?}");
+        assert_eq!(sets, truth, "every goal is told, in order, however late");
+        // The person starts the first goal at the first step (a told goal needs no
+        // transition to wait for); it goes in `late` later, at 10 ms a step.
+        assert_eq!(first_told, Some(late.as_millis() / 10));
+    }
 }
