@@ -56,7 +56,8 @@ pub(crate) struct DemoArgs {
     /// well), ours-progress-only; or
     /// ours-plus (an arbitration of our own: more help the
     /// surer it is and the more the human agrees, carrying on along the plan when let go, and
-    /// saying what it would carry on).
+    /// saying what it would carry on), and oracle-plus (told the goal, with ours-plus'
+    /// arbitration).
     #[arg(long, default_value = "ours")]
     pub(crate) condition: String,
     /// Which transition model.
