@@ -108,7 +108,7 @@ enum Reply {
 }
 
 /// A one-line, bounded excerpt of a text for error messages.
-pub(crate) fn snippet(text: &str) -> String {
+pub fn snippet(text: &str) -> String {
     let one_line: String = text
         .chars()
         .map(|c| if c.is_control() { ' ' } else { c })

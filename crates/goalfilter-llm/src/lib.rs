@@ -6,8 +6,9 @@
 //! [`SceneCanonicaliser`], which maps wordings onto canonical goals over the scene's ids before
 //! anything is counted.
 //!
-//! The same client writes skills: [`LlmSkillWriter`] asks for a Luau script and dry-runs every
-//! answer in the sandbox before it is accepted.
+//! The same client writes skills: `goalfilter_skills::LlmSkillWriter` asks through a
+//! [`ChatClient`] for a Luau script and dry-runs every answer in the sandbox before it is
+//! accepted; the transition model does not carry the skill engine.
 //!
 //! **Main design decision:** canonicalise first, ask an LLM last. Verb synonyms and object names
 //! are resolved by table, which is exact, free and testable; only what the table cannot settle
@@ -57,11 +58,11 @@ pub mod builtin;
 pub mod canon;
 pub mod chat;
 pub mod client;
+pub mod fake_server;
 pub mod filter;
 pub mod job;
 pub mod parse;
 pub mod prompt;
-pub mod skill_writer;
 
 pub use builtin::{BuiltinConfig, BuiltinProposer};
 pub use canon::SceneCanonicaliser;
@@ -72,4 +73,3 @@ pub use job::{
     Refused, ThreadedTransitions, TransitionAnswer, TransitionJobs, TransitionRequest,
     VirtualTransitions,
 };
-pub use skill_writer::LlmSkillWriter;

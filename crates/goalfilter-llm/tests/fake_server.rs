@@ -2,8 +2,6 @@
 //! scripted responses. Every fault leaves the previous goal set in place, reports its error and
 //! keeps the deadline; nothing panics.
 
-mod support;
-
 use std::time::{Duration, Instant};
 
 use goalfilter_core::facts::{Affordances, ObjectFacts, ObjectKind, SceneFacts};
@@ -11,9 +9,14 @@ use goalfilter_core::{
     Belief, CoverageConfig, Goal, History, MergePolicy, ObjectId, ProposalContext,
     TransitionOutcome, run_transition,
 };
+use goalfilter_llm::fake_server::{FakeServer, Response, ok, status};
 use goalfilter_llm::{LlmConfig, LlmProposer, SceneCanonicaliser};
 use serde_json::json;
-use support::{ok, serve, status};
+
+/// The fake server on loopback with `script`.
+fn serve(script: Vec<Response>) -> FakeServer {
+    goalfilter_llm::fake_server::serve(script).unwrap()
+}
 
 fn facts() -> SceneFacts {
     let object = |id: &str, label: &str| ObjectFacts {
@@ -95,7 +98,7 @@ fn a_good_answer_becomes_a_goal_set_and_the_prompt_quotes_labels_as_data() {
     assert!(outcome.error.is_none(), "{:?}", outcome.error);
     assert_eq!(outcome.set.prior.goals(), [Goal::new("open", "oven")]);
     assert_eq!(proposer.calls(), 1);
-    let sent = server.requests.lock().unwrap()[0].clone();
+    let sent = server.received()[0].clone();
     assert_eq!(sent["n"], 20);
     assert_eq!(
         sent["response_format"]["json_schema"]["schema"]["anyOf"][0]["properties"]["object"]["enum"],
@@ -202,14 +205,12 @@ fn a_server_without_json_schema_gets_plain_requests_from_then_on() {
     let mut proposer = LlmProposer::new(config(&server.url)).unwrap();
     let (outcome, _) = transition(&mut proposer);
     assert!(outcome.error.is_none(), "{:?}", outcome.error);
-    let sent = server.requests.lock().unwrap().clone();
+    let sent = server.received();
     assert!(sent[0].get("response_format").is_some());
     assert!(sent[1].get("response_format").is_none());
     let _ = transition(&mut proposer);
     assert!(
-        server.requests.lock().unwrap()[2]
-            .get("response_format")
-            .is_none(),
+        server.received()[2].get("response_format").is_none(),
         "remembered"
     );
 }

@@ -27,8 +27,9 @@
 //! Around the sandbox: the primitive API and script → plan ([`api`]); the versioned library in
 //! one SQLite file ([`library`], [`exchange`] for JSON export/import, [`starter`] for the shipped
 //! scripts); recording a goal episode into a demonstration ([`demonstration`]); and the
-//! [`SkillWriter`] seam with the offline demonstration writer ([`synth`]) and [`learn`], which
-//! dry-runs a written script before it may become a new version; [`SkillPlanner`] turns a goal
+//! [`SkillWriter`] seam with the offline demonstration writer ([`synth`]), the language-model
+//! writer ([`llm_writer`], through `goalfilter-llm`'s chat client) and [`learn`], which dry-runs
+//! a written script before it may become a new version; [`SkillPlanner`] turns a goal
 //! into a plan outside the tick (retrieve, run, record the run against the version).
 #![cfg_attr(
     not(test),
@@ -41,6 +42,7 @@ pub mod error;
 pub mod exchange;
 mod from_sim;
 pub mod library;
+pub mod llm_writer;
 pub mod planner;
 pub mod record;
 pub mod sandbox;
@@ -55,6 +57,7 @@ pub use exchange::{EXPORT_FORMAT, ExportedSkill, ImportReport, LibraryExport};
 pub use library::{
     Match, NewVersion, Retrieved, SkillEvent, SkillLibrary, SkillSummary, object_kinds,
 };
+pub use llm_writer::LlmSkillWriter;
 pub use planner::{PlanOutcome, SkillPlanner};
 pub use record::{Provenance, RunStats, SkillKey, SkillVersion};
 pub use sandbox::{Budget, Sandbox};

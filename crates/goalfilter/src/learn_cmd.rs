@@ -8,8 +8,9 @@ use anyhow::{Context, Result};
 use clap::{Args, ValueEnum};
 use goalfilter_core::Goal;
 use goalfilter_core::compress::CompressionConfig;
-use goalfilter_llm::{LlmConfig, LlmSkillWriter};
+use goalfilter_llm::LlmConfig;
 use goalfilter_sim::{ScriptedOperator, SimConfig, Truth, World, evaluate};
+use goalfilter_skills::LlmSkillWriter;
 use goalfilter_skills::{
     Budget, DemonstrationWriter, DemonstrationWriterConfig, EpisodeSample, Recorder, SkillRunner,
     SkillScene, SkillWriter, WriteRequest, anchor_of, learn, object_kinds,

@@ -3,18 +3,19 @@
 //! server through the same [`ChatClient`] as the transition model. Each answer's code is
 //! compiled and dry-run in the sandbox against the episode's starting scene; the first that
 //! yields a plan is returned, and when none does the writer fails with every reason (the caller,
-//! [`goalfilter_skills::learn`], keeps the previous version and logs the failure).
+//! [`crate::learn`], keeps the previous version and logs the failure).
 
 use std::fmt::Write as _;
 use std::time::Instant;
 
-use goalfilter_skills::{
+use goalfilter_llm::chat::snippet;
+use goalfilter_llm::{ChatClient, LlmConfig};
+use serde_json::Value;
+
+use crate::{
     API_REFERENCE, Budget, Provenance, SkillError, SkillRunner, SkillScene, SkillWriter,
     WriteRequest, WrittenSkill,
 };
-use serde_json::Value;
-
-use crate::chat::{ChatClient, LlmConfig, snippet};
 
 /// Writes skills with a language model.
 #[derive(Debug)]

@@ -3,20 +3,23 @@
 //! bad answer (prose, broken code, a runaway loop, a dead server) leaves the previous version in
 //! place with the failure logged.
 
-mod support;
-
 use std::time::Duration;
 
 use goalfilter_core::facts::Affordances;
 use goalfilter_core::{Goal, Gripper, ObjectId, Pose};
-use goalfilter_llm::skill_writer::extract_script;
-use goalfilter_llm::{LlmConfig, LlmSkillWriter};
+use goalfilter_llm::LlmConfig;
+use goalfilter_llm::fake_server::{FakeServer, Response, ok};
+use goalfilter_skills::llm_writer::extract_script;
 use goalfilter_skills::{
-    Budget, DemoWaypoint, Demonstration, NewVersion, Provenance, SkillLibrary, SkillObject,
-    SkillRunner, SkillScene, WriteRequest, learn,
+    Budget, DemoWaypoint, Demonstration, LlmSkillWriter, NewVersion, Provenance, SkillLibrary,
+    SkillObject, SkillRunner, SkillScene, WriteRequest, learn,
 };
 use nalgebra::Vector3;
-use support::{ok, serve};
+
+/// The fake server on loopback with `script`.
+fn serve(script: Vec<Response>) -> FakeServer {
+    goalfilter_llm::fake_server::serve(script).unwrap()
+}
 
 fn scene() -> SkillScene {
     SkillScene {
@@ -102,7 +105,7 @@ fn learn_with(
     };
     let result = learn(&mut library, &mut writer, &runner, &request, "graspable", 2)
         .map_err(|e| e.to_string());
-    let requests = server.requests.lock().unwrap().clone();
+    let requests = server.received();
     (library, result, requests)
 }
 
