@@ -1,6 +1,8 @@
 //! The `InputDevice` seam: where the human's timestamped input comes from. Backends: the
 //! simulated operator (here), keyboard, gamepad and UDP datagrams (in the binary), replay of a
-//! log. The fake, [`ScriptedInputs`], hands out a fixed list of samples by time.
+//! log. The fake, [`ScriptedInputs`], hands out a fixed list of samples by time. What the study
+//! knows of the person (their goal, whether they got it done) is a trait of its own,
+//! [`GroundTruth`], which only simulated participants and replayed logs answer.
 
 use std::collections::VecDeque;
 use std::time::Duration;
@@ -76,30 +78,59 @@ pub trait InputDevice {
     fn finished(&self) -> bool {
         false
     }
+}
 
-    /// Whether the person got everything done, when the device can tell (a simulated operator
-    /// knows its tasks); `None` otherwise.
+/// What the study knows of the person at a device and the system under test must not: whether
+/// they got their tasks done, the goal they pursue and what they were doing. Only a simulated
+/// participant or a replayed log knows it; [`crate::run()`] reads it for the measures, outside
+/// the session. Every answer defaults to "not known".
+pub trait GroundTruth {
+    /// Whether the person got everything done; `None` when that is not known.
     fn succeeded(&self) -> Option<bool> {
         None
     }
 
-    /// How many of its goals the person got done so far, when the device can tell.
+    /// How many of their goals the person got done so far.
     fn goals_done(&self) -> Option<usize> {
         None
     }
 
-    /// The goal the person is working on, when the device knows it (simulated operators only;
-    /// the session never sees it — only the metrics do).
+    /// The goal the person is working on.
     fn true_goal(&self) -> Option<&Goal> {
         None
     }
 
-    /// What the person was doing at the last sample, when the device knows it (simulated
-    /// operators only; for the measures, never for the session).
+    /// What the person was doing at the last sample.
     fn control_phase(&self) -> Option<ControlPhase> {
         None
     }
 }
+
+/// A person at a device, with what the study knows of them: what [`crate::run()`] drives.
+pub trait Participant: InputDevice + GroundTruth {}
+
+impl<T: InputDevice + GroundTruth + ?Sized> Participant for T {}
+
+/// A device whose person the study knows nothing of (a keyboard, a gamepad, a program on the
+/// network): every [`GroundTruth`] answer is "not known".
+#[derive(Debug, Clone, Default)]
+pub struct Unknown<D>(pub D);
+
+impl<D: InputDevice> InputDevice for Unknown<D> {
+    fn name(&self) -> &'static str {
+        self.0.name()
+    }
+
+    fn poll(&mut self, view: &DeviceView<'_>) -> Option<HumanInput> {
+        self.0.poll(view)
+    }
+
+    fn finished(&self) -> bool {
+        self.0.finished()
+    }
+}
+
+impl<D> GroundTruth for Unknown<D> {}
 
 /// The fake: samples released when the session's time reaches them.
 #[derive(Debug, Clone, Default)]
@@ -133,3 +164,6 @@ impl InputDevice for ScriptedInputs {
         self.samples.is_empty()
     }
 }
+
+/// Scripted samples come from no one the study knows.
+impl GroundTruth for ScriptedInputs {}

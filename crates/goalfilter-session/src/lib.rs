@@ -19,7 +19,10 @@ pub mod safety;
 pub mod session;
 pub mod skill_jobs;
 
-pub use device::{ControlByPhase, ControlPhase, DeviceView, InputDevice, ScriptedInputs};
+pub use device::{
+    ControlByPhase, ControlPhase, DeviceView, GroundTruth, InputDevice, Participant,
+    ScriptedInputs, Unknown,
+};
 pub use error::SessionError;
 pub use operator::{OperatorConfig, SimulatedOperator};
 pub use run::{CountingClock, Ending, Pacer, StepTiming, Summary, run, run_virtual};

@@ -37,7 +37,7 @@ use nalgebra::Vector3;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use crate::device::{ControlPhase, DeviceView, InputDevice};
+use crate::device::{ControlPhase, DeviceView, GroundTruth, InputDevice};
 
 mod config;
 mod way;
@@ -592,7 +592,9 @@ impl InputDevice for SimulatedOperator {
     fn finished(&self) -> bool {
         self.todo.is_empty() && self.attempt.is_none() && self.detour.is_none()
     }
+}
 
+impl GroundTruth for SimulatedOperator {
     fn succeeded(&self) -> Option<bool> {
         Some(SimulatedOperator::succeeded(self))
     }

@@ -7,7 +7,7 @@ use std::time::Duration;
 use goalfilter_core::Twist;
 use serde::Serialize;
 
-use crate::device::{DeviceView, InputDevice};
+use crate::device::{DeviceView, Participant};
 use crate::error::SessionError;
 use crate::inference::{InferenceMeasures, InferenceSoFar, InferenceTally, Observation};
 use crate::session::{Session, StepReport};
@@ -194,7 +194,7 @@ pub struct StepTiming {
 fn add_phase(
     by_phase: &mut Option<crate::ControlByPhase>,
     report: &StepReport,
-    device: &dyn InputDevice,
+    device: &dyn Participant,
     period: Duration,
 ) {
     if report.human_active
@@ -240,7 +240,7 @@ fn get_ready(
 /// As [`Session::step`].
 pub fn run(
     session: &mut Session,
-    device: &mut dyn InputDevice,
+    device: &mut dyn Participant,
     period: Duration,
     limit: Duration,
     pacer: &mut dyn Pacer,
@@ -376,7 +376,7 @@ fn observation<'a>(
 /// As [`Session::step`].
 pub fn run_virtual(
     session: &mut Session,
-    device: &mut dyn InputDevice,
+    device: &mut dyn Participant,
     period: Duration,
     limit: Duration,
 ) -> Result<Summary, SessionError> {

@@ -13,8 +13,8 @@ use std::time::Duration;
 
 use goalfilter_core::{Goal, Gripper, HumanInput};
 use goalfilter_session::{
-    Condition, DeviceView, InputDevice, OperatorConfig, SessionConfig, SimulatedOperator, Summary,
-    virtual_session,
+    Condition, DeviceView, GroundTruth, InputDevice, OperatorConfig, SessionConfig,
+    SimulatedOperator, Summary, virtual_session,
 };
 use goalfilter_sim::{builtin_scenario, builtin_scene};
 use goalfilter_skills::SkillLibrary;
@@ -51,7 +51,9 @@ impl InputDevice for Watched {
     fn finished(&self) -> bool {
         self.0.finished()
     }
+}
 
+impl GroundTruth for Watched {
     fn succeeded(&self) -> Option<bool> {
         Some(self.0.succeeded())
     }

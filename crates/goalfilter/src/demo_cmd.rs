@@ -14,8 +14,8 @@ use goalfilter_llm::{
     VirtualTransitions,
 };
 use goalfilter_session::{
-    Condition, InlineSkills, InputDevice, OperatorConfig, SessionConfig, SimulatedOperator,
-    SkillJobs, Summary, ThreadedSkills, session, skill_work,
+    Condition, InlineSkills, OperatorConfig, Participant, SessionConfig, SimulatedOperator,
+    SkillJobs, Summary, ThreadedSkills, Unknown, session, skill_work,
 };
 
 use crate::config::FileConfig;
@@ -482,20 +482,22 @@ fn tidy_temporary_library(path: &str, skills_learnt: u64, say: bool) {
 fn device_for(
     args: &DemoArgs,
     goals: &[Goal],
-) -> Result<(Box<dyn InputDevice + Send>, Option<RawTerminal>)> {
+) -> Result<(Box<dyn Participant + Send>, Option<RawTerminal>)> {
     if args.user == "keyboard" {
         let (keyboard, terminal) = crate::keyboard::open()?;
-        return Ok((Box::new(keyboard), Some(terminal)));
+        return Ok((Box::new(Unknown(keyboard)), Some(terminal)));
     }
     if is_udp(&args.user) {
         return Ok((
-            Box::new(crate::udp_input::UdpInput::open(udp_address(&args.user)?)?),
+            Box::new(Unknown(crate::udp_input::UdpInput::open(udp_address(
+                &args.user,
+            )?)?)),
             None,
         ));
     }
     #[cfg(feature = "gamepad")]
     if args.user == "gamepad" {
-        return Ok((Box::new(crate::gamepad::open()?), None));
+        return Ok((Box::new(Unknown(crate::gamepad::open()?)), None));
     }
     let operator = SimulatedOperator::new(
         goals.to_vec(),
@@ -592,7 +594,7 @@ pub(crate) fn execute(args: &DemoArgs) -> Result<Outcome> {
         };
         let (transitions, skills, device) = match &log {
             Some(log) => crate::record::recorded(log, transitions, skills, device),
-            None => (transitions, skills, device as Box<dyn InputDevice>),
+            None => (transitions, skills, device as Box<dyn Participant>),
         };
         let session = with_lane(session(scene, condition, cfg, transitions, skills)?, ahead);
         Ok((session, device, log))

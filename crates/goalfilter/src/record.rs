@@ -19,7 +19,8 @@ use anyhow::{Context, Result, anyhow};
 use goalfilter_core::{Goal, Gripper, HumanInput, Plan, Twist, Waypoint};
 use goalfilter_llm::{Refused, TransitionAnswer, TransitionJobs, TransitionRequest};
 use goalfilter_session::{
-    DeviceView, InputDevice, LearnRequest, PlanRequest, SkillAnswer, SkillJobs, SkillRefused,
+    DeviceView, GroundTruth, InputDevice, LearnRequest, Participant, PlanRequest, SkillAnswer,
+    SkillJobs, SkillRefused,
 };
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
@@ -263,11 +264,11 @@ pub(crate) fn recorded(
     log: &Log,
     transitions: Box<dyn TransitionJobs>,
     skills: Box<dyn SkillJobs>,
-    device: Box<dyn InputDevice + Send>,
+    device: Box<dyn Participant + Send>,
 ) -> (
     Box<dyn TransitionJobs>,
     Box<dyn SkillJobs>,
-    Box<dyn InputDevice>,
+    Box<dyn Participant>,
 ) {
     (
         Box::new(RecordingTransitions {
@@ -287,7 +288,7 @@ pub(crate) fn recorded(
 
 /// A device whose every poll is logged.
 pub(crate) struct RecordingDevice {
-    pub inner: Box<dyn InputDevice>,
+    pub inner: Box<dyn Participant>,
     pub log: Log,
 }
 
@@ -311,7 +312,9 @@ impl InputDevice for RecordingDevice {
     fn finished(&self) -> bool {
         self.inner.finished()
     }
+}
 
+impl GroundTruth for RecordingDevice {
     fn succeeded(&self) -> Option<bool> {
         self.inner.succeeded()
     }

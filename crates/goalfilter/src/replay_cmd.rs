@@ -14,8 +14,8 @@ use goalfilter_core::transition::{ProposedGoalSet, StopReason};
 use goalfilter_core::{Belief, Goal, HumanInput, Plan, TransitionOutcome, Twist, Waypoint};
 use goalfilter_llm::{Refused, TransitionAnswer, TransitionJobs, TransitionRequest};
 use goalfilter_session::{
-    Condition, DeviceView, InputDevice, LearnRequest, PlanRequest, SkillAnswer, SkillJobs,
-    SkillRefused, Summary, session,
+    Condition, DeviceView, GroundTruth, InputDevice, LearnRequest, PlanRequest, SkillAnswer,
+    SkillJobs, SkillRefused, Summary, session,
 };
 use goalfilter_sim::parse_scene;
 use serde::Serialize;
@@ -278,7 +278,9 @@ impl InputDevice for ReplayDevice {
     fn finished(&self) -> bool {
         self.inputs.is_empty()
     }
+}
 
+impl GroundTruth for ReplayDevice {
     fn succeeded(&self) -> Option<bool> {
         self.end.0
     }

@@ -11,7 +11,7 @@ use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result, anyhow};
 use goalfilter_core::Goal;
-use goalfilter_session::{InputDevice, Pacer, Session, StepReport, StepTiming, Summary};
+use goalfilter_session::{Pacer, Participant, Session, StepReport, StepTiming, Summary};
 
 use crate::record::{Entry, Log, ns};
 
@@ -156,7 +156,7 @@ fn real_time_priority() -> bool {
 
 /// What `make` builds on the control thread: the session, the device that drives it, and the
 /// log that records the run, if any.
-pub(crate) type Parts = (Session, Box<dyn InputDevice>, Option<Log>);
+pub(crate) type Parts = (Session, Box<dyn Participant>, Option<Log>);
 
 /// Runs a session built by `make` on a dedicated control thread (under `SCHED_FIFO` when the
 /// OS allows it, in real time); `on_status` runs on this thread with each status that arrives.
