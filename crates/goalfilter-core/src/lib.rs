@@ -23,10 +23,7 @@
 //! let mut controller = Controller::new(Config::default())?;
 //! let goals = ["open(oven)".parse()?, "wipe(plate)".parse()?];
 //! controller.set_goal_set(&Belief::uniform(goals)?);
-//! let object = |id, x, y, z| ObjectState {
-//!     id: ObjectId::new(id),
-//!     world_from_object: Pose::from_position_m(x, y, z),
-//! };
+//! let object = |id, x, y, z| ObjectState::at(ObjectId::new(id), Pose::from_position_m(x, y, z));
 //! let state = PerceivedState {
 //!     objects: vec![object("oven", 0.6, 0.2, 0.3), object("plate", 0.3, -0.4, 0.05)],
 //!     ..PerceivedState::default()
@@ -100,7 +97,7 @@ pub use proposer::{
     run_transition,
 };
 pub use seams::{FakeRobot, FixedScene, Robot, RobotCommand, SceneSource};
-pub use state::{ObjectState, PerceivedState, RobotState};
+pub use state::{JointState, ObjectState, PerceivedState, RobotState};
 pub use transition::{
     Canonicaliser, CoverageConfig, CoverageSampler, IdentityCanonicaliser, MapCanonicaliser,
     MergePolicy, Proposal, ProposedGoalSet, StopReason, Stopping,

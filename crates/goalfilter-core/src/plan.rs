@@ -507,13 +507,13 @@ mod tests {
 
     fn state_with(object_at: Vector3<f64>) -> PerceivedState {
         PerceivedState {
-            objects: vec![ObjectState {
-                id: ObjectId::new("box"),
-                world_from_object: Pose {
+            objects: vec![ObjectState::at(
+                ObjectId::new("box"),
+                Pose {
                     position_m: object_at,
                     ..Pose::IDENTITY
                 },
-            }],
+            )],
             ..PerceivedState::default()
         }
     }

@@ -68,6 +68,7 @@ impl SceneSource for FixedScene {
     fn perceive(&self, out: &mut PerceivedState) {
         out.robot = self.perceived.robot;
         out.objects.clone_from(&self.perceived.objects);
+        out.held.clone_from(&self.perceived.held);
     }
 }
 
@@ -97,10 +98,10 @@ mod tests {
     fn the_fixed_scene_hands_out_its_objects() {
         let scene = FixedScene {
             perceived: PerceivedState {
-                objects: vec![ObjectState {
-                    id: ObjectId::new("mug"),
-                    world_from_object: Pose::from_position_m(0.5, 0.0, 0.1),
-                }],
+                objects: vec![ObjectState::at(
+                    ObjectId::new("mug"),
+                    Pose::from_position_m(0.5, 0.0, 0.1),
+                )],
                 ..PerceivedState::default()
             },
         };

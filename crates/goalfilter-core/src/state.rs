@@ -1,5 +1,8 @@
 //! What the controller perceives each tick: the robot and the objects, as a robot could sense them.
 
+use nalgebra::Vector3;
+
+use crate::facts::{Affordances, JointKind, ObjectKind};
 use crate::geometry::Pose;
 use crate::goal::ObjectId;
 use crate::input::Gripper;
@@ -13,13 +16,56 @@ pub struct RobotState {
     pub gripper: Gripper,
 }
 
-/// One perceived object.
+/// A perceived joint: its model (from the scene file) and the value it is at; positions and
+/// the axis in the object's frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct JointState {
+    /// Hinge or slide.
+    pub kind: JointKind,
+    /// Axis (positive values open).
+    pub axis: Vector3<f64>,
+    /// A point on the hinge line, metres.
+    pub origin_m: Vector3<f64>,
+    /// Closed limit (rad or m).
+    pub lower: f64,
+    /// Open limit (rad or m).
+    pub upper: f64,
+    /// Current value (rad or m).
+    pub value: f64,
+    /// Where the handle is now, metres.
+    pub handle_m: Vector3<f64>,
+}
+
+/// One perceived object: where it is, and what the scene's model says it is.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ObjectState {
     /// Its id, as goals name it.
     pub id: ObjectId,
     /// Its pose in the world (for articulated objects, the body, not the moving part).
     pub world_from_object: Pose,
+    /// Rigid, fixture or articulated.
+    pub kind: ObjectKind,
+    /// Its extents, metres.
+    pub size_m: Vector3<f64>,
+    /// What can be done with it.
+    pub affordances: Affordances,
+    /// Its joint, for articulated objects.
+    pub joint: Option<JointState>,
+}
+
+impl ObjectState {
+    /// A rigid object of no size and no affordances at `world_from_object`: what the tick needs
+    /// of an object (where it is), for tests and workloads.
+    pub fn at(id: ObjectId, world_from_object: Pose) -> Self {
+        Self {
+            id,
+            world_from_object,
+            kind: ObjectKind::Rigid,
+            size_m: Vector3::zeros(),
+            affordances: Affordances::default(),
+            joint: None,
+        }
+    }
 }
 
 /// Everything one tick reads. Callers keep one value and update it in place, so ticks do not
@@ -30,6 +76,8 @@ pub struct PerceivedState {
     pub robot: RobotState,
     /// The objects in the scene.
     pub objects: Vec<ObjectState>,
+    /// The object in the gripper, if any (a door's handle is not held).
+    pub held: Option<ObjectId>,
 }
 
 impl PerceivedState {

@@ -47,13 +47,13 @@ impl Workload {
         let objects: Vec<ObjectState> = (0..n)
             .map(|i| {
                 let angle = std::f64::consts::TAU * i as f64 / n as f64;
-                ObjectState {
-                    id: ObjectId::new(format!("obj_{i}")),
-                    world_from_object: Pose::from_position_yaw(
+                ObjectState::at(
+                    ObjectId::new(format!("obj_{i}")),
+                    Pose::from_position_yaw(
                         Vector3::new(0.5 + 0.4 * angle.cos(), 0.4 * angle.sin(), 0.05),
                         angle,
                     ),
-                }
+                )
             })
             .collect();
         // Goals share the scene's ids, as a canonicaliser's output does.
@@ -87,6 +87,7 @@ impl Workload {
                 gripper: Gripper::Open,
             },
             objects,
+            held: None,
         };
         Ok(Self {
             controller,

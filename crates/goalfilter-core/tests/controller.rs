@@ -9,10 +9,8 @@ use goalfilter_core::{
 
 /// The end effector at the origin; `ahead` at +x, `side` at +y, `behind` at −x.
 fn scene() -> PerceivedState {
-    let object = |id: &str, x, y| ObjectState {
-        id: ObjectId::new(id),
-        world_from_object: Pose::from_position_m(x, y, 0.0),
-    };
+    let object =
+        |id: &str, x, y| ObjectState::at(ObjectId::new(id), Pose::from_position_m(x, y, 0.0));
     PerceivedState {
         robot: RobotState {
             world_from_ee: Pose::IDENTITY,
@@ -23,6 +21,7 @@ fn scene() -> PerceivedState {
             object("side", 0.0, 1.0),
             object("behind", -1.0, 0.0),
         ],
+        held: None,
     }
 }
 
@@ -468,10 +467,8 @@ fn the_assistance_is_averaged_as_the_input_is_so_passing_a_goal_does_not_turn_it
         let mut c = Controller::new(cfg).unwrap();
         c.set_goal_set(&Belief::uniform([Goal::new("reach", "mark")]).unwrap());
         let mut state = scene();
-        state.objects[0] = ObjectState {
-            id: ObjectId::new("mark"),
-            world_from_object: Pose::from_position_m(0.1, 0.0, 0.0),
-        };
+        state.objects[0] =
+            ObjectState::at(ObjectId::new("mark"), Pose::from_position_m(0.1, 0.0, 0.0));
         for k in 0..=120u32 {
             let t_s = f64::from(k) * 0.01;
             state.robot.world_from_ee = Pose::from_position_m(0.1 * t_s, 0.0, 0.0);
@@ -498,10 +495,7 @@ fn resting(goals: [(&str, f64, f64); 2]) -> (Controller, PerceivedState) {
     let mut state = scene();
     state.objects = goals
         .iter()
-        .map(|(id, x, y)| ObjectState {
-            id: ObjectId::new(id),
-            world_from_object: Pose::from_position_m(*x, *y, 0.0),
-        })
+        .map(|(id, x, y)| ObjectState::at(ObjectId::new(id), Pose::from_position_m(*x, *y, 0.0)))
         .collect();
     (c, state)
 }

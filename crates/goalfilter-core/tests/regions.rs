@@ -10,9 +10,9 @@ use nalgebra::{UnitQuaternion, Vector3};
 /// (0.5, 0, 0).
 fn table_state(ee_m: Vector3<f64>) -> PerceivedState {
     let mut state = PerceivedState {
-        objects: vec![ObjectState {
-            id: ObjectId::new("table"),
-            world_from_object: Pose {
+        objects: vec![ObjectState::at(
+            ObjectId::new("table"),
+            Pose {
                 position_m: Vector3::new(0.5, 0.0, 0.0),
                 orientation: UnitQuaternion::from_euler_angles(
                     0.0,
@@ -20,7 +20,7 @@ fn table_state(ee_m: Vector3<f64>) -> PerceivedState {
                     std::f64::consts::FRAC_PI_2,
                 ),
             },
-        }],
+        )],
         ..PerceivedState::default()
     };
     state.robot.world_from_ee.position_m = ee_m;

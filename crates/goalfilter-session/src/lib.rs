@@ -12,6 +12,7 @@
 
 pub mod device;
 pub mod error;
+pub mod from_sim;
 pub mod inference;
 pub mod operator;
 pub mod run;

@@ -11,7 +11,6 @@ use goalfilter_core::{
 };
 use goalfilter_llm::{TransitionJobs, TransitionRequest};
 use goalfilter_sim::{Truth, World, describe, evaluate, facts};
-use goalfilter_skills::SkillScene;
 
 use crate::error::SessionError;
 use crate::safety::{Freshness, SafeRobot, SafetyLimits};
@@ -456,7 +455,7 @@ impl Session {
     fn replan(&mut self, now: Duration) {
         let request = PlanRequest {
             goals: self.controller.belief().goals().to_vec(),
-            scene: SkillScene::from_world(self.world()),
+            scene: crate::from_sim::skill_scene(self.world()),
             at_unix_ms: self.at_unix_ms(now),
         };
         if self.skills.plan(request).is_err() {

@@ -13,7 +13,7 @@ use goalfilter_sim::{
     BUILTINS, ScriptedOperator, SimConfig, World, builtin_scenario, builtin_scene,
 };
 use goalfilter_skills::{
-    Budget, PlanOutcome, SkillLibrary, SkillPlanner, SkillRunner, SkillScene, load_starter_skills,
+    Budget, PlanOutcome, SkillLibrary, SkillPlanner, SkillRunner, load_starter_skills,
 };
 
 /// Plans every goal of the proposer's distribution (plausible goals and the tail of odd ones,
@@ -29,7 +29,7 @@ fn plan_all(
     let facts = goalfilter_sim::facts(world);
     let description = goalfilter_sim::describe(world);
     let current = Belief::default();
-    let scene = SkillScene::from_world(world);
+    let scene = goalfilter_session::from_sim::skill_scene(world);
     let mut errors = Vec::new();
     for none_aligned in [false, true] {
         let context = ProposalContext {
@@ -122,7 +122,7 @@ fn a_one_object_wipe_of_a_surface_fetches_the_wiper_or_uses_the_one_in_hand() {
         SimConfig::default(),
     ));
     let wipe: goalfilter_core::Goal = "wipe(plate)".parse().unwrap();
-    let empty_handed = SkillScene::from_world(&operator.world);
+    let empty_handed = goalfilter_session::from_sim::skill_scene(&operator.world);
     let PlanOutcome::Planned { plan, label, .. } = planner.plan(&wipe, &empty_handed, 0).unwrap()
     else {
         panic!("wipe(plate) with nothing in hand got no plan");
@@ -136,7 +136,7 @@ fn a_one_object_wipe_of_a_surface_fetches_the_wiper_or_uses_the_one_in_hand() {
     operator
         .carry_out(&"pick(sponge)".parse().unwrap())
         .unwrap();
-    let in_hand = SkillScene::from_world(&operator.world);
+    let in_hand = goalfilter_session::from_sim::skill_scene(&operator.world);
     assert_eq!(in_hand.held, Some(goalfilter_core::ObjectId::new("sponge")));
     let with_sponge = planner.plan(&wipe, &in_hand, 0).unwrap();
     let plan = with_sponge.plan().expect("a plan with the sponge in hand");

@@ -18,7 +18,7 @@ use goalfilter_skills::{
 use nalgebra::Vector3;
 
 fn kitchen() -> SkillScene {
-    SkillScene::from_world(&World::new(
+    goalfilter_session::from_sim::skill_scene(&World::new(
         builtin_scene("kitchen").unwrap(),
         SimConfig::default(),
     ))

@@ -12,7 +12,8 @@ use std::time::Duration;
 use nalgebra::{UnitQuaternion, Vector3};
 
 use goalfilter_core::{
-    Gripper, ObjectState, PerceivedState, Pose, Robot, RobotCommand, RobotState, SceneSource,
+    Gripper, JointState, ObjectState, PerceivedState, Pose, Robot, RobotCommand, RobotState,
+    SceneSource,
 };
 
 use crate::effects;
@@ -311,26 +312,40 @@ impl Robot for World {
 }
 
 impl SceneSource for World {
-    /// The robot and every object's pose, as a robot's perception would report them.
+    /// The robot, every object's pose with its model from the scene (kind, size, affordances,
+    /// joint at its current value) and what is held, as a robot's perception would report them.
     fn perceive(&self, out: &mut PerceivedState) {
         out.robot = self.state();
         out.objects.truncate(self.objects.len());
         for (k, (object, runtime)) in self.scene.objects.iter().zip(&self.objects).enumerate() {
+            let joint = object.joint.as_ref().map(|j| JointState {
+                kind: j.kind,
+                axis: j.axis.into_inner(),
+                origin_m: j.origin_m,
+                lower: j.lower,
+                upper: j.upper,
+                value: runtime.joint_value,
+                handle_m: j.handle_at(runtime.joint_value),
+            });
+            let state = ObjectState {
+                id: object.id.clone(),
+                world_from_object: runtime.world_from_object,
+                kind: object.kind,
+                size_m: object.size_m,
+                affordances: object.affordances,
+                joint,
+            };
             match out.objects.get_mut(k) {
-                Some(slot) if slot.id == object.id => {
-                    slot.world_from_object = runtime.world_from_object;
-                }
-                Some(slot) => {
-                    *slot = ObjectState {
-                        id: object.id.clone(),
-                        world_from_object: runtime.world_from_object,
-                    };
-                }
-                None => out.objects.push(ObjectState {
-                    id: object.id.clone(),
-                    world_from_object: runtime.world_from_object,
-                }),
+                Some(slot) => *slot = state,
+                None => out.objects.push(state),
             }
+        }
+        let held = match self.held {
+            Held::Object { index, .. } => self.scene.objects.get(index).map(|o| &o.id),
+            _ => None,
+        };
+        if out.held.as_ref() != held {
+            out.held = held.cloned();
         }
     }
 }

@@ -7,7 +7,7 @@ use std::cell::RefCell;
 use std::rc::Rc;
 
 use goalfilter_core::facts::{Affordances, JointKind};
-use goalfilter_core::{Frame, Goal, Gripper, ObjectId, Plan, Pose, Waypoint};
+use goalfilter_core::{Frame, Goal, Gripper, ObjectId, PerceivedState, Plan, Pose, Waypoint};
 use mlua::{Lua, Table, Value};
 use nalgebra::{Unit, UnitQuaternion, Vector3};
 
@@ -71,24 +71,8 @@ end
 function norm(a) return math.sqrt(dot(a, a)) end
 ";
 
-/// A joint as a skill sees it, in its object's frame.
-#[derive(Debug, Clone, PartialEq)]
-pub struct SkillJoint {
-    /// Hinge or slide.
-    pub kind: JointKind,
-    /// Axis (positive values open).
-    pub axis: Vector3<f64>,
-    /// A point on the hinge line, metres.
-    pub origin_m: Vector3<f64>,
-    /// Closed limit (rad or m).
-    pub lower: f64,
-    /// Open limit (rad or m).
-    pub upper: f64,
-    /// Current value (rad or m).
-    pub value: f64,
-    /// Where the handle is now, metres.
-    pub handle_m: Vector3<f64>,
-}
+/// A joint as a skill sees it: the perceived joint, in the object's frame.
+pub use goalfilter_core::JointState as SkillJoint;
 
 /// An object as a skill sees it.
 #[derive(Debug, Clone, PartialEq)]
@@ -116,6 +100,35 @@ pub struct SkillScene {
     pub gripper: Gripper,
     /// The object in the gripper, if any.
     pub held: Option<ObjectId>,
+}
+
+impl SkillScene {
+    /// The scene as it was perceived: every object's pose, size, affordances and joint (the
+    /// handle at the joint's current value), the end effector, the gripper and the object it
+    /// holds.
+    pub fn from_perceived(perceived: &PerceivedState) -> Self {
+        Self {
+            objects: perceived
+                .objects
+                .iter()
+                .map(|o| SkillObject {
+                    id: o.id.clone(),
+                    world_from_object: o.world_from_object,
+                    size_m: o.size_m,
+                    affordances: o.affordances,
+                    joint: o.joint,
+                })
+                .collect(),
+            world_from_ee: perceived.robot.world_from_ee,
+            gripper: perceived.robot.gripper,
+            held: perceived.held.clone(),
+        }
+    }
+
+    /// The object with this id.
+    pub fn object(&self, id: &goalfilter_core::ObjectId) -> Option<&SkillObject> {
+        self.objects.iter().find(|o| &o.id == id)
+    }
 }
 
 #[derive(Debug, Default)]

@@ -40,7 +40,6 @@ pub mod api;
 pub mod demonstration;
 pub mod error;
 pub mod exchange;
-mod from_sim;
 pub mod library;
 pub mod llm_writer;
 pub mod planner;

@@ -88,7 +88,7 @@ fn learn_and_replay(scene_name: &str, g: &str, expect: &str, shift: (f64, f64, f
     let scene = builtin_scene(scene_name).unwrap();
     let start = World::new(scene.clone(), SimConfig::default());
     let (_, demo) = support::demonstrate(start.clone(), &g);
-    let source = write(&demo, &g, &SkillScene::from_world(&start), None);
+    let source = write(&demo, &g, &support::scene_of(&start), None);
     assert!(
         source.contains(expect),
         "{g}: expected {expect:?} in\n{source}"
@@ -98,7 +98,7 @@ fn learn_and_replay(scene_name: &str, g: &str, expect: &str, shift: (f64, f64, f
         moved(scene, &anchor, shift.0, shift.1, shift.2),
         SimConfig::default(),
     );
-    let now = SkillScene::from_world(&world);
+    let now = support::scene_of(&world);
     let runner = SkillRunner::new(Budget::default()).unwrap();
     let plan = runner
         .plan("learnt", &source, &g, &now)
@@ -137,7 +137,7 @@ fn a_demonstration_in_the_workshop_teaches_a_goal_the_library_did_not_have() {
     let g = goal("push(toy_car)");
     let scene = builtin_scene("workshop").unwrap();
     let start = World::new(scene.clone(), SimConfig::default());
-    let start_scene = SkillScene::from_world(&start);
+    let start_scene = support::scene_of(&start);
     let kinds = object_kinds(start_scene.object(&g.object).unwrap());
     let mut library = SkillLibrary::in_memory().unwrap();
     assert!(
@@ -160,7 +160,7 @@ fn a_demonstration_in_the_workshop_teaches_a_goal_the_library_did_not_have() {
         moved(scene, "toy_car", 0.08, 0.12, 0.5),
         SimConfig::default(),
     );
-    let now = SkillScene::from_world(&world);
+    let now = support::scene_of(&world);
     let found = library.retrieve(&g, &kinds).unwrap().unwrap();
     assert_eq!(found.matched, Match::Exact);
     assert_eq!(found.version.provenance, Provenance::Demonstration);
@@ -181,7 +181,7 @@ fn a_correction_replaces_the_segments_the_human_changed_and_keeps_the_rest() {
     let g = goal("open(oven)");
     let scene = builtin_scene("kitchen").unwrap();
     let start = World::new(scene, SimConfig::default());
-    let start_scene = SkillScene::from_world(&start);
+    let start_scene = support::scene_of(&start);
     let starter = include_str!("../../../skills/open_hinged.luau");
     // The human opened the oven their own way (from above, and farther): a correction.
     let (_, demo) = support::demonstrate(start.clone(), &g);

@@ -85,10 +85,7 @@ fn the_plan_follows_its_object_and_the_tracker_can_follow_the_plan() {
         )
         .unwrap();
     let mut state = PerceivedState {
-        objects: vec![ObjectState {
-            id: ObjectId::new("oven"),
-            world_from_object: moved,
-        }],
+        objects: vec![ObjectState::at(ObjectId::new("oven"), moved)],
         ..PerceivedState::default()
     };
     state.robot.world_from_ee = scene.world_from_ee;

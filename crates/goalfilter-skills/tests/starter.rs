@@ -9,12 +9,12 @@ use goalfilter_core::Goal;
 use goalfilter_sim::{SimConfig, Truth, World, builtin_scene};
 use goalfilter_skills::{
     Budget, Match, NewVersion, PlanOutcome, Provenance, SkillLibrary, SkillPlanner, SkillRunner,
-    SkillScene, load_starter_skills, object_kinds,
+    load_starter_skills, object_kinds,
 };
 
 fn run(library: &SkillLibrary, runner: &SkillRunner, world: &mut World, goal: &str) -> Truth {
     let goal: Goal = goal.parse().unwrap();
-    let scene = SkillScene::from_world(world);
+    let scene = support::scene_of(world);
     let kinds = object_kinds(scene.object(&goal.object).unwrap());
     let found = library
         .retrieve(&goal, &kinds)
@@ -87,7 +87,7 @@ fn a_one_object_wipe_is_carried_out_and_a_wipe_of_no_surface_is_declined() {
         Truth::Holds
     );
     let mut planner = SkillPlanner::new(library, runner);
-    let scene = SkillScene::from_world(&kitchen);
+    let scene = support::scene_of(&kitchen);
     let outcome = planner
         .plan(&"wipe(sponge)".parse().unwrap(), &scene, 0)
         .unwrap();
@@ -109,7 +109,7 @@ fn the_starter_pour_holds_over_the_target_within_a_band_of_heights() {
     load_starter_skills(&mut library, 0).unwrap();
     let runner = SkillRunner::new(Budget::default()).unwrap();
     let kitchen = World::new(builtin_scene("kitchen").unwrap(), SimConfig::default());
-    let scene = SkillScene::from_world(&kitchen);
+    let scene = support::scene_of(&kitchen);
     let goal: Goal = "pour(coffee_pot, mug)".parse().unwrap();
     let kinds = object_kinds(scene.object(&goal.object).unwrap());
     let found = library.retrieve(&goal, &kinds).unwrap().unwrap();
@@ -130,7 +130,7 @@ fn the_out_of_distribution_verbs_have_no_starter_skill() {
     let mut library = SkillLibrary::in_memory().unwrap();
     load_starter_skills(&mut library, 0).unwrap();
     let world = World::new(builtin_scene("workshop").unwrap(), SimConfig::default());
-    let scene = SkillScene::from_world(&world);
+    let scene = support::scene_of(&world);
     let goal: Goal = "push(toy_car)".parse().unwrap();
     let kinds = object_kinds(scene.object(&goal.object).unwrap());
     assert!(library.retrieve(&goal, &kinds).unwrap().is_none());
@@ -141,7 +141,7 @@ fn the_planner_records_every_run_and_a_failing_skill_gives_no_plan() {
     let mut library = SkillLibrary::in_memory().unwrap();
     load_starter_skills(&mut library, 0).unwrap();
     let mut planner = SkillPlanner::new(library, SkillRunner::new(Budget::default()).unwrap());
-    let kitchen = SkillScene::from_world(&World::new(
+    let kitchen = support::scene_of(&World::new(
         builtin_scene("kitchen").unwrap(),
         SimConfig::default(),
     ));

@@ -12,8 +12,8 @@ use goalfilter_llm::LlmConfig;
 use goalfilter_sim::{ScriptedOperator, SimConfig, Truth, World, evaluate};
 use goalfilter_skills::LlmSkillWriter;
 use goalfilter_skills::{
-    Budget, DemonstrationWriter, DemonstrationWriterConfig, EpisodeSample, Recorder, SkillRunner,
-    SkillScene, SkillWriter, WriteRequest, anchor_of, learn, object_kinds,
+    Budget, DemonstrationWriter, DemonstrationWriterConfig, Recorder, SkillRunner, SkillWriter,
+    WriteRequest, anchor_of, learn, object_kinds,
 };
 use serde_json::json;
 
@@ -66,7 +66,7 @@ pub(crate) fn run(a: &LearnArgs) -> Result<()> {
         op.carry_out(&before)
             .with_context(|| format!("--after {before}: carrying it out in the simulator"))?;
     }
-    let start = SkillScene::from_world(&op.world);
+    let start = goalfilter_session::from_sim::skill_scene(&op.world);
     let index = op
         .world
         .scene()
@@ -90,7 +90,11 @@ pub(crate) fn run(a: &LearnArgs) -> Result<()> {
         "the demonstration did not achieve {goal}"
     );
     let mut recorder = Recorder::new(goal.clone(), 4096);
-    recorder.extend(op.take_trace().iter().map(EpisodeSample::from));
+    recorder.extend(
+        op.take_trace()
+            .iter()
+            .map(goalfilter_session::from_sim::episode_sample),
+    );
     let demonstration = recorder.finish(&CompressionConfig::default())?;
     let path = path_of(&a.args);
     let mut library = open_or_create(&path)?;

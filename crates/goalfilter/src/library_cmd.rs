@@ -317,7 +317,7 @@ fn resolve(library: &SkillLibrary, asked: &str, scene: Option<&str>) -> Result<S
         crate::scene_cmd::load_scene(scene_name)?,
         SimConfig::default(),
     );
-    let skill_scene = goalfilter_skills::SkillScene::from_world(&world);
+    let skill_scene = goalfilter_session::from_sim::skill_scene(&world);
     let object = skill_scene.object(&goal.object).with_context(|| {
         format!(
             "--scene {scene_name}: no object {:?}; it has {}",

@@ -8,7 +8,7 @@ use anyhow::{Context, Result};
 use clap::Subcommand;
 use goalfilter_core::{Frame, Goal, Gripper, Plan};
 use goalfilter_sim::{SimConfig, World};
-use goalfilter_skills::{Budget, SkillRunner, SkillScene};
+use goalfilter_skills::{Budget, SkillRunner};
 
 use crate::library_cmd::LibraryCommand;
 use serde_json::json;
@@ -91,7 +91,12 @@ pub(crate) fn run(cmd: &SkillsCommand) -> Result<()> {
             }
             let runner = SkillRunner::new(Budget::default())?;
             let name = script.display().to_string();
-            let plan = runner.plan(&name, &source, &goal, &SkillScene::from_world(&world))?;
+            let plan = runner.plan(
+                &name,
+                &source,
+                &goal,
+                &goalfilter_session::from_sim::skill_scene(&world),
+            )?;
             let report = plan_json(&plan);
             if *json {
                 println!("{}", serde_json::to_string_pretty(&report)?);

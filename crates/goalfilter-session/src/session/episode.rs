@@ -31,7 +31,7 @@ impl Episode {
         Self {
             samples: Vec::with_capacity(EPISODE_SAMPLES),
             poses: Vec::with_capacity(EPISODE_SAMPLES * world.objects().len()),
-            start: SkillScene::from_world(world),
+            start: crate::from_sim::skill_scene(world),
             every,
         }
     }

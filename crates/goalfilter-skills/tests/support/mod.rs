@@ -6,8 +6,9 @@ use goalfilter_core::compress::CompressionConfig;
 use goalfilter_core::{
     Frame, Goal, PerceivedState, Plan, PlanTracker, Pose, RobotCommand, SceneSource, TrackerConfig,
 };
+use goalfilter_sim::TraceStep;
 use goalfilter_sim::{ScriptedOperator, Truth, World, evaluate};
-use goalfilter_skills::{Demonstration, EpisodeSample, Recorder, anchor_of};
+use goalfilter_skills::{Demonstration, EpisodeSample, Recorder, SkillScene, anchor_of};
 
 /// Follows `plan` with the core's tracker (the test playing the human only presses the gripper
 /// button where the plan expects it) and returns whether `goal` then holds.
@@ -70,7 +71,25 @@ pub fn demonstrate(world: World, goal: &Goal) -> (World, Demonstration) {
         "the demonstration of {goal}"
     );
     let mut recorder = Recorder::new(goal.clone(), 4096);
-    recorder.extend(op.take_trace().iter().map(EpisodeSample::from));
+    recorder.extend(op.take_trace().iter().map(sample_of));
     let demo = recorder.finish(&CompressionConfig::default()).unwrap();
     (op.world, demo)
+}
+
+/// The world as a skill sees it: what the world perceives of itself.
+pub fn scene_of(world: &World) -> SkillScene {
+    let mut perceived = PerceivedState::default();
+    world.perceive(&mut perceived);
+    SkillScene::from_perceived(&perceived)
+}
+
+/// One step of the simulator's scripted operator, traced on the goal's anchor object.
+pub fn sample_of(s: &TraceStep) -> EpisodeSample {
+    EpisodeSample {
+        t: s.t,
+        world_from_ee: s.world_from_ee,
+        gripper: s.gripper,
+        human: s.twist,
+        world_from_anchor: s.world_from_object,
+    }
 }

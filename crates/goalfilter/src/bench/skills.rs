@@ -10,9 +10,9 @@ use goalfilter_core::compress::CompressionConfig;
 use goalfilter_core::{Goal, PerceivedState, PlanTracker, SceneSource, TrackerConfig};
 use goalfilter_sim::{ScriptedOperator, SimConfig, World, builtin_scene};
 use goalfilter_skills::{
-    Budget, DemonstrationWriter, DemonstrationWriterConfig, EpisodeSample, Recorder,
-    STARTER_SKILLS, SkillLibrary, SkillRunner, SkillScene, SkillWriter, WriteRequest, anchor_of,
-    load_starter_skills, object_kinds,
+    Budget, DemonstrationWriter, DemonstrationWriterConfig, Recorder, STARTER_SKILLS, SkillLibrary,
+    SkillRunner, SkillScene, SkillWriter, WriteRequest, anchor_of, load_starter_skills,
+    object_kinds,
 };
 use serde::Serialize;
 
@@ -97,7 +97,7 @@ fn time_us(repeats: usize, mut f: impl FnMut()) -> f64 {
 
 fn scene_of(name: &str) -> Result<SkillScene> {
     let world = World::new(builtin_scene(name)?, SimConfig::default());
-    Ok(SkillScene::from_world(&world))
+    Ok(goalfilter_session::from_sim::skill_scene(&world))
 }
 
 fn scripts(repeats: usize) -> Result<Vec<ScriptTiming>> {
@@ -132,7 +132,7 @@ fn scripts(repeats: usize) -> Result<Vec<ScriptTiming>> {
 fn demonstration_to_skill(repeats: usize) -> Result<f64> {
     let goal: Goal = "open(oven)".parse()?;
     let world = World::new(builtin_scene("kitchen")?, SimConfig::default());
-    let scene = SkillScene::from_world(&world);
+    let scene = goalfilter_session::from_sim::skill_scene(&world);
     let index = world
         .scene()
         .index_of(anchor_of(&goal))
@@ -145,7 +145,11 @@ fn demonstration_to_skill(repeats: usize) -> Result<f64> {
     let mut failed = None;
     let t = time_us(repeats, || {
         let mut recorder = Recorder::new(goal.clone(), trace.len());
-        recorder.extend(trace.iter().map(EpisodeSample::from));
+        recorder.extend(
+            trace
+                .iter()
+                .map(goalfilter_session::from_sim::episode_sample),
+        );
         let written = recorder
             .finish(&CompressionConfig::default())
             .and_then(|demo| {
@@ -168,7 +172,7 @@ fn demonstration_to_skill(repeats: usize) -> Result<f64> {
 
 fn tracking(ticks: usize) -> Result<Vec<TrackingTiming>> {
     let world = World::new(builtin_scene("kitchen")?, SimConfig::default());
-    let scene = SkillScene::from_world(&world);
+    let scene = goalfilter_session::from_sim::skill_scene(&world);
     let runner = SkillRunner::new(Budget::default())?;
     let mut perceived = PerceivedState::default();
     world.perceive(&mut perceived);
