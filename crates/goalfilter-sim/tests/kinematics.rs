@@ -369,3 +369,37 @@ fn a_hand_at_a_door_handle_grasps_the_handle_not_a_bottle_beside_it() {
     w.step(&command(Twist::ZERO, Gripper::Closed));
     assert_eq!(w.held(), Held::Handle { index: oven });
 }
+
+#[test]
+fn the_world_perceives_each_object_with_its_model_its_joint_and_what_is_held() {
+    use goalfilter_core::facts::{JointKind, ObjectKind};
+    use goalfilter_core::{PerceivedState, SceneSource};
+    let mut w = world("kitchen");
+    let oven = index(&w, "oven");
+    w.set_joint_value(oven, 0.5);
+    let mut seen = PerceivedState::default();
+    w.perceive(&mut seen);
+    assert_eq!(seen.objects.len(), w.scene().objects.len());
+    let o = &seen.objects[oven];
+    assert_eq!((o.id.as_str(), o.kind), ("oven", ObjectKind::Articulated));
+    assert_eq!(o.size_m, w.scene().objects[oven].size_m);
+    let joint = o.joint.unwrap();
+    assert_eq!((joint.kind, joint.value), (JointKind::Revolute, 0.5));
+    let model = w.scene().objects[oven].joint.as_ref().unwrap();
+    assert!(close(joint.handle_m, model.handle_at(0.5), 1e-12));
+    assert_eq!(seen.held, None);
+
+    // Grasping the mug shows in the next perception, and the slots are reused in place.
+    let mug = index(&w, "mug");
+    let c = w.objects()[mug].world_from_object.position_m;
+    w.teleport_ee(Pose::from_position_m(c.x, c.y, c.z));
+    w.step(&command(Twist::ZERO, Gripper::Closed));
+    w.perceive(&mut seen);
+    assert_eq!(seen.held, Some(ObjectId::new("mug")));
+    assert!(seen.objects[mug].joint.is_none());
+    assert_eq!(
+        seen.objects[mug].affordances,
+        w.scene().objects[mug].affordances
+    );
+    assert_eq!(seen.robot.gripper, Gripper::Closed);
+}
