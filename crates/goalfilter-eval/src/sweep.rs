@@ -2,7 +2,9 @@
 //! everyone given that value, and each condition's control-time saving against teleop's over
 //! the values (`sweep.json`, `sweep.md`, `sweep.svg`/`.png`). The question it answers: does
 //! the assistance still help — and does it do no harm — for people unlike the default ones
-//! (sceptical or trusting, slow or quick, precise or not)?
+//! (sceptical or trusting, slow or quick, precise or not)? One session setting can be swept
+//! too, `told_after_s` (how late `oracle` and `oracle-plus` are told each goal): how fast
+//! inference must be for an arbitration to save what it does told at once.
 
 use std::fmt::Write as _;
 use std::path::Path;
@@ -11,12 +13,13 @@ use serde::Serialize;
 
 use crate::error::{EvalError, Result};
 use crate::population::ParticipantModel;
+use crate::study::StudyConfig;
 use crate::summary::groups_of;
 use crate::trial::TrialRow;
 
-/// The participant parameters a sweep can set ([`ParticipantModel`]'s fields; `reliance` from 0,
-/// sceptical, to 1, trusting).
-pub const SWEEPABLE: [&str; 13] = [
+/// The parameters a sweep can set: [`ParticipantModel`]'s fields (`reliance` from 0, sceptical,
+/// to 1, trusting) and the session's `told_after_s`.
+pub const SWEEPABLE: [&str; 14] = [
     "reliance",
     "speed_m_per_s",
     "noise",
@@ -30,6 +33,7 @@ pub const SWEEPABLE: [&str; 13] = [
     "offer_rate_per_s",
     "trust_cos",
     "trust_loss",
+    "told_after_s",
 ];
 
 /// Reads `PARAM=V1,V2,…`.
@@ -74,8 +78,18 @@ pub fn parse(text: &str) -> Result<(String, Vec<f64>)> {
     Ok((name.to_owned(), values))
 }
 
-/// Gives everyone `value` for `name` (one of [`SWEEPABLE`], as [`parse`] checked).
-pub fn set(model: &mut ParticipantModel, name: &str, value: f64) {
+/// Sets `name` (one of [`SWEEPABLE`], as [`parse`] checked) to `value`: for everyone, or for
+/// the session every condition starts from.
+pub fn set(study: &mut StudyConfig, name: &str, value: f64) {
+    if name == "told_after_s" {
+        study.session.told_after = std::time::Duration::from_secs_f64(value);
+        return;
+    }
+    set_participants(&mut study.model, name, value);
+}
+
+/// Gives everyone `value` for the participant parameter `name`.
+fn set_participants(model: &mut ParticipantModel, name: &str, value: f64) {
     let range = match name {
         "reliance" => &mut model.reliance,
         "speed_m_per_s" => &mut model.speed_m_per_s,
@@ -218,14 +232,18 @@ mod tests {
             let e = parse(bad).unwrap_err().to_string();
             assert!(e.starts_with("study settings: --sweep:"), "{bad}: {e}");
         }
-        let mut m = ParticipantModel::default();
-        set(&mut m, "reliance", 0.25);
-        set(&mut m, "one_axis_share", 1.0);
+        let mut study = StudyConfig::default();
+        set(&mut study, "reliance", 0.25);
+        set(&mut study, "one_axis_share", 1.0);
+        let m = &study.model;
         assert_eq!((m.reliance.clone(), m.one_axis_share), (0.25..=0.25, 1.0));
-        set(&mut m, "trust_cos", 0.6);
-        set(&mut m, "trust_loss", 0.1);
+        set(&mut study, "trust_cos", 0.6);
+        set(&mut study, "trust_loss", 0.1);
+        set(&mut study, "told_after_s", 1.5);
+        let m = &study.model;
         assert_eq!((m.trust_cos, m.trust_loss), (0.6, 0.1));
-        let p = &crate::population::population(1, 1, &m)[0].operator;
+        assert_eq!(study.session.told_after.as_secs_f64(), 1.5);
+        let p = &crate::population::population(1, 1, m)[0].operator;
         assert_eq!((p.trust_cos, p.trust_loss), (0.6, 0.1));
     }
 }

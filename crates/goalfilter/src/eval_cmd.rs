@@ -92,7 +92,8 @@ struct RunArgs {
     /// `sweep.json` and `sweep.svg`/`.png`. Parameters: `reliance`, `speed_m_per_s`, `noise`,
     /// `reaction_s`, `pause_rate_per_s`, `one_axis_share`, `fine_trust_rate_per_s`,
     /// `patience_s`, `switch_rate_per_s`, `switch_for_s`, `offer_rate_per_s`, `trust_cos`,
-    /// `trust_loss`.
+    /// `trust_loss`; and the session's `told_after_s` (how late `oracle` and `oracle-plus` are
+    /// told each goal: how fast inference must be).
     #[arg(long)]
     sweep: Option<String>,
 }
@@ -171,7 +172,7 @@ fn run_study_cmd(args: &RunArgs) -> Result<()> {
         let mut points = Vec::new();
         for value in values {
             let mut at = cfg.clone();
-            sweep::set(&mut at.model, &param, value);
+            sweep::set(&mut at, &param, value);
             let dir = out.join(format!("{param}={value}"));
             eprintln!("goalfilter eval: {param} = {value}");
             let rows = study(args, &at, &scenes, shard, &dir)?;
