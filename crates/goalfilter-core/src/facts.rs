@@ -20,6 +20,17 @@ pub enum ObjectKind {
     Articulated,
 }
 
+/// The solid an object's size describes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Shape {
+    /// A box of `size_m` = (x, y, z) extents.
+    #[default]
+    Box,
+    /// An upright cylinder of diameter `size_m.x` and height `size_m.z`.
+    Cylinder,
+}
+
 /// The type of a one-degree-of-freedom joint.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Deserialize)]
 #[serde(rename_all = "snake_case")]

@@ -70,6 +70,7 @@ pub mod geometry;
 pub mod goal;
 pub mod history;
 pub mod input;
+pub mod judge;
 pub mod observation;
 pub mod plan;
 pub mod proposer;

@@ -2,7 +2,7 @@
 
 use nalgebra::Vector3;
 
-use crate::facts::{Affordances, JointKind, ObjectKind};
+use crate::facts::{Affordances, JointKind, ObjectKind, Shape};
 use crate::geometry::Pose;
 use crate::goal::ObjectId;
 use crate::input::Gripper;
@@ -45,7 +45,9 @@ pub struct ObjectState {
     pub world_from_object: Pose,
     /// Rigid, fixture or articulated.
     pub kind: ObjectKind,
-    /// Its extents, metres.
+    /// Box or upright cylinder.
+    pub shape: Shape,
+    /// Its extents (x, y, z), metres; a cylinder's diameter is `x`.
     pub size_m: Vector3<f64>,
     /// What can be done with it.
     pub affordances: Affordances,
@@ -61,6 +63,7 @@ impl ObjectState {
             id,
             world_from_object,
             kind: ObjectKind::Rigid,
+            shape: Shape::Box,
             size_m: Vector3::zeros(),
             affordances: Affordances::default(),
             joint: None,

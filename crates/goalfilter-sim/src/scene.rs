@@ -8,19 +8,8 @@
 
 use nalgebra::{Unit, UnitQuaternion, Vector3};
 
-pub use goalfilter_core::facts::{Affordances, JointKind, ObjectKind};
+pub use goalfilter_core::facts::{Affordances, JointKind, ObjectKind, Shape};
 use goalfilter_core::{ObjectId, Pose};
-
-/// The solid an object's size describes.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Shape {
-    /// A box of `size_m` = (x, y, z) extents.
-    #[default]
-    Box,
-    /// An upright cylinder of diameter `size_m.x` and height `size_m.z`.
-    Cylinder,
-}
 
 /// A door's hinge or a drawer's slide, in its object's frame.
 #[derive(Debug, Clone, PartialEq)]

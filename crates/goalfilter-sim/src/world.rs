@@ -331,6 +331,7 @@ impl SceneSource for World {
                 id: object.id.clone(),
                 world_from_object: runtime.world_from_object,
                 kind: object.kind,
+                shape: object.shape,
                 size_m: object.size_m,
                 affordances: object.affordances,
                 joint,
