@@ -2,8 +2,9 @@
 //! state: a [`SkillScene`] of a [`World`] is what the world perceives of itself, and a step of
 //! the scripted operator's trace is an [`EpisodeSample`].
 
+use goalfilter_core::judge::JudgeConfig;
 use goalfilter_core::{PerceivedState, SceneSource};
-use goalfilter_sim::{TraceStep, World};
+use goalfilter_sim::{SimConfig, TraceStep, World};
 use goalfilter_skills::{EpisodeSample, SkillScene};
 
 /// The world's current state as a skill sees it: every object's pose, size, affordances and
@@ -22,5 +23,21 @@ pub fn episode_sample(step: &TraceStep) -> EpisodeSample {
         gripper: step.gripper,
         human: step.twist,
         world_from_anchor: step.world_from_object,
+    }
+}
+
+/// The thresholds the simulator judges goals by, for a [`goalfilter_core::judge::GoalJudge`]
+/// judging the same world on what it perceives.
+pub fn judge_config(sim: &SimConfig) -> JudgeConfig {
+    JudgeConfig {
+        lift_height_m: sim.lift_height_m,
+        push_distance_m: sim.push_distance_m,
+        press_depth_m: sim.press_depth_m,
+        pour_tilt_rad: sim.pour_tilt_rad,
+        pour_duration: sim.pour_duration,
+        wipe_height_m: sim.wipe_height_m,
+        wipe_length_m: sim.wipe_length_m,
+        open_fraction: sim.open_fraction,
+        closed_fraction: sim.closed_fraction,
     }
 }

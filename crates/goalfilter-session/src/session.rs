@@ -5,12 +5,13 @@
 
 use std::time::Duration;
 
+use goalfilter_core::judge::{GoalJudge, Truth};
 use goalfilter_core::{
     Config, Controller, Goal, History, HumanInput, MergePolicy, PerceivedState, Robot,
     RobotCommand, SceneSource, StopReason, Twist,
 };
 use goalfilter_llm::{TransitionJobs, TransitionRequest};
-use goalfilter_sim::{Truth, World, describe, evaluate, facts};
+use goalfilter_sim::{World, describe, facts};
 
 use crate::error::SessionError;
 use crate::safety::{Freshness, SafeRobot, SafetyLimits};
@@ -317,6 +318,8 @@ pub struct Session {
     controller: Controller,
     transitions: Box<dyn TransitionJobs>,
     anticipation: Option<anticipate::Anticipation>,
+    /// Judges goals on what is perceived, as a real robot's session would.
+    judge: GoalJudge,
     /// The goal the person was last said to pursue ([`Session::tell`]), and since when.
     told_since: Option<(goalfilter_core::Goal, Duration)>,
     skills: Box<dyn SkillJobs>,
@@ -374,6 +377,10 @@ impl Session {
         cfg.safety.workspace_min_m = world.scene().workspace.min_m;
         cfg.safety.workspace_max_m = world.scene().workspace.max_m;
         let kinds = facts(&world);
+        let mut judge = GoalJudge::new(crate::from_sim::judge_config(world.config()));
+        let mut perceived = PerceivedState::default();
+        world.perceive(&mut perceived);
+        judge.observe(&perceived, Duration::ZERO);
         let robot = SafeRobot::new(world, cfg.safety);
         Ok(Self {
             cfg,
@@ -381,10 +388,11 @@ impl Session {
             controller,
             transitions,
             anticipation: None,
+            judge,
             told_since: None,
             skills,
             history: History::default(),
-            perceived: PerceivedState::default(),
+            perceived,
             episode: None,
             marks: Vec::new(),
             scene_signature: (String::new(), None),
@@ -508,7 +516,7 @@ impl Session {
             .goals()
             .iter()
             .map(|g| GoalMarks {
-                done: evaluate(self.world(), g) == Truth::Holds,
+                done: self.judge.evaluate(&self.perceived, g) == Truth::Holds,
                 ..GoalMarks::default()
             })
             .collect();
@@ -681,7 +689,6 @@ impl Session {
         if !fresh {
             human.twist = Twist::ZERO;
         }
-        self.robot.inner.perceive(&mut self.perceived);
         self.controller
             .suspend_assistance(self.cfg.turns == Turns::OneAtATime && self.transitions.busy());
         let command = self.controller.tick(&human, &self.perceived);
@@ -697,6 +704,9 @@ impl Session {
             },
             dt,
         );
+        // What the next step's tick reads, and what goals are judged on from here.
+        self.robot.inner.perceive(&mut self.perceived);
+        self.judge.observe(&self.perceived, dt);
         let active = !self.cfg.core.observation.is_idle(&human.twist);
         self.record(now, &human);
         self.watch_alignment(now, command.alignment, active);

@@ -6,8 +6,9 @@ use std::fmt::Write as _;
 use std::time::Duration;
 
 use goalfilter_core::facts::SceneFacts;
+use goalfilter_core::judge::Truth;
 use goalfilter_core::{Alignment, Goal, HistoryEvent};
-use goalfilter_sim::{Truth, evaluate, facts};
+use goalfilter_sim::facts;
 
 use super::{GoalMarks, Session};
 
@@ -180,7 +181,7 @@ impl Session {
                 .controller
                 .tracker(goalfilter_core::ParticleIndex(i))
                 .is_some_and(goalfilter_core::PlanTracker::is_finished);
-            if complete(&evaluate(self.world(), goal), finished) {
+            if complete(&self.judge.evaluate(&self.perceived, goal), finished) {
                 completed.push(goal.clone());
             }
         }
