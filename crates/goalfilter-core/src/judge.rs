@@ -252,6 +252,8 @@ impl GoalJudge {
         }
         if let Some(i) = held_index(now) {
             self.kept[i].grasped_bottom_z_m = bottom_z(&now.objects[i]);
+            // In the hand it rests on nothing.
+            self.kept[i].support = Support::None;
         }
     }
 
@@ -376,6 +378,11 @@ impl GoalJudge {
         if so_far >= self.cfg.wipe_length_m && !self.kept[i].wiped.contains(&j) {
             self.kept[i].wiped.push(j);
         }
+    }
+
+    /// The thresholds it judges by.
+    pub fn config(&self) -> &JudgeConfig {
+        &self.cfg
     }
 
     /// What the object at `index` rests on or in, as far as the judge has seen.

@@ -69,6 +69,7 @@ impl SceneSource for FixedScene {
         out.robot = self.perceived.robot;
         out.objects.clone_from(&self.perceived.objects);
         out.held.clone_from(&self.perceived.held);
+        out.handle_held.clone_from(&self.perceived.handle_held);
     }
 }
 

@@ -81,6 +81,8 @@ pub struct PerceivedState {
     pub objects: Vec<ObjectState>,
     /// The object in the gripper, if any (a door's handle is not held).
     pub held: Option<ObjectId>,
+    /// The articulated object whose handle the gripper holds, if any.
+    pub handle_held: Option<ObjectId>,
 }
 
 impl PerceivedState {

@@ -88,6 +88,7 @@ impl Workload {
             },
             objects,
             held: None,
+            handle_held: None,
         };
         Ok(Self {
             controller,

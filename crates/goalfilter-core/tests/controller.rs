@@ -22,6 +22,7 @@ fn scene() -> PerceivedState {
             object("behind", -1.0, 0.0),
         ],
         held: None,
+        handle_held: None,
     }
 }
 

@@ -11,7 +11,7 @@ use goalfilter_core::{
     RobotCommand, SceneSource, StopReason, Twist,
 };
 use goalfilter_llm::{TransitionJobs, TransitionRequest};
-use goalfilter_sim::{World, describe, facts};
+use goalfilter_sim::{World, describe_of, facts_of};
 
 use crate::error::SessionError;
 use crate::safety::{Freshness, SafeRobot, SafetyLimits};
@@ -376,11 +376,11 @@ impl Session {
         cfg.safety.validate()?;
         cfg.safety.workspace_min_m = world.scene().workspace.min_m;
         cfg.safety.workspace_max_m = world.scene().workspace.max_m;
-        let kinds = facts(&world);
         let mut judge = GoalJudge::new(crate::from_sim::judge_config(world.config()));
         let mut perceived = PerceivedState::default();
         world.perceive(&mut perceived);
         judge.observe(&perceived, Duration::ZERO);
+        let kinds = facts_of(world.scene(), &perceived, |i| judge.support(i));
         let robot = SafeRobot::new(world, cfg.safety);
         Ok(Self {
             cfg,
@@ -432,6 +432,25 @@ impl Session {
     /// The world.
     pub fn world(&self) -> &World {
         &self.robot.inner
+    }
+
+    /// What the transition model may know of the scene, from what is perceived: the scene's
+    /// model, the perceived state and what the judge has seen each object put down on or in.
+    fn scene_facts(&self) -> goalfilter_core::facts::SceneFacts {
+        facts_of(self.world().scene(), &self.perceived, |i| {
+            self.judge.support(i)
+        })
+    }
+
+    /// The scene's description for the transition model, from what is perceived.
+    fn description(&self) -> String {
+        let cfg = self.judge.config();
+        describe_of(
+            self.world().scene(),
+            &self.perceived,
+            |i| self.judge.support(i),
+            (cfg.open_fraction, cfg.closed_fraction),
+        )
     }
 
     /// The controller (belief, trackers).
@@ -520,7 +539,7 @@ impl Session {
                 ..GoalMarks::default()
             })
             .collect();
-        let facts = facts(self.world());
+        let facts = self.scene_facts();
         let signature = watch::signature(&facts);
         let _ = self.refresh_possible(&facts, signature);
         self.replan(now);
@@ -630,11 +649,11 @@ impl Session {
                 .is_none_or(|t| now.saturating_sub(t) >= self.cfg.transition_period);
         let again = self.cfg.repropose || self.last_request.is_none();
         if again && (self.trigger || due) && !self.transitions.busy() {
-            let world = self.world();
-            let signature = watch::signature(&facts(world));
+            let facts = self.scene_facts();
+            let signature = watch::signature(&facts);
             let request = TransitionRequest {
-                description: describe(world),
-                facts: facts(world),
+                description: self.description(),
+                facts,
                 history: self.history.clone(),
                 current: self.controller.belief().clone(),
                 none_aligned: self.none_aligned_reported,

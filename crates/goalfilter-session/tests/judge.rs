@@ -1,6 +1,7 @@
 //! The core's `GoalJudge`, which judges goals on perceived state alone, agrees with the
 //! simulator's predicates, which read its internals, at every step of every task of every
-//! built-in scene, for every goal of the nine verbs on every object (and target).
+//! built-in scene, for every goal of the nine verbs on every object (and target), and on what
+//! every object rests on or in.
 
 use std::time::Duration;
 
@@ -98,6 +99,17 @@ fn the_judge_on_perceived_state_agrees_with_the_simulator_at_every_step() {
                 judge.observe(&perceived, if first { Duration::ZERO } else { PERIOD });
                 first = false;
                 steps += 1;
+                for (i, runtime) in world.objects().iter().enumerate() {
+                    if judge.support(i) != runtime.support && disagreements.len() < 10 {
+                        disagreements.push(format!(
+                            "{} task {k} step {steps}: {} rests on {:?} for the judge, {:?} for the simulator",
+                            builtin.name,
+                            world.scene().objects[i].id,
+                            judge.support(i),
+                            runtime.support
+                        ));
+                    }
+                }
                 for goal in &goals {
                     let (ours, sim) = (judge.evaluate(&perceived, goal), evaluate(world, goal));
                     checked += 1;

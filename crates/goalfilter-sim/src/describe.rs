@@ -8,11 +8,11 @@
 
 use std::fmt::Write as _;
 
-use goalfilter_core::Gripper;
 use goalfilter_core::facts::{ObjectFacts, Relation, SceneFacts};
+use goalfilter_core::{Gripper, JointState, PerceivedState, SceneSource};
 
-use crate::scene::{JointKind, SceneObject};
-use crate::world::{Held, Support, World};
+use crate::scene::{JointKind, Scene, SceneObject};
+use crate::world::{Support, World};
 
 /// Formats a number rounded half away from zero to `decimals`, without a negative zero; every
 /// number in a description goes through it.
@@ -50,78 +50,122 @@ fn article(label: &str) -> &'static str {
     }
 }
 
-/// How open a joint is, in words.
+/// How open a joint is, in words, with the simulator's thresholds.
 pub fn joint_phrase(world: &World, index: usize) -> Option<String> {
-    let object = world.scene().objects.get(index)?;
-    let joint = object.joint.as_ref()?;
-    let value = world.objects()[index].joint_value;
-    let fraction = joint.fraction_open(value);
+    let joint = perceived(world).objects.get(index)?.joint?;
     let cfg = world.config();
-    let (amount, unit) = joint.readable(value);
-    let part = match joint.kind {
-        JointKind::Revolute => "door",
-        JointKind::Prismatic => "drawer",
+    Some(joint_phrase_of(
+        &joint,
+        cfg.open_fraction,
+        cfg.closed_fraction,
+    ))
+}
+
+/// How open a perceived joint is, in words: closed at most `closed_fraction` of its range open,
+/// open from `open_fraction`, partly open between.
+pub fn joint_phrase_of(joint: &JointState, open_fraction: f64, closed_fraction: f64) -> String {
+    let fraction = ((joint.value - joint.lower) / (joint.upper - joint.lower)).clamp(0.0, 1.0);
+    let (amount, unit, part) = match joint.kind {
+        JointKind::Revolute => (joint.value.to_degrees(), "degrees", "door"),
+        JointKind::Prismatic => (joint.value * 100.0, "cm", "drawer"),
     };
-    let state = if fraction <= cfg.closed_fraction {
+    let state = if fraction <= closed_fraction {
         "closed".to_owned()
-    } else if fraction >= cfg.open_fraction {
+    } else if fraction >= open_fraction {
         format!("open, {} {unit}", rounded(amount, 0))
     } else {
         format!("partly open, {} {unit}", rounded(amount, 0))
     };
-    Some(format!("Its {part} is {state}."))
+    format!("Its {part} is {state}.")
+}
+
+/// What the world perceives of itself.
+fn perceived(world: &World) -> PerceivedState {
+    let mut seen = PerceivedState::default();
+    world.perceive(&mut seen);
+    seen
 }
 
 /// The structured facts beside the text: kinds, affordances, joint states, relations, what is held.
 pub fn facts(world: &World) -> SceneFacts {
-    let scene = world.scene();
+    facts_of(world.scene(), &perceived(world), |i| {
+        world.objects().get(i).map_or(Support::None, |r| r.support)
+    })
+}
+
+/// The facts of `scene` as perceived in `seen` (objects in the scene's order), with what each
+/// object rests on or in from `support` (by the object's index).
+pub fn facts_of(
+    scene: &Scene,
+    seen: &PerceivedState,
+    support: impl Fn(usize) -> Support,
+) -> SceneFacts {
     let id = |j: usize| scene.objects[j].id.clone();
-    let objects = (scene.objects.iter().zip(world.objects()))
-        .map(|(o, r)| ObjectFacts {
+    let objects = (scene.objects.iter().zip(&seen.objects).enumerate())
+        .map(|(i, (o, r))| ObjectFacts {
             id: o.id.clone(),
             label: o.label.clone(),
             aliases: o.aliases.clone(),
             kind: o.kind,
             affordances: o.affordances,
-            joint: o
-                .joint
-                .as_ref()
-                .map(|j| (j.kind, j.fraction_open(r.joint_value))),
-            relation: match r.support {
+            joint: r.joint.map(|j| {
+                (
+                    j.kind,
+                    ((j.value - j.lower) / (j.upper - j.lower)).clamp(0.0, 1.0),
+                )
+            }),
+            relation: match support(i) {
                 Support::On(j) => Some(Relation::On(id(j))),
                 Support::In(j) => Some(Relation::In(id(j))),
                 Support::None => None,
             },
         })
         .collect();
-    let held = match world.held() {
-        Held::Nothing => None,
-        Held::Object { index, .. } | Held::Handle { index } => Some(id(index)),
-    };
+    let held = seen.held.clone().or_else(|| seen.handle_held.clone());
     SceneFacts { objects, held }
 }
 
 /// The full description of the world's state, one sentence per line.
 pub fn describe(world: &World) -> String {
-    let scene = world.scene();
+    let cfg = world.config();
+    describe_of(
+        world.scene(),
+        &perceived(world),
+        |i| world.objects().get(i).map_or(Support::None, |r| r.support),
+        (cfg.open_fraction, cfg.closed_fraction),
+    )
+}
+
+/// The description of `scene` as perceived in `seen` (objects in the scene's order), with what
+/// each object rests on or in from `support`, and joints judged open and closed at `fractions`
+/// (open from, closed up to).
+pub fn describe_of(
+    scene: &Scene,
+    seen: &PerceivedState,
+    support: impl Fn(usize) -> Support,
+    fractions: (f64, f64),
+) -> String {
     let mut text = String::new();
-    let ee = world.world_from_ee().position_m;
-    let gripper = match world.gripper() {
+    let ee = seen.robot.world_from_ee.position_m;
+    let gripper = match seen.robot.gripper {
         Gripper::Open => "open",
         Gripper::Closed => "closed",
     };
-    let holding = match world.held() {
-        Held::Nothing => "holding nothing".to_owned(),
-        Held::Object { index, .. } => format!("holding {}", name(&scene.objects[index])),
-        Held::Handle { index } => format!("holding the handle of {}", name(&scene.objects[index])),
-    };
+    let named =
+        |id: &goalfilter_core::ObjectId| scene.index_of(id).map(|i| name(&scene.objects[i]));
+    let holding = match (&seen.held, &seen.handle_held) {
+        (Some(o), _) => named(o).map(|n| format!("holding {n}")),
+        (None, Some(o)) => named(o).map(|n| format!("holding the handle of {n}")),
+        (None, None) => None,
+    }
+    .unwrap_or_else(|| "holding nothing".to_owned());
     let _ = writeln!(
         text,
         "The robot's gripper is at {} and is {gripper}, {holding}.",
         position(&ee)
     );
-    for (i, (object, runtime)) in scene.objects.iter().zip(world.objects()).enumerate() {
-        let pose = runtime.world_from_object;
+    for (i, (object, seen_object)) in scene.objects.iter().zip(&seen.objects).enumerate() {
+        let pose = seen_object.world_from_object;
         let _ = write!(
             text,
             "There is {} {} located at {} and oriented with a yaw of {} degrees.",
@@ -130,7 +174,7 @@ pub fn describe(world: &World) -> String {
             position(&pose.position_m),
             rounded(yaw_deg(&pose.orientation), 0)
         );
-        match runtime.support {
+        match support(i) {
             Support::On(j) => {
                 let _ = write!(text, " It is on the {}.", scene.objects[j].id);
             }
@@ -139,8 +183,12 @@ pub fn describe(world: &World) -> String {
             }
             Support::None => {}
         }
-        if let Some(phrase) = joint_phrase(world, i) {
-            let _ = write!(text, " {phrase}");
+        if let Some(joint) = &seen_object.joint {
+            let _ = write!(
+                text,
+                " {}",
+                joint_phrase_of(joint, fractions.0, fractions.1)
+            );
         }
         text.push('\n');
     }

@@ -44,7 +44,7 @@ pub mod script;
 pub mod world;
 
 pub use builtin::{BUILTINS, builtin_scenario, builtin_scene};
-pub use describe::{describe, facts};
+pub use describe::{describe, describe_of, facts, facts_of};
 pub use error::{Result, SimError};
 pub use predicates::{Truth, Verb, evaluate};
 pub use scenario::{Participant, Scenario, Task, parse_scenario, scene_name_of};

@@ -70,16 +70,7 @@ impl Default for SimConfig {
     }
 }
 
-/// What an object rests on or in.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Support {
-    /// Nothing recorded (fixtures, or floating).
-    None,
-    /// On top of the object with this index.
-    On(usize),
-    /// Inside the container with this index.
-    In(usize),
-}
+pub use goalfilter_core::judge::Support;
 
 /// The moving state of one object.
 #[derive(Debug, Clone, PartialEq)]
@@ -347,6 +338,13 @@ impl SceneSource for World {
         };
         if out.held.as_ref() != held {
             out.held = held.cloned();
+        }
+        let handle = match self.held {
+            Held::Handle { index } => self.scene.objects.get(index).map(|o| &o.id),
+            _ => None,
+        };
+        if out.handle_held.as_ref() != handle {
+            out.handle_held = handle.cloned();
         }
     }
 }

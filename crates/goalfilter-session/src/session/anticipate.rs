@@ -8,7 +8,6 @@ use std::time::Duration;
 
 use goalfilter_core::{Belief, Goal, HistoryEvent};
 use goalfilter_llm::{TransitionJobs, TransitionRequest};
-use goalfilter_sim::{describe, facts};
 
 use super::{Session, watch};
 
@@ -79,7 +78,7 @@ impl Session {
         }
         if a.done
             && let Some(ready) = &a.ready
-            && watch::signature(&facts(self.world())) == ready.signature
+            && watch::signature(&self.scene_facts()) == ready.signature
         {
             let prior = ready.prior.clone();
             a.ready = None;
@@ -106,34 +105,33 @@ impl Session {
                 && ready != Some(g))
             .then(|| g.clone())
         });
-        if let Some(goal) = due.filter(|_| !a.jobs.busy()) {
-            let world = self.world();
-            if let Some(after) = facts(world).after(&goal) {
-                let mut history = self.history.clone();
-                history.push(HistoryEvent::Completed {
-                    goal: goal.clone(),
-                    t: now,
-                });
-                let signature = watch::signature(&after);
-                let request = TransitionRequest {
-                    description: format!(
-                        "{}The person is finishing {goal}: the goals asked for are those that may \
-                         follow once it is done.\n",
-                        describe(world)
-                    ),
-                    facts: after,
-                    history,
-                    current: self.controller.belief().clone(),
-                    none_aligned: false,
-                    now,
-                    seed: self.cfg.seed ^ 0xA5A5_0000 ^ self.stats.anticipations.0,
-                    coverage: self.cfg.core.coverage.clone(),
-                };
-                if a.jobs.request(request).is_ok() {
-                    self.stats.anticipations.0 += 1;
-                    a.ready = None;
-                    a.asked = Some((goal, signature));
-                }
+        if let Some(goal) = due.filter(|_| !a.jobs.busy())
+            && let Some(after) = self.scene_facts().after(&goal)
+        {
+            let mut history = self.history.clone();
+            history.push(HistoryEvent::Completed {
+                goal: goal.clone(),
+                t: now,
+            });
+            let signature = watch::signature(&after);
+            let request = TransitionRequest {
+                description: format!(
+                    "{}The person is finishing {goal}: the goals asked for are those that may \
+                     follow once it is done.\n",
+                    self.description()
+                ),
+                facts: after,
+                history,
+                current: self.controller.belief().clone(),
+                none_aligned: false,
+                now,
+                seed: self.cfg.seed ^ 0xA5A5_0000 ^ self.stats.anticipations.0,
+                coverage: self.cfg.core.coverage.clone(),
+            };
+            if a.jobs.request(request).is_ok() {
+                self.stats.anticipations.0 += 1;
+                a.ready = None;
+                a.asked = Some((goal, signature));
             }
         }
         self.anticipation = Some(a);

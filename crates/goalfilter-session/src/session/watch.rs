@@ -8,7 +8,6 @@ use std::time::Duration;
 use goalfilter_core::facts::SceneFacts;
 use goalfilter_core::judge::Truth;
 use goalfilter_core::{Alignment, Goal, HistoryEvent};
-use goalfilter_sim::facts;
 
 use super::{GoalMarks, Session};
 
@@ -153,7 +152,7 @@ impl Session {
         if !due {
             return;
         }
-        let now_facts = facts(self.world());
+        let now_facts = self.scene_facts();
         let signature = signature(&now_facts);
         if signature != self.possible_signature {
             // Whatever the transitions saw: the goals possible follow the scene itself.
@@ -203,7 +202,7 @@ impl Session {
             self.anticipated_done(goal);
         }
         if !completed.is_empty() {
-            let facts = facts(self.world());
+            let facts = self.scene_facts();
             let signature = signature(&facts);
             let _ = self.refresh_possible(&facts, signature);
             self.corrected_in_episode.clear();
