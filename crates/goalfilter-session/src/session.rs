@@ -12,6 +12,7 @@ use goalfilter_core::{
 };
 use goalfilter_llm::{TransitionJobs, TransitionRequest};
 use goalfilter_sim::{World, describe_of, facts_of};
+use goalfilter_skills::SkillScene;
 
 use crate::error::SessionError;
 use crate::safety::{Freshness, SafeRobot, SafetyLimits};
@@ -482,7 +483,7 @@ impl Session {
     fn replan(&mut self, now: Duration) {
         let request = PlanRequest {
             goals: self.controller.belief().goals().to_vec(),
-            scene: crate::from_sim::skill_scene(self.world()),
+            scene: SkillScene::from_perceived(&self.perceived),
             at_unix_ms: self.at_unix_ms(now),
         };
         if self.skills.plan(request).is_err() {
@@ -699,7 +700,7 @@ impl Session {
         let mut human = self.last_input.unwrap_or(HumanInput {
             t: now,
             twist: Twist::ZERO,
-            gripper: self.world().gripper(),
+            gripper: self.perceived.robot.gripper,
         });
         // A device that has gone quiet is a human who is not driving: past the safety layer's
         // stop age the held sample is idle for the filter and for control time (the stamp

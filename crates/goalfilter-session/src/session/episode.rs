@@ -3,8 +3,7 @@
 
 use std::time::Duration;
 
-use goalfilter_core::{Goal, HumanInput};
-use goalfilter_sim::World;
+use goalfilter_core::{Goal, HumanInput, PerceivedState};
 use goalfilter_skills::{EpisodeSample, SkillScene};
 
 use super::Session;
@@ -27,11 +26,11 @@ pub(super) struct Episode {
 const EPISODE_SAMPLES: usize = 8192;
 
 impl Episode {
-    fn new(world: &World, every: Duration) -> Self {
+    fn new(seen: &PerceivedState, every: Duration) -> Self {
         Self {
             samples: Vec::with_capacity(EPISODE_SAMPLES),
-            poses: Vec::with_capacity(EPISODE_SAMPLES * world.objects().len()),
-            start: crate::from_sim::skill_scene(world),
+            poses: Vec::with_capacity(EPISODE_SAMPLES * seen.objects.len()),
+            start: SkillScene::from_perceived(seen),
             every,
         }
     }
@@ -55,31 +54,32 @@ impl Session {
         if !self.cfg.learn {
             return;
         }
-        let world = &self.robot.inner;
+        let seen = &self.perceived;
         let every = self.cfg.record_period;
         let episode = self
             .episode
-            .get_or_insert_with(|| Episode::new(world, every));
+            .get_or_insert_with(|| Episode::new(seen, every));
         // A sample every `every`, and whenever the gripper changes (the writer cuts there).
+        let gripper = seen.robot.gripper;
         let due = episode.samples.last().is_none_or(|last| {
-            now.saturating_sub(last.t) >= episode.every || last.gripper != world.gripper()
+            now.saturating_sub(last.t) >= episode.every || last.gripper != gripper
         });
         if !due {
             return;
         }
         if episode.samples.len() == EPISODE_SAMPLES {
-            episode.thin(world.objects().len());
+            episode.thin(seen.objects.len());
         }
         episode.samples.push(EpisodeSample {
             t: now,
-            world_from_ee: world.world_from_ee(),
-            gripper: world.gripper(),
+            world_from_ee: seen.robot.world_from_ee,
+            gripper,
             human: human.twist,
             world_from_anchor: goalfilter_core::Pose::IDENTITY,
         });
         episode
             .poses
-            .extend(world.objects().iter().map(|o| o.world_from_object));
+            .extend(seen.objects.iter().map(|o| o.world_from_object));
     }
 
     /// Hands the episode that ended with `goal` to the skill jobs, which learn from it when the
@@ -95,14 +95,14 @@ impl Session {
             return;
         };
         let anchor = goalfilter_skills::anchor_of(goal);
-        let Some(k) = self.world().scene().index_of(anchor) else {
+        let Some(k) = self.perceived.objects.iter().position(|o| &o.id == anchor) else {
             return;
         };
         let request = LearnRequest {
             goal: goal.clone(),
             samples,
             poses,
-            objects: self.world().objects().len(),
+            objects: self.perceived.objects.len(),
             anchor: k,
             start,
             corrected: self.corrected_in_episode.contains(goal),
@@ -118,14 +118,17 @@ impl Session {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use goalfilter_core::SceneSource;
     use goalfilter_core::{Gripper, Pose, Twist};
-    use goalfilter_sim::{SimConfig, builtin_scene};
+    use goalfilter_sim::{SimConfig, World, builtin_scene};
     use nalgebra::Vector3;
 
     #[test]
     fn a_full_episode_keeps_every_other_sample_with_its_poses() {
         let world = World::new(builtin_scene("kitchen").unwrap(), SimConfig::default());
-        let mut episode = Episode::new(&world, Duration::from_millis(10));
+        let mut seen = PerceivedState::default();
+        world.perceive(&mut seen);
+        let mut episode = Episode::new(&seen, Duration::from_millis(10));
         let objects = 3u32;
         for i in 0..9u32 {
             episode.samples.push(EpisodeSample {
