@@ -19,6 +19,7 @@ pub mod run;
 pub mod safety;
 pub mod session;
 pub mod skill_jobs;
+pub mod workcell;
 
 pub use device::{
     ControlByPhase, ControlPhase, DeviceView, GroundTruth, InputDevice, Participant,
@@ -30,6 +31,7 @@ pub use run::{CountingClock, Ending, Pacer, StepTiming, Summary, run, run_virtua
 pub use session::{
     GoalSource, Session, SessionConfig, SessionStats, StepReport, TransitionStats, Turns,
 };
+pub use workcell::{FakeWorkcell, Workcell};
 pub mod setup;
 pub use setup::{Condition, session, skill_work, virtual_session};
 pub use skill_jobs::{

@@ -8,7 +8,7 @@ use std::time::Duration;
 use goalfilter_core::judge::{GoalJudge, Truth};
 use goalfilter_core::{
     Config, Controller, Goal, History, HumanInput, MergePolicy, PerceivedState, Robot,
-    RobotCommand, SceneSource, StopReason, Twist,
+    RobotCommand, StopReason, Twist,
 };
 use goalfilter_llm::{TransitionJobs, TransitionRequest};
 use goalfilter_sim::{World, describe_of, facts_of};
@@ -17,6 +17,7 @@ use goalfilter_skills::SkillScene;
 use crate::error::SessionError;
 use crate::safety::{Freshness, SafeRobot, SafetyLimits};
 use crate::skill_jobs::{PlanRequest, SkillAnswer, SkillJobs};
+use crate::workcell::Workcell;
 
 mod anticipate;
 mod episode;
@@ -311,11 +312,11 @@ struct GoalMarks {
     rejected: bool,
 }
 
-/// A session.
-pub struct Session {
+/// A session acting in the workcell `W` (by default the simulator's world).
+pub struct Session<W: Workcell = World> {
     /// Its settings.
     pub cfg: SessionConfig,
-    robot: SafeRobot<World>,
+    robot: SafeRobot<W>,
     controller: Controller,
     transitions: Box<dyn TransitionJobs>,
     anticipation: Option<anticipate::Anticipation>,
@@ -352,7 +353,7 @@ pub struct Session {
     pub stats: SessionStats,
 }
 
-impl std::fmt::Debug for Session {
+impl<W: Workcell> std::fmt::Debug for Session<W> {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("Session")
             .field("goals", &self.controller.belief().goals())
@@ -361,13 +362,13 @@ impl std::fmt::Debug for Session {
     }
 }
 
-impl Session {
-    /// A session on `world` (its workspace becomes the safety layer's).
+impl<W: Workcell> Session<W> {
+    /// A session acting in `world` (its scene's workspace becomes the safety layer's).
     ///
     /// # Errors
     /// [`SessionError::Config`] for a core configuration out of range.
     pub fn new(
-        world: World,
+        world: W,
         mut cfg: SessionConfig,
         transitions: Box<dyn TransitionJobs>,
         skills: Box<dyn SkillJobs>,
@@ -377,7 +378,7 @@ impl Session {
         cfg.safety.validate()?;
         cfg.safety.workspace_min_m = world.scene().workspace.min_m;
         cfg.safety.workspace_max_m = world.scene().workspace.max_m;
-        let mut judge = GoalJudge::new(crate::from_sim::judge_config(world.config()));
+        let mut judge = GoalJudge::new(world.judge_config());
         let mut perceived = PerceivedState::default();
         world.perceive(&mut perceived);
         judge.observe(&perceived, Duration::ZERO);
@@ -430,15 +431,15 @@ impl Session {
             || self.stats.transitions.1 > 0
     }
 
-    /// The world.
-    pub fn world(&self) -> &World {
+    /// The workcell it acts in.
+    pub fn workcell(&self) -> &W {
         &self.robot.inner
     }
 
     /// What the transition model may know of the scene, from what is perceived: the scene's
     /// model, the perceived state and what the judge has seen each object put down on or in.
     fn scene_facts(&self) -> goalfilter_core::facts::SceneFacts {
-        facts_of(self.world().scene(), &self.perceived, |i| {
+        facts_of(self.robot.inner.scene(), &self.perceived, |i| {
             self.judge.support(i)
         })
     }
@@ -447,7 +448,7 @@ impl Session {
     fn description(&self) -> String {
         let cfg = self.judge.config();
         describe_of(
-            self.world().scene(),
+            self.robot.inner.scene(),
             &self.perceived,
             |i| self.judge.support(i),
             (cfg.open_fraction, cfg.closed_fraction),
@@ -762,5 +763,12 @@ impl Session {
                 .flatten()
                 .and_then(|k| self.controller.belief().goals().get(k.0).cloned()),
         })
+    }
+}
+
+impl Session<World> {
+    /// The simulator's world it acts in.
+    pub fn world(&self) -> &World {
+        &self.robot.inner
     }
 }

@@ -56,7 +56,7 @@ impl Anticipation {
     }
 }
 
-impl Session {
+impl<W: crate::workcell::Workcell> Session<W> {
     /// Takes this lane's answer; installs a done goal's aftermath once the scene is as it
     /// assumed; and asks about the MAP goal's aftermath when it has been the MAP goal above
     /// `anticipate_weight` for `anticipate_after` and nothing is asked for it.

@@ -49,7 +49,7 @@ impl Episode {
     }
 }
 
-impl Session {
+impl<W: crate::workcell::Workcell> Session<W> {
     pub(super) fn record(&mut self, now: Duration, human: &HumanInput) {
         if !self.cfg.learn {
             return;

@@ -5,7 +5,7 @@ use std::time::Duration;
 
 use super::{GoalSource, Session};
 
-impl Session {
+impl<W: crate::workcell::Workcell> Session<W> {
     /// The person names their goal (`None`: they have none now). With [`GoalSource::Told`] a
     /// new goal becomes the whole goal set once it has been named for
     /// [`SessionConfig::told_after`](super::SessionConfig::told_after); otherwise the session does not listen.

@@ -61,7 +61,7 @@ pub(super) fn signature(facts: &SceneFacts) -> String {
     s
 }
 
-impl Session {
+impl<W: crate::workcell::Workcell> Session<W> {
     pub(super) fn watch_alignment(&mut self, now: Duration, alignment: Alignment, active: bool) {
         if alignment == Alignment::NoneAligned && active {
             let since = *self.none_aligned_since.get_or_insert(now);

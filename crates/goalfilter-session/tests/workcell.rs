@@ -1,0 +1,71 @@
+//! The session acts in any `Workcell`: on the fake one (the scene's objects standing still and
+//! a point robot), it drives the robot as the human does, asks the transition model about the
+//! scene as perceived, and judges goals there.
+
+use std::time::Duration;
+
+use goalfilter_core::{Gripper, HumanInput, Robot, Twist};
+use goalfilter_llm::{BuiltinProposer, VirtualTransitions};
+use goalfilter_session::{
+    Condition, FakeWorkcell, InlineSkills, Session, SessionConfig, skill_work,
+};
+use goalfilter_sim::builtin_scene;
+use goalfilter_skills::{SkillLibrary, load_starter_skills};
+
+fn session(condition: Condition) -> Session<FakeWorkcell> {
+    let scene = builtin_scene("kitchen").unwrap();
+    let cfg = condition.configure(SessionConfig::default(), &scene);
+    let mut library = SkillLibrary::in_memory().unwrap();
+    load_starter_skills(&mut library, 0).unwrap();
+    Session::new(
+        FakeWorkcell::new(scene),
+        cfg,
+        Box::new(VirtualTransitions::new(
+            Box::new(BuiltinProposer::default()),
+            Duration::from_secs(2),
+        )),
+        Box::new(InlineSkills::new(skill_work(library).unwrap())),
+    )
+    .unwrap()
+}
+
+/// Steps `session` for `seconds` at 100 Hz with the human pushing toward +x.
+fn drive(session: &mut Session<FakeWorkcell>, seconds: u32) {
+    for k in 0..seconds * 100 {
+        let t = Duration::from_millis(10) * k;
+        let input = HumanInput {
+            t,
+            twist: Twist::linear(0.05, 0.0, 0.0),
+            gripper: Gripper::Open,
+        };
+        session.step(t, Some(input)).unwrap();
+    }
+}
+
+#[test]
+fn on_the_fake_workcell_teleoperation_moves_the_robot_as_the_human_drives() {
+    let mut session = session(Condition::Teleop);
+    let start = session.workcell().state().world_from_ee.position_m;
+    drive(&mut session, 1);
+    let moved = session.workcell().state().world_from_ee.position_m - start;
+    // 5 cm/s for a second, less what the safety layer's acceleration limit takes at the start.
+    assert!(moved.x > 0.045 && moved.x <= 0.0501, "{moved:?}");
+    assert!(moved.y.abs() < 1e-12 && moved.z.abs() < 1e-12, "{moved:?}");
+}
+
+#[test]
+fn on_the_fake_workcell_the_transition_model_proposes_goals_from_the_scene_as_perceived() {
+    let mut session = session(Condition::Ours);
+    drive(&mut session, 3);
+    let goals = session.controller().belief().goals();
+    assert!(!goals.is_empty(), "no goal set after 3 s");
+    assert!(
+        goals.iter().any(|g| g.to_string() == "open(oven)"),
+        "{goals:?}"
+    );
+    assert_eq!(
+        session.stats.completed.len(),
+        0,
+        "nothing is done in a still scene"
+    );
+}
