@@ -6,6 +6,7 @@
 
 use std::time::Duration;
 
+use crate::error::{Error, Result};
 use crate::geometry::Twist;
 use crate::input::Gripper;
 use crate::state::{PerceivedState, RobotState};
@@ -25,13 +26,19 @@ pub trait Robot {
     fn state(&self) -> RobotState;
 
     /// Applies `command` for the next `dt` of (virtual or real) time.
-    fn command(&mut self, command: &RobotCommand, dt: Duration);
+    ///
+    /// # Errors
+    /// [`Error::Backend`] when the command could not be delivered (a link that is down): the
+    /// robot may not have moved.
+    fn command(&mut self, command: &RobotCommand, dt: Duration) -> Result<()>;
 }
 
 /// What a robot could perceive of its surroundings.
 pub trait SceneSource {
-    /// Writes the perceived robot and objects into `out`, reusing its storage.
-    fn perceive(&self, out: &mut PerceivedState);
+    /// Writes what is perceived at `now` (the session's time) into `out`, reusing its storage,
+    /// with when each part was measured (`robot_seen_at`, each object's `seen_at`), on the same
+    /// clock: a simulator's perception is never late, a real robot's may be.
+    fn perceive(&self, now: Duration, out: &mut PerceivedState);
 }
 
 /// A point end effector that integrates commanded twists exactly; the gripper follows at once.
@@ -39,6 +46,8 @@ pub trait SceneSource {
 pub struct FakeRobot {
     /// The state, public so tests can place the arm.
     pub state: RobotState,
+    /// Its link is down: every command fails and nothing moves.
+    pub link_down: bool,
 }
 
 impl Robot for FakeRobot {
@@ -46,7 +55,13 @@ impl Robot for FakeRobot {
         self.state
     }
 
-    fn command(&mut self, command: &RobotCommand, dt: Duration) {
+    fn command(&mut self, command: &RobotCommand, dt: Duration) -> Result<()> {
+        if self.link_down {
+            return Err(Error::Backend {
+                backend: "fake robot",
+                message: "the link is down".to_owned(),
+            });
+        }
         let dt_s = dt.as_secs_f64();
         let ee = &mut self.state.world_from_ee;
         ee.position_m += command.twist.linear_m_per_s * dt_s;
@@ -54,6 +69,7 @@ impl Robot for FakeRobot {
             nalgebra::UnitQuaternion::from_scaled_axis(command.twist.angular_rad_per_s * dt_s);
         ee.orientation = turn * ee.orientation;
         self.state.gripper = command.gripper;
+        Ok(())
     }
 }
 
@@ -65,9 +81,13 @@ pub struct FixedScene {
 }
 
 impl SceneSource for FixedScene {
-    fn perceive(&self, out: &mut PerceivedState) {
+    fn perceive(&self, now: Duration, out: &mut PerceivedState) {
         out.robot = self.perceived.robot;
+        out.robot_seen_at = now;
         out.objects.clone_from(&self.perceived.objects);
+        for o in &mut out.objects {
+            o.seen_at = now;
+        }
         out.held.clone_from(&self.perceived.held);
         out.handle_held.clone_from(&self.perceived.handle_held);
     }
@@ -88,7 +108,7 @@ mod tests {
             gripper: Gripper::Closed,
         };
         for _ in 0..100 {
-            robot.command(&command, Duration::from_millis(10));
+            robot.command(&command, Duration::from_millis(10)).unwrap();
         }
         let p = robot.state().world_from_ee.position_m;
         assert!((p.x - 0.1).abs() < 1e-12 && (p.z + 0.2).abs() < 1e-12);
@@ -107,7 +127,7 @@ mod tests {
             },
         };
         let mut out = PerceivedState::default();
-        scene.perceive(&mut out);
+        scene.perceive(Duration::ZERO, &mut out);
         assert_eq!(out, scene.perceived);
     }
 }

@@ -1,5 +1,7 @@
 //! What the controller perceives each tick: the robot and the objects, as a robot could sense them.
 
+use std::time::Duration;
+
 use nalgebra::Vector3;
 
 use crate::facts::{Affordances, JointKind, ObjectKind, Shape};
@@ -53,6 +55,8 @@ pub struct ObjectState {
     pub affordances: Affordances,
     /// Its joint, for articulated objects.
     pub joint: Option<JointState>,
+    /// When it was seen, on the session's clock.
+    pub seen_at: Duration,
 }
 
 impl ObjectState {
@@ -67,6 +71,7 @@ impl ObjectState {
             size_m: Vector3::zeros(),
             affordances: Affordances::default(),
             joint: None,
+            seen_at: Duration::ZERO,
         }
     }
 }
@@ -77,6 +82,8 @@ impl ObjectState {
 pub struct PerceivedState {
     /// The robot.
     pub robot: RobotState,
+    /// When the robot's state was measured, on the session's clock.
+    pub robot_seen_at: Duration,
     /// The objects in the scene.
     pub objects: Vec<ObjectState>,
     /// The object in the gripper, if any (a door's handle is not held).

@@ -89,6 +89,7 @@ impl Workload {
             objects,
             held: None,
             handle_held: None,
+            robot_seen_at: std::time::Duration::ZERO,
         };
         Ok(Self {
             controller,

@@ -23,6 +23,7 @@ fn scene() -> PerceivedState {
         ],
         held: None,
         handle_held: None,
+        robot_seen_at: std::time::Duration::ZERO,
     }
 }
 

@@ -11,7 +11,7 @@ use goalfilter_skills::{EpisodeSample, SkillScene};
 /// joint, the end effector, the gripper and what it holds.
 pub fn skill_scene(world: &World) -> SkillScene {
     let mut perceived = PerceivedState::default();
-    world.perceive(&mut perceived);
+    world.perceive(std::time::Duration::ZERO, &mut perceived);
     SkillScene::from_perceived(&perceived)
 }
 

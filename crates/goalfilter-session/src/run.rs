@@ -101,6 +101,10 @@ pub struct Summary {
     pub transitions_failed: u64,
     /// The first failed transition's reason (`null` without one).
     pub first_transition_failure: Option<String>,
+    /// Commands the workcell could not deliver (a robot's link that is down).
+    pub command_failures: u64,
+    /// The first undelivered command's reason (`null` without one).
+    pub first_command_failure: Option<String>,
     /// Step cost (the session's step: transitions, tick, safety, bookkeeping), microseconds.
     pub tick_p50_us: f64,
     /// 99th percentile of the step cost.
@@ -206,6 +210,15 @@ fn add_phase(
     }
 }
 
+/// Room for every step's cost over a run of `limit` at `period`, allocated up front (at most a
+/// million steps; more grow the buffer).
+fn cost_buffer(limit: Duration, period: Duration) -> Vec<u64> {
+    let steps = usize::try_from(limit.as_nanos() / period.as_nanos().max(1))
+        .unwrap_or(0)
+        .min(1 << 20);
+    Vec::with_capacity(steps)
+}
+
 /// Steps `session` without the person until it is ready ([`Session::ready`]) or its
 /// `first_set_wait` has passed; the session time at which the person starts, and whether the
 /// pacer was interrupted first.
@@ -249,12 +262,7 @@ pub fn run(
     let (start, mut interrupted) = get_ready(session, period, pacer)?;
     let mut now = start;
     let mut arm = Twist::ZERO;
-    // Room for the whole run up front (at most a million steps; more grow the buffers).
-    let steps = usize::try_from(limit.as_nanos() / period.as_nanos().max(1))
-        .unwrap_or(0)
-        .min(1 << 20);
-    let mut costs_ns: Vec<u64> = Vec::with_capacity(steps);
-    let mut watch_ns: Vec<u64> = Vec::with_capacity(steps);
+    let (mut costs_ns, mut watch_ns) = (cost_buffer(limit, period), cost_buffer(limit, period));
     let mut misses = 0u64;
     let mut poll_max = Duration::ZERO;
     let mut tally = InferenceTally::new(session.cfg.confident_weight);
@@ -338,6 +346,8 @@ pub fn run(
         first_skill_failure: s.first_skill_failure.clone(),
         transitions_failed: s.transitions_failed,
         first_transition_failure: s.first_transition_failure.clone(),
+        command_failures: s.command_failures,
+        first_command_failure: s.first_command_failure.clone(),
         tick_p50_us: percentile_us(&costs_ns, 0.5),
         tick_p99_us: percentile_us(&costs_ns, 0.99),
         tick_max_us: percentile_us(&costs_ns, 1.0),

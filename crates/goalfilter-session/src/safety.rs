@@ -272,13 +272,16 @@ impl<R: Robot> SafeRobot<R> {
 impl<R: Robot> SafeRobot<R> {
     /// Stops the arm: exactly zero twist now, the gripper as it was (the end of a session, or
     /// an interrupt; no ramp, as for input gone stale).
-    pub fn halt(&mut self) {
+    ///
+    /// # Errors
+    /// The robot's, when the stop could not be delivered.
+    pub fn halt(&mut self) -> goalfilter_core::Result<()> {
         self.layer.last = Twist::ZERO;
         self.sent = RobotCommand {
             twist: Twist::ZERO,
             gripper: self.sent.gripper,
         };
-        self.inner.command(&self.sent, Duration::ZERO);
+        self.inner.command(&self.sent, Duration::ZERO)
     }
 }
 
@@ -287,9 +290,9 @@ impl<R: Robot> Robot for SafeRobot<R> {
         self.inner.state()
     }
 
-    fn command(&mut self, command: &RobotCommand, dt: Duration) {
+    fn command(&mut self, command: &RobotCommand, dt: Duration) -> goalfilter_core::Result<()> {
         let ee = self.inner.state().world_from_ee;
         self.sent = self.layer.filter(command, &ee, self.freshness, dt);
-        self.inner.command(&self.sent, dt);
+        self.inner.command(&self.sent, dt)
     }
 }

@@ -259,6 +259,10 @@ pub struct SessionStats {
     pub anticipations: (u64, u64),
     /// How the last answered transition went.
     pub last_transition: TransitionStats,
+    /// Commands the workcell could not deliver (a link that is down), and why the first failed.
+    pub command_failures: u64,
+    /// Why the first undelivered command failed.
+    pub first_command_failure: Option<String>,
 }
 
 /// How one answered transition reached its goal set: the paper's parallel samples and
@@ -380,7 +384,7 @@ impl<W: Workcell> Session<W> {
         cfg.safety.workspace_max_m = world.scene().workspace.max_m;
         let mut judge = GoalJudge::new(world.judge_config());
         let mut perceived = PerceivedState::default();
-        world.perceive(&mut perceived);
+        world.perceive(Duration::ZERO, &mut perceived);
         judge.observe(&perceived, Duration::ZERO);
         let kinds = facts_of(world.scene(), &perceived, |i| judge.support(i));
         let robot = SafeRobot::new(world, cfg.safety);
@@ -434,6 +438,13 @@ impl<W: Workcell> Session<W> {
     /// The workcell it acts in.
     pub fn workcell(&self) -> &W {
         &self.robot.inner
+    }
+
+    /// The workcell it acts in, to change it from outside the session (tests, a harness that
+    /// moves what the robot does not). The safety layer stays between the session's commands
+    /// and it.
+    pub fn workcell_mut(&mut self) -> &mut W {
+        &mut self.robot.inner
     }
 
     /// What the transition model may know of the scene, from what is perceived: the scene's
@@ -674,9 +685,20 @@ impl<W: Workcell> Session<W> {
         }
     }
 
-    /// Stops the arm with exactly zero twist (the run is over, or was interrupted).
+    /// Stops the arm with exactly zero twist (the run is over, or was interrupted); a stop the
+    /// workcell could not deliver is counted as a failed command.
     pub fn halt(&mut self) {
-        self.robot.halt();
+        if let Err(e) = self.robot.halt() {
+            self.command_failed(&e);
+        }
+    }
+
+    /// Counts a command the workcell could not deliver, keeping the first reason.
+    fn command_failed(&mut self, e: &goalfilter_core::Error) {
+        self.stats.command_failures += 1;
+        if self.stats.first_command_failure.is_none() {
+            self.stats.first_command_failure = Some(e.to_string());
+        }
     }
 
     /// One step at time `now` with the human's newest sample, if one arrived.
@@ -716,17 +738,22 @@ impl<W: Workcell> Session<W> {
         self.assisting = command.alpha > 0.0;
         self.robot.freshness = Freshness {
             input_age: now.saturating_sub(human.t),
-            state_age: Duration::ZERO,
+            // As old as the workcell says its measurement of the robot is.
+            state_age: now.saturating_sub(self.perceived.robot_seen_at),
         };
-        self.robot.command(
+        let sent = self.robot.command(
             &RobotCommand {
                 twist: command.twist,
                 gripper: command.gripper,
             },
             dt,
         );
-        // What the next step's tick reads, and what goals are judged on from here.
-        self.robot.inner.perceive(&mut self.perceived);
+        if let Err(e) = sent {
+            self.command_failed(&e);
+        }
+        // What the next step's tick reads, and what goals are judged on from here: the
+        // workcell as it is `dt` on.
+        self.robot.inner.perceive(now + dt, &mut self.perceived);
         self.judge.observe(&self.perceived, dt);
         let active = !self.cfg.core.observation.is_idle(&human.twist);
         self.record(now, &human);

@@ -45,8 +45,10 @@ impl Workcell for World {
 pub struct FakeWorkcell {
     /// The scene.
     pub scene: Scene,
-    /// The robot, public so tests can place it.
+    /// The robot, public so tests can place it (and take its link down).
     pub robot: FakeRobot,
+    /// How late its measurement of the robot is: `robot_seen_at` is this long before `now`.
+    pub late_by: Duration,
 }
 
 impl FakeWorkcell {
@@ -57,8 +59,13 @@ impl FakeWorkcell {
                 world_from_ee: scene.home,
                 ..RobotState::default()
             },
+            link_down: false,
         };
-        Self { scene, robot }
+        Self {
+            scene,
+            robot,
+            late_by: Duration::ZERO,
+        }
     }
 }
 
@@ -67,14 +74,15 @@ impl Robot for FakeWorkcell {
         self.robot.state()
     }
 
-    fn command(&mut self, command: &RobotCommand, dt: Duration) {
-        self.robot.command(command, dt);
+    fn command(&mut self, command: &RobotCommand, dt: Duration) -> goalfilter_core::Result<()> {
+        self.robot.command(command, dt)
     }
 }
 
 impl SceneSource for FakeWorkcell {
-    fn perceive(&self, out: &mut PerceivedState) {
+    fn perceive(&self, now: Duration, out: &mut PerceivedState) {
         out.robot = self.robot.state();
+        out.robot_seen_at = now.saturating_sub(self.late_by);
         out.objects.clear();
         out.objects
             .extend(self.scene.objects.iter().map(|o| ObjectState {
@@ -91,6 +99,7 @@ impl SceneSource for FakeWorkcell {
                     value: j.initial,
                     handle_m: j.handle_at(j.initial),
                 }),
+                seen_at: now,
                 ..ObjectState::at(o.id.clone(), o.world_from_object)
             }));
         out.held = None;

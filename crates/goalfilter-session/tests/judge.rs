@@ -95,7 +95,7 @@ fn the_judge_on_perceived_state_agrees_with_the_simulator_at_every_step() {
             let mut perceived = PerceivedState::default();
             let mut first = true;
             let mut watch = |world: &goalfilter_sim::World| {
-                world.perceive(&mut perceived);
+                world.perceive(std::time::Duration::ZERO, &mut perceived);
                 judge.observe(&perceived, if first { Duration::ZERO } else { PERIOD });
                 first = false;
                 steps += 1;

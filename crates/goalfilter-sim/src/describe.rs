@@ -82,7 +82,7 @@ pub fn joint_phrase_of(joint: &JointState, open_fraction: f64, closed_fraction: 
 /// What the world perceives of itself.
 fn perceived(world: &World) -> PerceivedState {
     let mut seen = PerceivedState::default();
-    world.perceive(&mut seen);
+    world.perceive(std::time::Duration::ZERO, &mut seen);
     seen
 }
 

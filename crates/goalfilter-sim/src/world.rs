@@ -291,7 +291,8 @@ impl Robot for World {
     }
 
     /// Holds `command` for `dt`, in whole fixed steps (a remainder carries to the next call).
-    fn command(&mut self, command: &RobotCommand, dt: Duration) {
+    /// The simulator's link never fails.
+    fn command(&mut self, command: &RobotCommand, dt: Duration) -> goalfilter_core::Result<()> {
         self.command = *command;
         self.pending += dt;
         while self.pending >= self.cfg.step {
@@ -299,14 +300,17 @@ impl Robot for World {
             let command = self.command;
             self.step(&command);
         }
+        Ok(())
     }
 }
 
 impl SceneSource for World {
     /// The robot, every object's pose with its model from the scene (kind, size, affordances,
-    /// joint at its current value) and what is held, as a robot's perception would report them.
-    fn perceive(&self, out: &mut PerceivedState) {
+    /// joint at its current value) and what is held, as a robot's perception would report them,
+    /// all seen at `now`.
+    fn perceive(&self, now: Duration, out: &mut PerceivedState) {
         out.robot = self.state();
+        out.robot_seen_at = now;
         out.objects.truncate(self.objects.len());
         for (k, (object, runtime)) in self.scene.objects.iter().zip(&self.objects).enumerate() {
             let joint = object.joint.as_ref().map(|j| JointState {
@@ -326,6 +330,7 @@ impl SceneSource for World {
                 size_m: object.size_m,
                 affordances: object.affordances,
                 joint,
+                seen_at: now,
             };
             match out.objects.get_mut(k) {
                 Some(slot) => *slot = state,

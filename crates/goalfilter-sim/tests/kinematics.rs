@@ -378,7 +378,7 @@ fn the_world_perceives_each_object_with_its_model_its_joint_and_what_is_held() {
     let oven = index(&w, "oven");
     w.set_joint_value(oven, 0.5);
     let mut seen = PerceivedState::default();
-    w.perceive(&mut seen);
+    w.perceive(std::time::Duration::ZERO, &mut seen);
     assert_eq!(seen.objects.len(), w.scene().objects.len());
     let o = &seen.objects[oven];
     assert_eq!((o.id.as_str(), o.kind), ("oven", ObjectKind::Articulated));
@@ -394,7 +394,7 @@ fn the_world_perceives_each_object_with_its_model_its_joint_and_what_is_held() {
     let c = w.objects()[mug].world_from_object.position_m;
     w.teleport_ee(Pose::from_position_m(c.x, c.y, c.z));
     w.step(&command(Twist::ZERO, Gripper::Closed));
-    w.perceive(&mut seen);
+    w.perceive(std::time::Duration::ZERO, &mut seen);
     assert_eq!(seen.held, Some(ObjectId::new("mug")));
     assert!(seen.objects[mug].joint.is_none());
     assert_eq!(

@@ -120,6 +120,12 @@ pub(crate) fn lines(s: &Summary, latency: Latency) -> Vec<String> {
     if let Some(why) = &s.first_skill_failure {
         out.push(format!("first failed skill run: {why}"));
     }
+    if let Some(why) = &s.first_command_failure {
+        out.push(format!(
+            "{} commands not delivered to the robot; the first: {why}",
+            s.command_failures
+        ));
+    }
     out
 }
 
@@ -151,6 +157,8 @@ mod tests {
             first_transition_failure: Some(
                 "llm: http://127.0.0.1:9/v1: connection refused".to_owned(),
             ),
+            command_failures: 0,
+            first_command_failure: None,
             scene_changes: 0,
             skills_learnt: 0,
             skill_failures: 2,

@@ -127,7 +127,7 @@ mod tests {
     fn a_full_episode_keeps_every_other_sample_with_its_poses() {
         let world = World::new(builtin_scene("kitchen").unwrap(), SimConfig::default());
         let mut seen = PerceivedState::default();
-        world.perceive(&mut seen);
+        world.perceive(std::time::Duration::ZERO, &mut seen);
         let mut episode = Episode::new(&seen, Duration::from_millis(10));
         let objects = 3u32;
         for i in 0..9u32 {

@@ -19,7 +19,7 @@ pub fn follow(world: &mut World, plan: &Plan, goal: &Goal) -> Truth {
     let mut perceived = PerceivedState::default();
     let mut gripper = world.gripper();
     for _ in 0..8_000 {
-        world.perceive(&mut perceived);
+        world.perceive(std::time::Duration::ZERO, &mut perceived);
         if tracker.is_finished() {
             break;
         }
@@ -79,7 +79,7 @@ pub fn demonstrate(world: World, goal: &Goal) -> (World, Demonstration) {
 /// The world as a skill sees it: what the world perceives of itself.
 pub fn scene_of(world: &World) -> SkillScene {
     let mut perceived = PerceivedState::default();
-    world.perceive(&mut perceived);
+    world.perceive(std::time::Duration::ZERO, &mut perceived);
     SkillScene::from_perceived(&perceived)
 }
 

@@ -116,7 +116,7 @@ fn bench_sim(args: &SimArgs) -> Result<SimReport> {
             twist: Twist::linear(v.x, v.y, v.z),
             gripper,
         });
-        world.perceive(&mut perceived);
+        world.perceive(std::time::Duration::ZERO, &mut perceived);
         std::hint::black_box(evaluate(&world, &goals[leg % goals.len()]));
     }
     let wall_s = start.elapsed().as_secs_f64();

@@ -175,7 +175,7 @@ fn tracking(ticks: usize) -> Result<Vec<TrackingTiming>> {
     let scene = goalfilter_session::from_sim::skill_scene(&world);
     let runner = SkillRunner::new(Budget::default())?;
     let mut perceived = PerceivedState::default();
-    world.perceive(&mut perceived);
+    world.perceive(std::time::Duration::ZERO, &mut perceived);
     // The kitchen's skill plans, repeated to N trackers.
     let mut plans = Vec::new();
     for &(label, goal, _) in CASES.iter().filter(|c| c.2 == "kitchen") {
