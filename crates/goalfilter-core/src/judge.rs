@@ -392,30 +392,11 @@ impl GoalJudge {
 
     /// Whether `goal` holds in `now`, the state last observed.
     pub fn evaluate(&self, now: &PerceivedState, goal: &Goal) -> Truth {
-        let Some(verb) = Verb::from_action(goal.action.as_str()) else {
-            return Truth::Unknown(format!(
-                "no predicate for the verb {:?}",
-                goal.action.as_str()
-            ));
-        };
-        let find = |id| now.objects.iter().position(|o| &o.id == id);
-        let Some(i) = find(&goal.object) else {
-            return Truth::Unknown(format!("no object {:?} in the scene", goal.object.as_str()));
-        };
-        let target = match &goal.target {
-            Some(t) => match find(t) {
-                Some(j) => Some(j),
-                None => return Truth::Unknown(format!("no object {:?} in the scene", t.as_str())),
-            },
-            None if verb.needs_target() => {
-                return Truth::Unknown(format!(
-                    "{goal} needs a target, e.g. {}({}, TARGET)",
-                    verb.as_str(),
-                    goal.object
-                ));
-            }
-            None => None,
-        };
+        let (verb, i, target) =
+            match resolve(goal, |id| now.objects.iter().position(|o| &o.id == id)) {
+                Ok(resolved) => resolved,
+                Err(unknown) => return unknown,
+            };
         let (Some(kept), object) = (self.kept.get(i), &now.objects[i]) else {
             return Truth::Unknown("the judge has seen no state yet".to_owned());
         };
@@ -469,6 +450,40 @@ impl GoalJudge {
             Truth::DoesNotHold
         }
     }
+}
+
+/// A goal's verb, and the indices of its object and target as `find` gives them; a goal that
+/// cannot be judged (a verb with no predicate, an object not in the scene, a verb that needs a
+/// target without one) is the [`Truth::Unknown`] that says why.
+///
+/// # Errors
+/// The [`Truth::Unknown`] for a goal that cannot be judged.
+pub fn resolve(
+    goal: &Goal,
+    find: impl Fn(&crate::goal::ObjectId) -> Option<usize>,
+) -> std::result::Result<(Verb, usize, Option<usize>), Truth> {
+    let Some(verb) = Verb::from_action(goal.action.as_str()) else {
+        return Err(Truth::Unknown(format!(
+            "no predicate for the verb {:?}",
+            goal.action.as_str()
+        )));
+    };
+    let missing = |id: &crate::goal::ObjectId| {
+        Truth::Unknown(format!("no object {:?} in the scene", id.as_str()))
+    };
+    let object = find(&goal.object).ok_or_else(|| missing(&goal.object))?;
+    let target = match &goal.target {
+        Some(t) => Some(find(t).ok_or_else(|| missing(t))?),
+        None if verb.needs_target() => {
+            return Err(Truth::Unknown(format!(
+                "{goal} needs a target, e.g. {}({}, TARGET)",
+                verb.as_str(),
+                goal.object
+            )));
+        }
+        None => None,
+    };
+    Ok((verb, object, target))
 }
 
 /// The index of the held object.

@@ -4,7 +4,7 @@
 //! to the simulator*: the system under test may still propose it and assist it, but the simulator
 //! cannot mark it done, so an evaluation counts it as not achieved and says so.
 
-use goalfilter_core::{Goal, ObjectId};
+use goalfilter_core::Goal;
 
 use crate::scene::ObjectKind;
 use crate::world::{Held, Support, World};
@@ -13,30 +13,11 @@ pub use goalfilter_core::judge::{Truth, Verb};
 
 /// Whether `goal` holds in `world`.
 pub fn evaluate(world: &World, goal: &Goal) -> Truth {
-    let Some(verb) = Verb::from_action(goal.action.as_str()) else {
-        return Truth::Unknown(format!(
-            "the simulator has no predicate for the verb {:?}",
-            goal.action.as_str()
-        ));
-    };
-    let find = |id: &ObjectId| world.scene().index_of(id);
-    let Some(object) = find(&goal.object) else {
-        return Truth::Unknown(format!("no object {:?} in the scene", goal.object.as_str()));
-    };
-    let target = match &goal.target {
-        Some(t) => match find(t) {
-            Some(i) => Some(i),
-            None => return Truth::Unknown(format!("no object {:?} in the scene", t.as_str())),
-        },
-        None if verb.needs_target() => {
-            return Truth::Unknown(format!(
-                "{goal} needs a target, e.g. {}({}, TARGET)",
-                verb.as_str(),
-                goal.object
-            ));
-        }
-        None => None,
-    };
+    let (verb, object, target) =
+        match goalfilter_core::judge::resolve(goal, |id| world.scene().index_of(id)) {
+            Ok(resolved) => resolved,
+            Err(unknown) => return unknown,
+        };
     let cfg = world.config();
     let runtime = &world.objects()[object];
     let scene_object = &world.scene().objects[object];
