@@ -1,8 +1,9 @@
 //! The rules a step applies: grasping and releasing, settling, driving a joint through its
 //! handle, pushing, pressing, pouring and wiping. Each is a small explicit function of the world.
 
-use nalgebra::{UnitQuaternion, Vector3};
+use nalgebra::Vector3;
 
+use goalfilter_core::judge::{FLOOR_M, POUR_MARGIN_M, SETTLE_RISE_M, tilt_rad};
 use goalfilter_core::{Gripper, Pose};
 
 use crate::scene::{JointKind, ObjectKind, SceneObject, Shape};
@@ -10,10 +11,6 @@ use crate::world::{Held, Support, World};
 
 /// Half the width of the closed fingers: how near an object's side pushing starts.
 const FINGER_RADIUS_M: f64 = 0.01;
-/// Thickness of a container's floor.
-const FLOOR_M: f64 = 0.01;
-/// How far outside a container's rim a pour still lands.
-const POUR_MARGIN_M: f64 = 0.05;
 
 /// `a⁻¹ · b` for rigid poses.
 fn relative(a: &Pose, b: &Pose) -> Pose {
@@ -172,7 +169,7 @@ pub(crate) fn support_below(world: &World, i: usize, rise_m: f64) -> Option<(Sup
 /// floor (z = 0) when there is none.
 pub(crate) fn settle(world: &mut World, i: usize) {
     let half_z = world.scene.objects[i].half_size_m().z;
-    let (support, z) = support_below(world, i, 0.02).unwrap_or((Support::None, half_z));
+    let (support, z) = support_below(world, i, SETTLE_RISE_M).unwrap_or((Support::None, half_z));
     let runtime = &mut world.objects[i];
     let heading = runtime.world_from_object.orientation * Vector3::x();
     let yaw = heading.y.atan2(heading.x);
@@ -367,9 +364,4 @@ pub(crate) fn wipe(world: &mut World, before: Vector3<f64>) {
     if so_far >= world.cfg.wipe_length_m && !world.objects[index].wiped.contains(&j) {
         world.objects[index].wiped.push(j);
     }
-}
-
-/// How far an object is tilted from upright, radians.
-pub(crate) fn tilt_rad(orientation: &UnitQuaternion<f64>) -> f64 {
-    (orientation * Vector3::z()).z.clamp(-1.0, 1.0).acos()
 }

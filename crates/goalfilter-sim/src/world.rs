@@ -167,7 +167,8 @@ impl World {
         for i in 0..world.objects.len() {
             if world.scene.objects[i].kind == ObjectKind::Rigid {
                 world.objects[i].support =
-                    effects::support_below(&world, i, 0.02).map_or(Support::None, |(s, _)| s);
+                    effects::support_below(&world, i, goalfilter_core::judge::SETTLE_RISE_M)
+                        .map_or(Support::None, |(s, _)| s);
             }
         }
         world
