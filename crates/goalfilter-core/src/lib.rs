@@ -49,7 +49,7 @@
 //! (the human's input and its smoothing), [`belief`] and [`observation`] (the weight update),
 //! [`arbitration`] (blending rules), [`plan`] (plans and the tracker that turns them into `a_R`),
 //! [`transition`] (bins, coverage, prior, merge), [`proposer`] (the `GoalProposer` seam and the
-//! transition loop), [`history`], [`facts`] (what a transition may know of the scene), [`seams`] (`Robot`, `SceneSource` and their fakes), [`compress`](mod@compress) (trajectories to
+//! transition loop), [`history`], [`facts`] (what a transition may know of the scene), [`seams`] (`Robot`, `SceneSource` and their fakes), [`device`] (`InputDevice`: where the human's input comes from, and `GroundTruth`: what a study knows of the person), [`compress`](mod@compress) (trajectories to
 //! waypoints), [`controller`] (the tick), [`config`], [`alloc_counter`] (proof of no allocation),
 //! [`workload`] (the synthetic workload that tests and benchmarks share).
 #![deny(clippy::print_stdout, clippy::print_stderr, clippy::dbg_macro)]
@@ -64,6 +64,7 @@ pub mod belief;
 pub mod compress;
 pub mod config;
 pub mod controller;
+pub mod device;
 pub mod error;
 pub mod facts;
 pub mod geometry;
@@ -86,6 +87,10 @@ pub use belief::{Belief, ParticleIndex};
 pub use compress::{CompressionConfig, TrajectorySample, compress};
 pub use config::Config;
 pub use controller::{Command, Controller, Fault};
+pub use device::{
+    ControlByPhase, ControlPhase, DeviceView, GroundTruth, InputDevice, Participant,
+    ScriptedInputs, Unknown,
+};
 pub use error::{Error, Result};
 pub use geometry::{Pose, Twist};
 pub use goal::{Action, Goal, ObjectId};

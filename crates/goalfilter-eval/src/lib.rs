@@ -10,7 +10,7 @@
 //!
 //! ## The participant model
 //!
-//! Each participant is a [`goalfilter_session::SimulatedOperator`] with sampled parameters (see
+//! Each participant is a [`goalfilter_sim::SimulatedOperator`] with sampled parameters (see
 //! [`ParticipantModel`] for the ranges). It follows its scenario's task list and carries each
 //! goal out its own way — the simulator's scripted motions, travelled straight, compressed to
 //! waypoints — never with the robot's skill code. It is

@@ -7,9 +7,9 @@ use std::time::Duration;
 
 use goalfilter_core::Goal;
 use goalfilter_session::{
-    Condition, OperatorConfig, Session, SessionConfig, SimulatedOperator, StepReport, StepTiming,
-    run, virtual_session,
+    Condition, Session, SessionConfig, StepReport, StepTiming, run, virtual_session,
 };
+use goalfilter_sim::{OperatorConfig, SimulatedOperator};
 use goalfilter_skills::{SkillLibrary, load_starter_skills};
 use serde::{Deserialize, Serialize};
 

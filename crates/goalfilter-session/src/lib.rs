@@ -10,30 +10,23 @@
     deny(clippy::unwrap_used, clippy::expect_used, clippy::panic)
 )]
 
-pub mod device;
 pub mod error;
 pub mod from_sim;
 pub mod inference;
-pub mod operator;
 pub mod run;
 pub mod safety;
 pub mod session;
 pub mod skill_jobs;
 pub mod workcell;
 
-pub use device::{
-    ControlByPhase, ControlPhase, DeviceView, GroundTruth, InputDevice, Participant,
-    ScriptedInputs, Unknown,
-};
 pub use error::SessionError;
-pub use operator::{OperatorConfig, SimulatedOperator};
 pub use run::{CountingClock, Ending, Pacer, StepTiming, Summary, run, run_virtual};
 pub use session::{
     GoalSource, Session, SessionConfig, SessionStats, StepReport, TransitionStats, Turns,
 };
 pub use workcell::{FakeWorkcell, Workcell};
 pub mod setup;
-pub use setup::{Condition, session, skill_work, virtual_session};
+pub use setup::{Condition, session, session_in, skill_work, virtual_session};
 pub use skill_jobs::{
     InlineSkills, LearnRequest, PlanRequest, SkillAnswer, SkillJobs, SkillRefused, SkillWork,
     ThreadedSkills,

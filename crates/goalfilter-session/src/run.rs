@@ -4,13 +4,13 @@
 
 use std::time::Duration;
 
-use goalfilter_core::Twist;
+use goalfilter_core::{DeviceView, Participant, Twist};
 use serde::Serialize;
 
-use crate::device::{DeviceView, Participant};
 use crate::error::SessionError;
 use crate::inference::{InferenceMeasures, InferenceSoFar, InferenceTally, Observation};
 use crate::session::{Session, StepReport};
+use crate::workcell::Workcell;
 
 /// How a run ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -54,7 +54,7 @@ pub struct Summary {
     /// Steps with non-idle human input, in seconds.
     pub control_time_s: f64,
     /// The control time by what the person was doing (`null` when the device cannot tell).
-    pub control_by_phase: Option<crate::ControlByPhase>,
+    pub control_by_phase: Option<goalfilter_core::ControlByPhase>,
     /// Fraction of assisted-or-inferring time in which the MAP goal was the device's true goal
     /// (`null` when the device does not know its goal, or there was no such time).
     pub goal_accuracy: Option<f64>,
@@ -195,10 +195,10 @@ pub struct StepTiming {
 }
 
 /// Counts a step the human drove toward what the device says it was doing.
-fn add_phase(
-    by_phase: &mut Option<crate::ControlByPhase>,
+fn add_phase<W: ?Sized>(
+    by_phase: &mut Option<goalfilter_core::ControlByPhase>,
     report: &StepReport,
-    device: &dyn Participant,
+    device: &dyn Participant<W>,
     period: Duration,
 ) {
     if report.human_active
@@ -222,8 +222,8 @@ fn cost_buffer(limit: Duration, period: Duration) -> Vec<u64> {
 /// Steps `session` without the person until it is ready ([`Session::ready`]) or its
 /// `first_set_wait` has passed; the session time at which the person starts, and whether the
 /// pacer was interrupted first.
-fn get_ready(
-    session: &mut Session,
+fn get_ready<W: Workcell>(
+    session: &mut Session<W>,
     period: Duration,
     pacer: &mut dyn Pacer,
 ) -> Result<(Duration, bool), SessionError> {
@@ -239,7 +239,8 @@ fn get_ready(
     Ok((now, false))
 }
 
-/// Steps `session` every `period` until `device` is finished or `limit` passes. `pacer` says
+/// Steps `session` every `period` until `device` is finished or `limit` passes. The device
+/// looks at the session's workcell ([`Session::workcell`]: what a person at the arm sees). `pacer` says
 /// when a step is due and measures what it cost; `on_step` sees every step and the session after
 /// it (status line, log, a belief trace).
 ///
@@ -251,13 +252,13 @@ fn get_ready(
 ///
 /// # Errors
 /// As [`Session::step`].
-pub fn run(
-    session: &mut Session,
-    device: &mut dyn Participant,
+pub fn run<W: Workcell>(
+    session: &mut Session<W>,
+    device: &mut dyn Participant<W>,
     period: Duration,
     limit: Duration,
     pacer: &mut dyn Pacer,
-    on_step: &mut dyn FnMut(StepTiming, &StepReport, &Session),
+    on_step: &mut dyn FnMut(StepTiming, &StepReport, &Session<W>),
 ) -> Result<Summary, SessionError> {
     let (start, mut interrupted) = get_ready(session, period, pacer)?;
     let mut now = start;
@@ -266,7 +267,7 @@ pub fn run(
     let mut misses = 0u64;
     let mut poll_max = Duration::ZERO;
     let mut tally = InferenceTally::new(session.cfg.confident_weight);
-    let mut by_phase: Option<crate::ControlByPhase> = None;
+    let mut by_phase: Option<goalfilter_core::ControlByPhase> = None;
     let mut offer: Option<goalfilter_core::Goal> = None;
     while !interrupted && now < start + limit && !device.finished() {
         if pacer.interrupted() {
@@ -277,7 +278,7 @@ pub fn run(
         let polled = pacer.elapsed();
         let input = device.poll(&DeviceView {
             now,
-            world: session.world(),
+            world: session.workcell(),
             arm_twist: arm,
             offer: offer.as_ref(),
         });
@@ -360,11 +361,11 @@ pub fn run(
 }
 
 /// What the step at `now` (lasting `period`) showed the inference measures.
-fn observation<'a>(
+fn observation<'a, W: Workcell>(
     (now, period): (Duration, Duration),
     truth: Option<&'a goalfilter_core::Goal>,
     report: &'a StepReport,
-    session: &Session,
+    session: &Session<W>,
 ) -> Observation<'a> {
     Observation {
         now,
@@ -384,9 +385,9 @@ fn observation<'a>(
 ///
 /// # Errors
 /// As [`Session::step`].
-pub fn run_virtual(
-    session: &mut Session,
-    device: &mut dyn Participant,
+pub fn run_virtual<W: Workcell>(
+    session: &mut Session<W>,
+    device: &mut dyn Participant<W>,
     period: Duration,
     limit: Duration,
 ) -> Result<Summary, SessionError> {

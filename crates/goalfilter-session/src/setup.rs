@@ -14,6 +14,7 @@ use goalfilter_skills::{
 use crate::error::SessionError;
 use crate::session::{GoalSource, Session, SessionConfig, Turns};
 use crate::skill_jobs::{InlineSkills, SkillJobs, SkillWork};
+use crate::workcell::Workcell;
 
 /// A way of assisting, as the paper's study compares them, or an ablation of ours. Each is a
 /// configuration of the same session code ([`Condition::configure`]).
@@ -272,7 +273,7 @@ pub fn skill_work(library: SkillLibrary) -> Result<SkillWork, SessionError> {
     })
 }
 
-/// A session of `condition` on `scene` with `transitions` and `skills`.
+/// A session of `condition` on `scene`, in the simulator, with `transitions` and `skills`.
 ///
 /// # Errors
 /// [`SessionError`] when the configuration fails.
@@ -283,13 +284,29 @@ pub fn session(
     transitions: Box<dyn TransitionJobs>,
     skills: Box<dyn SkillJobs>,
 ) -> Result<Session, SessionError> {
-    let cfg = condition.configure(cfg, &scene);
-    Session::new(
+    session_in(
         World::new(scene, SimConfig::default()),
+        condition,
         cfg,
         transitions,
         skills,
     )
+}
+
+/// A session of `condition` acting in `workcell` (a robot behind a bridge, or a fake), with
+/// `transitions` and `skills`.
+///
+/// # Errors
+/// [`SessionError`] when the configuration fails.
+pub fn session_in<W: Workcell>(
+    workcell: W,
+    condition: Condition,
+    cfg: SessionConfig,
+    transitions: Box<dyn TransitionJobs>,
+    skills: Box<dyn SkillJobs>,
+) -> Result<Session<W>, SessionError> {
+    let cfg = condition.configure(cfg, workcell.scene());
+    Session::new(workcell, cfg, transitions, skills)
 }
 
 /// A virtual-time [`session`] with the built-in proposer, whose answers arrive `latency` after

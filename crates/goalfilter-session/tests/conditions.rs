@@ -4,8 +4,8 @@
 use std::time::Duration;
 
 use goalfilter_core::transition::Stopping;
-use goalfilter_session::{Condition, OperatorConfig, SessionConfig, SimulatedOperator};
-use goalfilter_sim::{builtin_scenario, builtin_scene};
+use goalfilter_session::{Condition, SessionConfig};
+use goalfilter_sim::{OperatorConfig, SimulatedOperator, builtin_scenario, builtin_scene};
 use goalfilter_skills::{SkillLibrary, load_starter_skills};
 
 #[test]

@@ -7,10 +7,9 @@ use std::time::Duration;
 use goalfilter_core::Goal;
 use goalfilter_llm::{LlmConfig, LlmProposer, TransitionJobs, VirtualTransitions};
 use goalfilter_session::{
-    Condition, CountingClock, InlineSkills, OperatorConfig, Session, SessionConfig,
-    SimulatedOperator, session, skill_work,
+    Condition, CountingClock, InlineSkills, Session, SessionConfig, session, skill_work,
 };
-use goalfilter_sim::{builtin_scenario, builtin_scene};
+use goalfilter_sim::{OperatorConfig, SimulatedOperator, builtin_scenario, builtin_scene};
 use goalfilter_skills::{SkillLibrary, load_starter_skills};
 
 /// The LLM proposer at port 9 (discard) on loopback: refused at once on any ordinary machine.

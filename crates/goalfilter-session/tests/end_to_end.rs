@@ -7,10 +7,10 @@ use std::time::Duration;
 
 use goalfilter_core::Goal;
 use goalfilter_session::{
-    Condition, CountingClock, OperatorConfig, Session, SessionConfig, SimulatedOperator,
-    StepReport, StepTiming, Summary, run, virtual_session,
+    Condition, CountingClock, Session, SessionConfig, StepReport, StepTiming, Summary, run,
+    virtual_session,
 };
-use goalfilter_sim::{builtin_scenario, builtin_scene};
+use goalfilter_sim::{OperatorConfig, SimulatedOperator, builtin_scenario, builtin_scene};
 use goalfilter_skills::{SkillLibrary, load_starter_skills};
 
 const LATENCY: Duration = Duration::from_secs(2);

@@ -7,10 +7,10 @@ use std::time::Duration;
 
 use goalfilter_core::judge::{GoalJudge, JudgeConfig, Truth, Verb};
 use goalfilter_core::{Goal, PerceivedState, SceneSource};
-use goalfilter_session::{
-    Condition, OperatorConfig, SessionConfig, SimulatedOperator, virtual_session,
+use goalfilter_session::{Condition, SessionConfig, virtual_session};
+use goalfilter_sim::{
+    BUILTINS, OperatorConfig, SimulatedOperator, builtin_scenario, builtin_scene, evaluate,
 };
-use goalfilter_sim::{BUILTINS, builtin_scenario, builtin_scene, evaluate};
 use goalfilter_skills::{SkillLibrary, load_starter_skills};
 
 const PERIOD: Duration = Duration::from_millis(10);

@@ -6,11 +6,8 @@
 use std::path::Path;
 use std::time::Duration;
 
-use goalfilter_session::{
-    Condition, OperatorConfig, SessionConfig, SimulatedOperator, Summary, run_virtual,
-    virtual_session,
-};
-use goalfilter_sim::{builtin_scenario, builtin_scene};
+use goalfilter_session::{Condition, SessionConfig, Summary, run_virtual, virtual_session};
+use goalfilter_sim::{OperatorConfig, SimulatedOperator, builtin_scenario, builtin_scene};
 use goalfilter_skills::SkillLibrary;
 
 fn repetition(library: &Path, seed: u64) -> Summary {

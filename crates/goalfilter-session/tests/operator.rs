@@ -11,12 +11,9 @@
 
 use std::time::Duration;
 
-use goalfilter_core::{Goal, Gripper, HumanInput};
-use goalfilter_session::{
-    Condition, DeviceView, GroundTruth, InputDevice, OperatorConfig, SessionConfig,
-    SimulatedOperator, Summary, virtual_session,
-};
-use goalfilter_sim::{builtin_scenario, builtin_scene};
+use goalfilter_core::{DeviceView, Goal, Gripper, GroundTruth, HumanInput, InputDevice};
+use goalfilter_session::{Condition, SessionConfig, Summary, virtual_session};
+use goalfilter_sim::{OperatorConfig, SimulatedOperator, World, builtin_scenario, builtin_scene};
 use goalfilter_skills::SkillLibrary;
 use nalgebra::Vector3;
 
@@ -29,12 +26,12 @@ struct Watched(
     Vec<Vector3<f64>>,
 );
 
-impl InputDevice for Watched {
+impl InputDevice<World> for Watched {
     fn name(&self) -> &'static str {
         "watched"
     }
 
-    fn poll(&mut self, view: &DeviceView<'_>) -> Option<HumanInput> {
+    fn poll(&mut self, view: &DeviceView<'_, World>) -> Option<HumanInput> {
         let input = self.0.poll(view);
         if input.is_some() {
             self.3.push(view.world.world_from_ee().position_m);
@@ -299,7 +296,8 @@ fn eager_to_let_go(goals: &[Goal]) -> (goalfilter_sim::World, SimulatedOperator)
 
 #[test]
 fn control_time_splits_into_travel_fine_alignment_and_doors_and_only_a_wrong_pull_is_corrected() {
-    use goalfilter_session::{ControlPhase, run_virtual};
+    use goalfilter_core::ControlPhase;
+    use goalfilter_session::run_virtual;
     // The oven task under teleoperation: every driven step has one phase, a door is driven by
     // its handle, and an arm that only ever does what the stick says is never corrected.
     let goals = builtin_scenario("kitchen").unwrap().tasks[0].goals.clone();

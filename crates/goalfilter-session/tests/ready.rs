@@ -8,10 +8,9 @@ use goalfilter_llm::{
     VirtualTransitions,
 };
 use goalfilter_session::{
-    Condition, CountingClock, InlineSkills, OperatorConfig, SessionConfig, SimulatedOperator,
-    Summary, session, skill_work,
+    Condition, CountingClock, InlineSkills, SessionConfig, Summary, session, skill_work,
 };
-use goalfilter_sim::{builtin_scenario, builtin_scene};
+use goalfilter_sim::{OperatorConfig, SimulatedOperator, builtin_scenario, builtin_scene};
 use goalfilter_skills::{SkillLibrary, load_starter_skills};
 
 const PERIOD: Duration = Duration::from_millis(10);

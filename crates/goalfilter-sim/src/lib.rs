@@ -11,6 +11,9 @@
 //! highest support below), so a step is a few microseconds, bit-for-bit deterministic, and every
 //! rule can be tested against hand-worked numbers. Scenarios (what simulated users want) live in
 //! their own module and types, and nothing that the system under test receives refers to them.
+//! The simulated participant ([`SimulatedOperator`]) is the simulator's too: it looks at the
+//! [`World`] through the core's `InputDevice` seam, as a person looks at the real scene, and
+//! the session under test never sees it.
 //!
 //! ```
 //! use goalfilter_core::{Gripper, Pose, RobotCommand, Twist};
@@ -36,6 +39,7 @@ mod carry_out;
 pub mod describe;
 mod effects;
 pub mod error;
+pub mod operator;
 pub mod predicates;
 pub mod scenario;
 pub mod scene;
@@ -46,6 +50,7 @@ pub mod world;
 pub use builtin::{BUILTINS, builtin_scenario, builtin_scene};
 pub use describe::{describe, describe_of, facts, facts_of};
 pub use error::{Result, SimError};
+pub use operator::{OperatorConfig, SimulatedOperator};
 pub use predicates::{Truth, Verb, evaluate};
 pub use scenario::{Participant, Scenario, Task, parse_scenario, scene_name_of};
 pub use scene::{Affordances, Joint, JointKind, ObjectKind, Scene, SceneObject, Shape, Workspace};

@@ -7,10 +7,8 @@ use std::time::Duration;
 
 use anyhow::Result;
 use goalfilter_core::Goal;
-use goalfilter_session::{
-    Condition, OperatorConfig, SessionConfig, SimulatedOperator, Summary, virtual_session,
-};
-use goalfilter_sim::Scene;
+use goalfilter_session::{Condition, SessionConfig, Summary, virtual_session};
+use goalfilter_sim::{OperatorConfig, Scene, SimulatedOperator};
 use goalfilter_skills::{SkillLibrary, load_starter_skills};
 use serde::Serialize;
 

@@ -8,21 +8,22 @@ use std::time::Duration;
 
 use anyhow::{Context, Result, bail};
 use clap::{Args, ValueEnum};
-use goalfilter_core::Goal;
+use goalfilter_core::{Goal, Participant, Unknown};
 use goalfilter_llm::{
     BuiltinProposer, LlmConfig, LlmProposer, ThreadedTransitions, TransitionJobs,
     VirtualTransitions,
 };
 use goalfilter_session::{
-    Condition, InlineSkills, OperatorConfig, Participant, SessionConfig, SimulatedOperator,
-    SkillJobs, Summary, ThreadedSkills, Unknown, session, skill_work,
+    Condition, InlineSkills, SessionConfig, SkillJobs, Summary, ThreadedSkills, session, skill_work,
 };
 
 use crate::config::FileConfig;
 use crate::keyboard::RawTerminal;
 use crate::record::Header;
 use crate::runtime::{Pace, Status, run_on_control_thread};
-use goalfilter_sim::{Scenario, Scene, builtin_scenario, parse_scenario};
+use goalfilter_sim::{
+    OperatorConfig, Scenario, Scene, SimulatedOperator, World, builtin_scenario, parse_scenario,
+};
 use goalfilter_skills::{SkillLibrary, load_starter_skills};
 
 /// Which transition model.
@@ -482,7 +483,7 @@ fn tidy_temporary_library(path: &str, skills_learnt: u64, say: bool) {
 fn device_for(
     args: &DemoArgs,
     goals: &[Goal],
-) -> Result<(Box<dyn Participant + Send>, Option<RawTerminal>)> {
+) -> Result<(Box<dyn Participant<World> + Send>, Option<RawTerminal>)> {
     if args.user == "keyboard" {
         let (keyboard, terminal) = crate::keyboard::open()?;
         return Ok((Box::new(Unknown(keyboard)), Some(terminal)));
@@ -594,7 +595,7 @@ pub(crate) fn execute(args: &DemoArgs) -> Result<Outcome> {
         };
         let (transitions, skills, device) = match &log {
             Some(log) => crate::record::recorded(log, transitions, skills, device),
-            None => (transitions, skills, device as Box<dyn Participant>),
+            None => (transitions, skills, device as Box<dyn Participant<World>>),
         };
         let session = with_lane(session(scene, condition, cfg, transitions, skills)?, ahead);
         Ok((session, device, log))

@@ -157,8 +157,7 @@ mod real {
 
     use anyhow::{Result, anyhow};
     use gilrs::{Axis, Button, EventType, Gilrs};
-    use goalfilter_core::HumanInput;
-    use goalfilter_session::{DeviceView, InputDevice};
+    use goalfilter_core::{DeviceView, HumanInput, InputDevice};
 
     use super::{PadButton, PadEvent, PadState, StickAxis};
 
@@ -233,12 +232,12 @@ mod real {
         })
     }
 
-    impl InputDevice for Gamepad {
+    impl<W: ?Sized> InputDevice<W> for Gamepad {
         fn name(&self) -> &'static str {
             "gamepad"
         }
 
-        fn poll(&mut self, view: &DeviceView<'_>) -> Option<HumanInput> {
+        fn poll(&mut self, view: &DeviceView<'_, W>) -> Option<HumanInput> {
             loop {
                 match self.events.try_recv() {
                     Ok(e) => self.state.on_event(e),

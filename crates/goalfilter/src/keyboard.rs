@@ -20,8 +20,7 @@ use crossterm::event::{
     Event, KeyCode, KeyEvent, KeyEventKind, KeyModifiers, KeyboardEnhancementFlags,
     PopKeyboardEnhancementFlags, PushKeyboardEnhancementFlags,
 };
-use goalfilter_core::{Gripper, HumanInput, Twist};
-use goalfilter_session::{DeviceView, InputDevice};
+use goalfilter_core::{DeviceView, Gripper, HumanInput, InputDevice, Twist};
 use nalgebra::Vector3;
 
 /// Speed of one axis while its key is held.
@@ -229,12 +228,12 @@ fn read_keys(tx: &SyncSender<KeyEvent>, stop: &AtomicBool) {
     }
 }
 
-impl InputDevice for Keyboard {
+impl<W: ?Sized> InputDevice<W> for Keyboard {
     fn name(&self) -> &'static str {
         "keyboard"
     }
 
-    fn poll(&mut self, view: &DeviceView<'_>) -> Option<HumanInput> {
+    fn poll(&mut self, view: &DeviceView<'_, W>) -> Option<HumanInput> {
         loop {
             match self.events.try_recv() {
                 Ok(key) => self.state.on_key(&key, view.now),

@@ -16,14 +16,17 @@ use std::thread::JoinHandle;
 use std::time::Duration;
 
 use anyhow::{Context, Result, anyhow};
-use goalfilter_core::{Goal, Gripper, HumanInput, Plan, Twist, Waypoint};
-use goalfilter_llm::{Refused, TransitionAnswer, TransitionJobs, TransitionRequest};
-use goalfilter_session::{
-    DeviceView, GroundTruth, InputDevice, LearnRequest, Participant, PlanRequest, SkillAnswer,
-    SkillJobs, SkillRefused,
+use goalfilter_core::{
+    DeviceView, Goal, Gripper, GroundTruth, HumanInput, InputDevice, Participant, Plan, Twist,
+    Waypoint,
 };
+use goalfilter_llm::{Refused, TransitionAnswer, TransitionJobs, TransitionRequest};
+use goalfilter_session::{LearnRequest, PlanRequest, SkillAnswer, SkillJobs, SkillRefused};
+use goalfilter_sim::World;
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
+
+use crate::runtime::Device;
 
 /// The log's format name, in its header.
 pub(crate) const LOG_FORMAT: &str = "goalfilter-session-log";
@@ -264,12 +267,8 @@ pub(crate) fn recorded(
     log: &Log,
     transitions: Box<dyn TransitionJobs>,
     skills: Box<dyn SkillJobs>,
-    device: Box<dyn Participant + Send>,
-) -> (
-    Box<dyn TransitionJobs>,
-    Box<dyn SkillJobs>,
-    Box<dyn Participant>,
-) {
+    device: Box<dyn Participant<World> + Send>,
+) -> (Box<dyn TransitionJobs>, Box<dyn SkillJobs>, Device) {
     (
         Box::new(RecordingTransitions {
             inner: transitions,
@@ -288,16 +287,16 @@ pub(crate) fn recorded(
 
 /// A device whose every poll is logged.
 pub(crate) struct RecordingDevice {
-    pub inner: Box<dyn Participant>,
+    pub inner: Device,
     pub log: Log,
 }
 
-impl InputDevice for RecordingDevice {
+impl InputDevice<World> for RecordingDevice {
     fn name(&self) -> &'static str {
         self.inner.name()
     }
 
-    fn poll(&mut self, view: &DeviceView<'_>) -> Option<HumanInput> {
+    fn poll(&mut self, view: &DeviceView<'_, World>) -> Option<HumanInput> {
         let input = self.inner.poll(view);
         self.log.send(Entry::Input {
             t_ns: ns(view.now),

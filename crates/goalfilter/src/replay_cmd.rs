@@ -11,11 +11,13 @@ use std::time::Duration;
 use anyhow::{Context, Result, bail};
 use clap::Args;
 use goalfilter_core::transition::{ProposedGoalSet, StopReason};
-use goalfilter_core::{Belief, Goal, HumanInput, Plan, TransitionOutcome, Twist, Waypoint};
+use goalfilter_core::{
+    Belief, DeviceView, Goal, GroundTruth, HumanInput, InputDevice, Plan, TransitionOutcome, Twist,
+    Waypoint,
+};
 use goalfilter_llm::{Refused, TransitionAnswer, TransitionJobs, TransitionRequest};
 use goalfilter_session::{
-    Condition, DeviceView, GroundTruth, InputDevice, LearnRequest, PlanRequest, SkillAnswer,
-    SkillJobs, SkillRefused, Summary, session,
+    Condition, LearnRequest, PlanRequest, SkillAnswer, SkillJobs, SkillRefused, Summary, session,
 };
 use goalfilter_sim::parse_scene;
 use serde::Serialize;
@@ -263,12 +265,12 @@ struct ReplayDevice {
     out_of_step: u64,
 }
 
-impl InputDevice for ReplayDevice {
+impl<W: ?Sized> InputDevice<W> for ReplayDevice {
     fn name(&self) -> &'static str {
         "replay"
     }
 
-    fn poll(&mut self, view: &DeviceView<'_>) -> Option<HumanInput> {
+    fn poll(&mut self, view: &DeviceView<'_, W>) -> Option<HumanInput> {
         let next = self.inputs.pop_front()?;
         self.out_of_step += u64::from(next.t_ns != ns(view.now));
         self.current = next.true_goal;

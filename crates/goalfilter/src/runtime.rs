@@ -10,8 +10,9 @@ use std::sync::mpsc::{RecvTimeoutError, TrySendError, sync_channel};
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result, anyhow};
-use goalfilter_core::Goal;
-use goalfilter_session::{Pacer, Participant, Session, StepReport, StepTiming, Summary};
+use goalfilter_core::{Goal, Participant};
+use goalfilter_session::{Pacer, Session, StepReport, StepTiming, Summary};
+use goalfilter_sim::World;
 
 use crate::record::{Entry, Log, ns};
 
@@ -156,7 +157,10 @@ fn real_time_priority() -> bool {
 
 /// What `make` builds on the control thread: the session, the device that drives it, and the
 /// log that records the run, if any.
-pub(crate) type Parts = (Session, Box<dyn Participant>, Option<Log>);
+pub(crate) type Parts = (Session, Device, Option<Log>);
+
+/// A person at the simulator's world, with what the study knows of them.
+pub(crate) type Device = Box<dyn Participant<World>>;
 
 /// Runs a session built by `make` on a dedicated control thread (under `SCHED_FIFO` when the
 /// OS allows it, in real time); `on_status` runs on this thread with each status that arrives.

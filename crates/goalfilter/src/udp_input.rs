@@ -28,8 +28,7 @@ use std::sync::mpsc::{Receiver, SyncSender, TrySendError, sync_channel};
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result};
-use goalfilter_core::{Gripper, HumanInput, Twist};
-use goalfilter_session::{DeviceView, InputDevice};
+use goalfilter_core::{DeviceView, Gripper, HumanInput, InputDevice, Twist};
 use nalgebra::Vector3;
 use serde::Deserialize;
 
@@ -195,12 +194,12 @@ fn receive(socket: &UdpSocket, tx: &SyncSender<Datagram>, stop: &AtomicBool, rej
     }
 }
 
-impl InputDevice for UdpInput {
+impl<W: ?Sized> InputDevice<W> for UdpInput {
     fn name(&self) -> &'static str {
         "udp"
     }
 
-    fn poll(&mut self, view: &DeviceView<'_>) -> Option<HumanInput> {
+    fn poll(&mut self, view: &DeviceView<'_, W>) -> Option<HumanInput> {
         let mut latest = None;
         // Until nothing more is waiting. When the reader is gone (the socket failed) nothing
         // ever comes again, and the safety layer stops the arm.
@@ -313,7 +312,7 @@ mod tests {
         assert_eq!(input.t, Duration::from_secs(1), "stamped when polled");
         assert_eq!(input.twist.linear_m_per_s, Vector3::new(0.1, 0.0, 0.0));
         assert_eq!(input.gripper, Gripper::Open);
-        assert!(!device.finished());
+        assert!(!InputDevice::<World>::finished(&device));
 
         // Broken, late and repeated datagrams change nothing; the next good one comes through.
         send("{\"linear_m_per_s\": [1, 1, 1]}");
@@ -323,7 +322,10 @@ mod tests {
         let input = next_input(&mut device, &world).expect("the good datagram arrives");
         assert_eq!(input.twist.linear_m_per_s, Vector3::new(0.0, 0.0, 0.03));
         assert_eq!(input.gripper, Gripper::Closed);
-        assert!(device.finished(), "quit ends the session");
+        assert!(
+            InputDevice::<World>::finished(&device),
+            "quit ends the session"
+        );
         assert_eq!(device.dropped(), (1, 2));
         // A bare quit after a sample leaves the sample as the last input.
         send(r#"{"seq": 7, "linear_m_per_s": [0.02, 0, 0], "gripper": "open"}"#);

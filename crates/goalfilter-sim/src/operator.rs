@@ -31,13 +31,14 @@
 use std::collections::VecDeque;
 use std::time::Duration;
 
-use goalfilter_core::{Goal, Gripper, HumanInput, Pose, Twist};
-use goalfilter_sim::{Held, Truth, World, evaluate};
+use goalfilter_core::{
+    ControlPhase, DeviceView, Goal, Gripper, GroundTruth, HumanInput, InputDevice, Pose, Twist,
+};
 use nalgebra::Vector3;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use crate::device::{ControlPhase, DeviceView, GroundTruth, InputDevice};
+use crate::{Held, Truth, World, evaluate};
 
 mod config;
 mod way;
@@ -478,12 +479,12 @@ impl SimulatedOperator {
     }
 }
 
-impl InputDevice for SimulatedOperator {
+impl InputDevice<World> for SimulatedOperator {
     fn name(&self) -> &'static str {
         "simulated"
     }
 
-    fn poll(&mut self, view: &DeviceView<'_>) -> Option<HumanInput> {
+    fn poll(&mut self, view: &DeviceView<'_, World>) -> Option<HumanInput> {
         let now = view.now;
         let ee = self.perceive(now, view.world.world_from_ee());
         let at_rest = !self.cfg.grips_at_rest || self.sees_at_rest(now);

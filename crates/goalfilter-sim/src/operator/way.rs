@@ -4,9 +4,9 @@
 
 use std::time::Duration;
 
+use crate::{Held, ScriptedOperator, Travel, World};
 use goalfilter_core::compress::{CompressionConfig, TrajectorySample, compress, compress_indices};
 use goalfilter_core::{Goal, Gripper, Pose, Waypoint};
-use goalfilter_sim::{Held, ScriptedOperator, Travel, World};
 
 #[derive(Debug, Clone)]
 pub(super) struct Attempt {

@@ -2,7 +2,7 @@
 
 use std::time::Duration;
 
-use goalfilter_sim::Travel;
+use crate::Travel;
 
 /// How the simulated operator behaves.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -107,7 +107,7 @@ pub struct OperatorConfig {
     /// 0.3.
     pub trust_loss: f64,
     /// How often it lets go, per second, while the arm announces that it would carry on toward
-    /// the goal it is pursuing ([`DeviceView::offer`](crate::DeviceView::offer)), on top of its
+    /// the goal it is pursuing ([`DeviceView::offer`](goalfilter_core::DeviceView::offer)), on top of its
     /// other let-go rates and scaled by `2·trust` as they are; an announcement of another goal
     /// changes nothing. Telling the operator what the automation intends lets them rely on it
     /// when it is right and not when it is not (agent transparency: Mercado et al. 2016,

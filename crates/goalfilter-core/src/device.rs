@@ -1,28 +1,37 @@
 //! The `InputDevice` seam: where the human's timestamped input comes from. Backends: the
-//! simulated operator (here), keyboard, gamepad and UDP datagrams (in the binary), replay of a
-//! log. The fake, [`ScriptedInputs`], hands out a fixed list of samples by time. What the study
+//! simulated operator (the simulator's), keyboard, gamepad and UDP datagrams (in the binary),
+//! replay of a log. The fake, [`ScriptedInputs`], hands out a fixed list of samples by time. What the study
 //! knows of the person (their goal, whether they got it done) is a trait of its own,
 //! [`GroundTruth`], which only simulated participants and replayed logs answer.
 
 use std::collections::VecDeque;
 use std::time::Duration;
 
-use goalfilter_core::{Goal, HumanInput, Twist};
-use goalfilter_sim::World;
+use crate::{Goal, HumanInput, Twist};
 
-/// What a device may look at: what the person sees.
-#[derive(Debug, Clone, Copy)]
-pub struct DeviceView<'a> {
+/// What a device may look at: what the person sees. `W` is the world the arm acts in, as the
+/// run holds it (the simulator, or a robot's workcell): a person looks at the real scene, a
+/// simulated one at the simulator; a joystick reads none of it.
+#[derive(Debug)]
+pub struct DeviceView<'a, W: ?Sized> {
     /// The session's time.
     pub now: Duration,
-    /// The world (a person looks at the real scene; a simulated one at the simulator).
-    pub world: &'a World,
+    /// The world the arm acts in.
+    pub world: &'a W,
     /// What the arm did last step (the command after blending and safety).
     pub arm_twist: Twist,
     /// What the session said at its last step it would carry on toward alone if let go
-    /// ([`crate::StepReport::offer`]; `None` when it says nothing).
+    /// (the session's `StepReport::offer`; `None` when it says nothing).
     pub offer: Option<&'a Goal>,
 }
+
+impl<W: ?Sized> Clone for DeviceView<'_, W> {
+    fn clone(&self) -> Self {
+        *self
+    }
+}
+
+impl<W: ?Sized> Copy for DeviceView<'_, W> {}
 
 /// What the person was doing while they drove, as a simulated participant knows it: where the
 /// control time goes.
@@ -64,14 +73,15 @@ impl ControlByPhase {
     }
 }
 
-/// A source of human input.
-pub trait InputDevice {
+/// A source of human input, looking at a world of type `W` (most devices look at none and
+/// implement this for every `W`).
+pub trait InputDevice<W: ?Sized> {
     /// A short name for logs.
     fn name(&self) -> &'static str;
 
     /// The input sampled now, or `None` when no new sample arrived (the safety layer decides
     /// what stale input means). Never blocks.
-    fn poll(&mut self, view: &DeviceView<'_>) -> Option<HumanInput>;
+    fn poll(&mut self, view: &DeviceView<'_, W>) -> Option<HumanInput>;
 
     /// True when the person is done: a simulated operator has worked through its tasks, a
     /// keyboard user pressed quit.
@@ -82,8 +92,8 @@ pub trait InputDevice {
 
 /// What the study knows of the person at a device and the system under test must not: whether
 /// they got their tasks done, the goal they pursue and what they were doing. Only a simulated
-/// participant or a replayed log knows it; [`crate::run()`] reads it for the measures, outside
-/// the session. Every answer defaults to "not known".
+/// participant or a replayed log knows it; the session crate's `run` reads it for the
+/// measures, outside the session. Every answer defaults to "not known".
 pub trait GroundTruth {
     /// Whether the person got everything done; `None` when that is not known.
     fn succeeded(&self) -> Option<bool> {
@@ -106,22 +116,23 @@ pub trait GroundTruth {
     }
 }
 
-/// A person at a device, with what the study knows of them: what [`crate::run()`] drives.
-pub trait Participant: InputDevice + GroundTruth {}
+/// A person at a device, with what the study knows of them: what the session crate's `run`
+/// drives.
+pub trait Participant<W: ?Sized>: InputDevice<W> + GroundTruth {}
 
-impl<T: InputDevice + GroundTruth + ?Sized> Participant for T {}
+impl<W: ?Sized, T: InputDevice<W> + GroundTruth + ?Sized> Participant<W> for T {}
 
 /// A device whose person the study knows nothing of (a keyboard, a gamepad, a program on the
 /// network): every [`GroundTruth`] answer is "not known".
 #[derive(Debug, Clone, Default)]
 pub struct Unknown<D>(pub D);
 
-impl<D: InputDevice> InputDevice for Unknown<D> {
+impl<W: ?Sized, D: InputDevice<W>> InputDevice<W> for Unknown<D> {
     fn name(&self) -> &'static str {
         self.0.name()
     }
 
-    fn poll(&mut self, view: &DeviceView<'_>) -> Option<HumanInput> {
+    fn poll(&mut self, view: &DeviceView<'_, W>) -> Option<HumanInput> {
         self.0.poll(view)
     }
 
@@ -147,12 +158,12 @@ impl ScriptedInputs {
     }
 }
 
-impl InputDevice for ScriptedInputs {
+impl<W: ?Sized> InputDevice<W> for ScriptedInputs {
     fn name(&self) -> &'static str {
         "scripted"
     }
 
-    fn poll(&mut self, view: &DeviceView<'_>) -> Option<HumanInput> {
+    fn poll(&mut self, view: &DeviceView<'_, W>) -> Option<HumanInput> {
         let mut latest = None;
         while self.samples.front().is_some_and(|s| s.t <= view.now) {
             latest = self.samples.pop_front();
