@@ -1,0 +1,17 @@
+//! goalfilter-ros2: goalfilter on a ROS 2 arm.
+//!
+//! **Main design decision:** the wire of `rmw_zenoh` (ROS 2 Jazzy and later) written out here
+//! on the `zenoh` crate — key expressions, liveliness tokens, attachments, CDR and REP-2016
+//! type hashes — rather than through `ros2-client`'s Zenoh backend. That backend publishes
+//! every type it has no table entry for (`geometry_msgs/msg/TwistStamped`,
+//! `tf2_msgs/msg/TFMessage`, `control_msgs/action/GripperCommand`, …) under a placeholder type
+//! hash, and `rmw_zenoh` subscribers and queryables declare the real one: a C++ `MoveIt` Servo
+//! would never hear our twists. Here each type's hash is computed from its description
+//! ([`types`]) and checked against the hashes ROS prints.
+
+pub mod cdr;
+pub mod error;
+pub mod msgs;
+pub mod types;
+
+pub use error::{Result, Ros2Error};
