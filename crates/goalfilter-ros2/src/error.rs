@@ -15,6 +15,23 @@ pub enum Ros2Error {
         /// Where in the payload (after the 4-byte encapsulation header).
         offset: usize,
     },
+    /// A Zenoh configuration Zenoh refuses.
+    #[error("zenoh configuration: {0}")]
+    Config(String),
+    /// Zenoh failed (a session that cannot open, a declaration refused, a closed session).
+    #[error("zenoh: {0}")]
+    Zenoh(String),
+    /// A service call no server answered in time (no server, or a server that died).
+    #[error("{service}: no answer within {timeout:?} (is its server running?)")]
+    NoAnswer {
+        /// The service's key expression.
+        service: String,
+        /// How long the call waited.
+        timeout: std::time::Duration,
+    },
+    /// A message or service type whose REP-2016 hash the bridge does not know.
+    #[error("{0}: a type the bridge does not know (no REP-2016 hash)")]
+    UnknownType(String),
 }
 
 /// Results of this crate.

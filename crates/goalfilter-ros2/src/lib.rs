@@ -12,6 +12,8 @@
 pub mod cdr;
 pub mod error;
 pub mod msgs;
+pub mod node;
 pub mod types;
+pub mod wire;
 
 pub use error::{Result, Ros2Error};
