@@ -5,14 +5,18 @@
 //! type hashes — rather than through `ros2-client`'s Zenoh backend. That backend publishes
 //! every type it has no table entry for (`geometry_msgs/msg/TwistStamped`,
 //! `tf2_msgs/msg/TFMessage`, `control_msgs/action/GripperCommand`, …) under a placeholder type
-//! hash, and `rmw_zenoh` subscribers and queryables declare the real one: a C++ `MoveIt` Servo
+//! hash, and `rmw_zenoh` subscribers and queryables declare the real one: a C++ MoveIt Servo
 //! would never hear our twists. Here each type's hash is computed from its description
 //! ([`types`]) and checked against the hashes ROS prints.
 
+pub mod bridge;
 pub mod cdr;
 pub mod error;
 pub mod msgs;
 pub mod node;
+pub mod sim_node;
+pub mod tf;
+pub mod topics;
 pub mod types;
 pub mod wire;
 

@@ -217,7 +217,7 @@ fn messages() -> Vec<TypeDef> {
     ]
 }
 
-/// `RViz`'s markers.
+/// RViz's markers.
 fn markers() -> Vec<TypeDef> {
     use Base::{Bool, F32, I32, Nested, Str, U8};
     vec![

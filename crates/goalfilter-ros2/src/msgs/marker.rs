@@ -1,4 +1,4 @@
-//! `visualization_msgs/msg/MarkerArray`, for `RViz`: Jazzy's `Marker` with every field, the
+//! `visualization_msgs/msg/MarkerArray`, for RViz: Jazzy's `Marker` with every field, the
 //! texture and mesh fields left empty.
 
 use super::{Header, Message, Pose, Time, Vector3};

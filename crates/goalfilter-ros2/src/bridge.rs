@@ -1,0 +1,390 @@
+//! The bridge: a [`Workcell`] that is a ROS 2 arm. Commands go out as MoveIt Servo twists and
+//! gripper action goals; the end effector's pose comes from `/tf` (or a pose topic), the
+//! objects' poses from `/tf` frames named by their ids (what marker detectors publish), their
+//! joints from `/joint_states`, and everything else about them — kinds, sizes, affordances,
+//! joints' axes and limits — from the scene file.
+//!
+//! **Safety.** The session's safety layer stays the last word: the bridge stamps the pose with
+//! when it arrived, so the layer stops the arm when it is too old. Beyond that, a command sent
+//! with no pose for [`BridgeConfig::link_timeout`] is reported as failed (the link or the
+//! arm's driver is gone), and dropping the bridge sends a zero twist.
+//!
+//! **What is held.** ROS says nothing of it, so the bridge judges as the simulator does: on
+//! closing, the object whose surface, or the handle, is within `grasp_tolerance_m` of the end
+//! effector is held until the gripper opens.
+
+use std::cell::RefCell;
+use std::collections::HashMap;
+use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
+
+use goalfilter_core::{
+    Gripper, JointState as PerceivedJoint, ObjectId, ObjectState, PerceivedState, Pose, Robot,
+    RobotCommand, RobotState, SceneSource,
+};
+use goalfilter_session::Workcell;
+use goalfilter_sim::Scene;
+
+use crate::error::Result;
+use crate::msgs::{
+    Header, JointState, PoseStamped, SendGoalRequest, SendGoalResponse, TfMessage, Time,
+    TwistStamped,
+};
+use crate::node::{Node, Publisher, ServiceClient, Subscription};
+use crate::tf::TfBuffer;
+use crate::topics::{Topics, pose_of, twist_msg};
+
+/// How the bridge behaves.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BridgeConfig {
+    /// Names.
+    pub topics: Topics,
+    /// With no end-effector pose for this long, commands are reported as failed. Default
+    /// 0.5 s.
+    pub link_timeout: Duration,
+    /// How long a gripper goal may wait for its answer. Default 1 s.
+    pub gripper_timeout: Duration,
+    /// Closing this near an object's surface or a handle holds it. Default 3 cm (the
+    /// simulator's).
+    pub grasp_tolerance_m: f64,
+}
+
+impl Default for BridgeConfig {
+    fn default() -> Self {
+        Self {
+            topics: Topics::default(),
+            link_timeout: Duration::from_millis(500),
+            gripper_timeout: Duration::from_secs(1),
+            grasp_tolerance_m: goalfilter_sim::SimConfig::default().grasp_tolerance_m,
+        }
+    }
+}
+
+/// What arrived so far.
+#[derive(Debug, Default)]
+struct Seen {
+    tf: TfBuffer,
+    /// The end effector's pose from a pose topic, and when it arrived.
+    ee: Option<(Pose, Instant)>,
+    /// Joint values by object id, and when they arrived.
+    joints: HashMap<String, (f64, Instant)>,
+    held: Option<ObjectId>,
+    handle_held: Option<ObjectId>,
+}
+
+/// A ROS 2 arm behind `rmw_zenoh`.
+pub struct Ros2Workcell {
+    scene: Scene,
+    cfg: BridgeConfig,
+    twists: Publisher<TwistStamped>,
+    gripper: ServiceClient<SendGoalResponse>,
+    tf: Subscription<TfMessage>,
+    pose: Option<Subscription<PoseStamped>>,
+    joints: Subscription<JointState>,
+    seen: RefCell<Seen>,
+    /// The gripper state last sent, and whether its goal was accepted.
+    gripper_sent: Gripper,
+    goal_count: u8,
+    started: Instant,
+    /// Counts of what went wrong, for the summary's messages.
+    pub refused_goals: u64,
+    node: Node,
+}
+
+impl std::fmt::Debug for Ros2Workcell {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Ros2Workcell")
+            .field("scene", &self.scene.name)
+            .finish_non_exhaustive()
+    }
+}
+
+/// Wall-clock time, ns since the Unix epoch (ROS stamps are wall-clock time).
+fn unix_ns() -> i64 {
+    SystemTime::now()
+        .duration_since(UNIX_EPOCH)
+        .map_or(0, |d| i64::try_from(d.as_nanos()).unwrap_or(i64::MAX))
+}
+
+fn stamp_now() -> Time {
+    let ns = unix_ns();
+    Time {
+        sec: i32::try_from(ns / 1_000_000_000).unwrap_or(i32::MAX),
+        nanosec: u32::try_from(ns % 1_000_000_000).unwrap_or(0),
+    }
+}
+
+impl Ros2Workcell {
+    /// The arm `scene` describes, reached through `node`.
+    ///
+    /// # Errors
+    /// As [`Node::publisher`].
+    pub fn new(scene: Scene, mut node: Node, cfg: BridgeConfig) -> Result<Self> {
+        let t = &cfg.topics;
+        let twists = node.publisher(&t.twist, 10)?;
+        let gripper = node.service_client(
+            &t.send_goal_service(),
+            "control_msgs/action/GripperCommand_SendGoal",
+        )?;
+        let tf = node.subscription(&t.tf, 100)?;
+        let pose = match &t.ee_pose {
+            Some(topic) => Some(node.subscription(topic, 10)?),
+            None => None,
+        };
+        let joints = node.subscription(&t.joint_states, 10)?;
+        Ok(Self {
+            scene,
+            twists,
+            gripper,
+            tf,
+            pose,
+            joints,
+            seen: RefCell::new(Seen::default()),
+            gripper_sent: Gripper::Open,
+            goal_count: 0,
+            started: Instant::now(),
+            refused_goals: 0,
+            cfg,
+            node,
+        })
+    }
+
+    /// Whether its session reaches a router or a peer now.
+    pub fn connected(&self) -> bool {
+        self.node.connected()
+    }
+
+    /// Takes in everything that arrived.
+    fn drain(&self) {
+        let now = Instant::now();
+        let mut seen = self.seen.borrow_mut();
+        while let Some(msg) = self.tf.take() {
+            seen.tf.insert(&msg, now);
+        }
+        if let Some(sub) = &self.pose
+            && let Some(msg) = sub.latest()
+            && let Some(p) = pose_of(&msg.pose)
+        {
+            seen.ee = Some((p, now));
+        }
+        while let Some(msg) = self.joints.take() {
+            for (name, value) in msg.name.iter().zip(&msg.position) {
+                if value.is_finite() {
+                    seen.joints.insert(name.clone(), (*value, now));
+                }
+            }
+        }
+    }
+
+    /// The end effector's pose and when it arrived.
+    fn ee(&self) -> Option<(Pose, Instant)> {
+        let seen = self.seen.borrow();
+        if self.pose.is_some() {
+            return seen.ee;
+        }
+        seen.tf
+            .lookup(&self.cfg.topics.base_frame, &self.cfg.topics.ee_frame)
+    }
+
+    fn send_zero(&mut self) -> Result<()> {
+        let (linear, angular) = twist_msg(&goalfilter_core::Twist::ZERO);
+        let msg = TwistStamped {
+            header: Header {
+                stamp: stamp_now(),
+                frame_id: self.cfg.topics.twist_frame.clone(),
+            },
+            linear,
+            angular,
+        };
+        self.twists.publish(&msg, unix_ns())
+    }
+
+    fn send_gripper(&mut self, state: Gripper) -> Result<()> {
+        self.goal_count = self.goal_count.wrapping_add(1);
+        let mut goal_id = [0u8; 16];
+        goal_id[..8].copy_from_slice(&unix_ns().to_le_bytes());
+        goal_id[8] = self.goal_count;
+        let request = SendGoalRequest {
+            goal_id,
+            command: self.cfg.topics.gripper_command(state),
+        };
+        self.gripper
+            .call(&request, unix_ns(), self.cfg.gripper_timeout)
+    }
+}
+
+impl Drop for Ros2Workcell {
+    fn drop(&mut self) {
+        let _ = self.send_zero();
+    }
+}
+
+fn backend(message: String) -> goalfilter_core::Error {
+    goalfilter_core::Error::Backend {
+        backend: "ros2",
+        message,
+    }
+}
+
+/// How far `point_m` is from `o`'s box.
+fn distance_to_box_m(o: &ObjectState, point_m: &nalgebra::Vector3<f64>) -> f64 {
+    let local = o.world_from_object.inverse().transform_point_m(point_m);
+    let half = o.size_m / 2.0;
+    let outside = local.abs() - half;
+    outside.map(|c| c.max(0.0)).norm()
+}
+
+impl Ros2Workcell {
+    /// Who the gripper holds once it closes at `ee_m`: an object within the tolerance of its
+    /// surface, or else a handle within the tolerance.
+    fn judge_grasp(&self, ee_m: &nalgebra::Vector3<f64>) {
+        let mut state = PerceivedState::default();
+        self.perceive(Duration::ZERO, &mut state);
+        let tol = self.cfg.grasp_tolerance_m;
+        let near = |o: &&ObjectState| distance_to_box_m(o, ee_m) <= tol;
+        let handle = |o: &&ObjectState| {
+            o.joint.is_some_and(|j| {
+                (o.world_from_object.transform_point_m(&j.handle_m) - ee_m).norm() <= tol
+            })
+        };
+        let mut seen = self.seen.borrow_mut();
+        if let Some(o) = state.objects.iter().find(handle) {
+            seen.handle_held = Some(o.id.clone());
+        } else if let Some(o) = state
+            .objects
+            .iter()
+            .filter(|o| o.joint.is_none() && o.affordances.graspable)
+            .find(near)
+        {
+            seen.held = Some(o.id.clone());
+        }
+    }
+}
+
+impl Robot for Ros2Workcell {
+    fn state(&self) -> RobotState {
+        self.drain();
+        RobotState {
+            world_from_ee: self.ee().map_or(self.scene.home, |(p, _)| p),
+            gripper: self.gripper_sent,
+        }
+    }
+
+    fn command(&mut self, command: &RobotCommand, _dt: Duration) -> goalfilter_core::Result<()> {
+        self.drain();
+        let (linear, angular) = twist_msg(&command.twist);
+        let msg = TwistStamped {
+            header: Header {
+                stamp: stamp_now(),
+                frame_id: self.cfg.topics.twist_frame.clone(),
+            },
+            linear,
+            angular,
+        };
+        self.twists
+            .publish(&msg, unix_ns())
+            .map_err(|e| backend(e.to_string()))?;
+        if command.gripper != self.gripper_sent {
+            self.gripper_sent = command.gripper;
+            match command.gripper {
+                Gripper::Closed => {
+                    let ee = self.ee().map_or(self.scene.home, |(p, _)| p).position_m;
+                    self.judge_grasp(&ee);
+                }
+                Gripper::Open => {
+                    let mut seen = self.seen.borrow_mut();
+                    seen.held = None;
+                    seen.handle_held = None;
+                }
+            }
+            self.send_gripper(command.gripper)
+                .map_err(|e| backend(e.to_string()))?;
+        }
+        while let Some(answer) = self.gripper.answer() {
+            if !answer.accepted {
+                self.refused_goals += 1;
+                return Err(backend(format!(
+                    "the gripper refused its goal on {}",
+                    self.cfg.topics.gripper_action
+                )));
+            }
+        }
+        let t = &self.cfg.topics;
+        let age = match self.ee() {
+            Some((_, at)) => at.elapsed(),
+            None => self.started.elapsed(),
+        };
+        if age > self.cfg.link_timeout {
+            return Err(backend(format!(
+                "no end-effector pose ({} in {} on {}) for {:.1} s: is the arm's driver, or \
+                 sim-node, running and reachable?",
+                t.ee_frame,
+                t.base_frame,
+                t.ee_pose.as_deref().unwrap_or(&t.tf),
+                age.as_secs_f64()
+            )));
+        }
+        if let (n, Some(first)) = self.gripper.failures()
+            && n > 0
+        {
+            return Err(backend(format!("gripper: {first}")));
+        }
+        Ok(())
+    }
+}
+
+impl SceneSource for Ros2Workcell {
+    fn perceive(&self, now: Duration, out: &mut PerceivedState) {
+        self.drain();
+        let seen_at = |at: Instant| now.saturating_sub(at.elapsed());
+        if let Some((p, at)) = self.ee() {
+            out.robot.world_from_ee = p;
+            out.robot_seen_at = seen_at(at);
+        } else {
+            // Never seen: the home pose, as old as the session, so the safety layer stops.
+            out.robot.world_from_ee = self.scene.home;
+            out.robot_seen_at = Duration::ZERO;
+        }
+        out.robot.gripper = self.gripper_sent;
+        let seen = self.seen.borrow();
+        out.objects.clear();
+        for o in &self.scene.objects {
+            let (world_from_object, at) =
+                match seen.tf.lookup(&self.cfg.topics.base_frame, o.id.as_str()) {
+                    Some((p, at)) => (p, seen_at(at)),
+                    None => (o.world_from_object, Duration::ZERO),
+                };
+            let joint = o.joint.as_ref().map(|j| {
+                let value = seen
+                    .joints
+                    .get(o.id.as_str())
+                    .map_or(j.initial, |(v, _)| *v);
+                PerceivedJoint {
+                    kind: j.kind,
+                    axis: j.axis.into_inner(),
+                    origin_m: j.origin_m,
+                    lower: j.lower,
+                    upper: j.upper,
+                    value,
+                    handle_m: j.handle_at(value),
+                }
+            });
+            out.objects.push(ObjectState {
+                kind: o.kind,
+                shape: o.shape,
+                size_m: o.size_m,
+                affordances: o.affordances,
+                joint,
+                seen_at: at,
+                ..ObjectState::at(o.id.clone(), world_from_object)
+            });
+        }
+        out.held.clone_from(&seen.held);
+        out.handle_held.clone_from(&seen.handle_held);
+    }
+}
+
+impl Workcell for Ros2Workcell {
+    fn scene(&self) -> &Scene {
+        &self.scene
+    }
+}

@@ -1,0 +1,202 @@
+//! The kinematic simulator as a ROS 2 robot (`goalfilter sim-node`): it takes MoveIt Servo's
+//! twist commands and the gripper's action goals, steps the [`World`], and publishes `/tf` for
+//! the end effector and every object and `/joint_states` for the articulated ones, as an arm's
+//! drivers and a marker detector would. A lab can drive it with goalfilter or its own nodes.
+//!
+//! A twist older than [`SimNodeConfig::command_timeout`] is taken as zero, as MoveIt Servo
+//! halts on stale commands (`incoming_command_timeout`, 0.1 s by default).
+
+use std::time::Duration;
+
+use goalfilter_core::{Gripper, RobotCommand, Twist};
+use goalfilter_sim::World;
+
+use crate::error::Result;
+use crate::msgs::{
+    Header, JointState, SendGoalRequest, SendGoalResponse, TfMessage, Time, TransformStamped,
+    TwistStamped,
+};
+use crate::node::{Node, Publisher, ServiceServer, Subscription};
+use crate::topics::{Topics, pose, twist_of};
+
+/// How the simulated robot behaves on the wire.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SimNodeConfig {
+    /// Names.
+    pub topics: Topics,
+    /// A twist older than this is taken as zero. Default 0.1 s (MoveIt Servo's).
+    pub command_timeout: Duration,
+}
+
+impl Default for SimNodeConfig {
+    fn default() -> Self {
+        Self {
+            topics: Topics::default(),
+            command_timeout: Duration::from_millis(100),
+        }
+    }
+}
+
+/// Counts of what the node did.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct SimNodeStats {
+    /// Steps taken.
+    pub steps: u64,
+    /// Twists received.
+    pub twists: u64,
+    /// Twists refused (non-finite numbers).
+    pub bad_twists: u64,
+    /// Gripper goals received.
+    pub gripper_goals: u64,
+    /// Steps at which the last twist had gone stale and the arm stood still.
+    pub stale_steps: u64,
+}
+
+/// The simulator on the wire.
+pub struct SimNode {
+    world: World,
+    cfg: SimNodeConfig,
+    twists: Subscription<TwistStamped>,
+    goals: ServiceServer<SendGoalRequest>,
+    tf: Publisher<TfMessage>,
+    joints: Publisher<JointState>,
+    tf_msg: TfMessage,
+    joint_msg: JointState,
+    /// The last twist and the world time it arrived.
+    last: Option<(Twist, Duration)>,
+    gripper: Gripper,
+    /// What it did.
+    pub stats: SimNodeStats,
+    _node: Node,
+}
+
+impl std::fmt::Debug for SimNode {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("SimNode")
+            .field("stats", &self.stats)
+            .finish_non_exhaustive()
+    }
+}
+
+fn stamp(now_unix_ns: i64) -> Time {
+    let (sec, nanosec) = (
+        now_unix_ns.div_euclid(1_000_000_000),
+        now_unix_ns.rem_euclid(1_000_000_000),
+    );
+    Time {
+        sec: i32::try_from(sec).unwrap_or(i32::MAX),
+        nanosec: u32::try_from(nanosec).unwrap_or(0),
+    }
+}
+
+impl SimNode {
+    /// `world` on `node`'s session.
+    ///
+    /// # Errors
+    /// As [`Node::publisher`].
+    pub fn new(world: World, mut node: Node, cfg: SimNodeConfig) -> Result<Self> {
+        let t = &cfg.topics;
+        let twists = node.subscription(&t.twist, 10)?;
+        let goals = node.service_server(
+            &t.send_goal_service(),
+            "control_msgs/action/GripperCommand_SendGoal",
+            10,
+        )?;
+        let tf = node.publisher(&t.tf, 100)?;
+        let joints = node.publisher(&t.joint_states, 10)?;
+        let gripper = world.gripper();
+        Ok(Self {
+            world,
+            twists,
+            goals,
+            tf,
+            joints,
+            tf_msg: TfMessage::default(),
+            joint_msg: JointState::default(),
+            last: None,
+            gripper,
+            stats: SimNodeStats::default(),
+            cfg,
+            _node: node,
+        })
+    }
+
+    /// The world it simulates.
+    pub fn world(&self) -> &World {
+        &self.world
+    }
+
+    /// One step of the world (its configured step): the newest twist and every gripper goal
+    /// in, then the state out, stamped `now_unix_ns`.
+    ///
+    /// # Errors
+    /// [`crate::Ros2Error::Zenoh`] when the session is closed.
+    pub fn step(&mut self, now_unix_ns: i64) -> Result<()> {
+        let now = self.world.time();
+        if let Some(msg) = self.twists.latest() {
+            self.stats.twists += 1;
+            match twist_of(&msg.linear, &msg.angular) {
+                Some(t) => self.last = Some((t, now)),
+                None => self.stats.bad_twists += 1,
+            }
+        }
+        while let Some(request) = self.goals.take() {
+            self.stats.gripper_goals += 1;
+            self.gripper = self.cfg.topics.gripper_of(&request.request.command);
+            let answer = SendGoalResponse {
+                accepted: true,
+                stamp: stamp(now_unix_ns),
+            };
+            self.goals.reply(request, &answer)?;
+        }
+        let twist = match self.last {
+            Some((t, at)) if now.saturating_sub(at) <= self.cfg.command_timeout => t,
+            Some(_) => {
+                self.stats.stale_steps += 1;
+                Twist::ZERO
+            }
+            None => Twist::ZERO,
+        };
+        self.world.step(&RobotCommand {
+            twist,
+            gripper: self.gripper,
+        });
+        self.stats.steps += 1;
+        self.publish(now_unix_ns)
+    }
+
+    fn publish(&mut self, now_unix_ns: i64) -> Result<()> {
+        let t = &self.cfg.topics;
+        let header = Header {
+            stamp: stamp(now_unix_ns),
+            frame_id: t.base_frame.clone(),
+        };
+        let frames = std::iter::once((t.ee_frame.as_str(), self.world.world_from_ee())).chain(
+            self.world
+                .scene()
+                .objects
+                .iter()
+                .zip(self.world.objects())
+                .map(|(o, r)| (o.id.as_str(), r.world_from_object)),
+        );
+        self.tf_msg.transforms.clear();
+        for (child, p) in frames {
+            self.tf_msg.transforms.push(TransformStamped {
+                header: header.clone(),
+                child_frame_id: child.to_owned(),
+                transform: pose(&p),
+            });
+        }
+        self.tf.publish(&self.tf_msg, now_unix_ns)?;
+        self.joint_msg.header = header;
+        self.joint_msg.name.clear();
+        self.joint_msg.position.clear();
+        for (o, r) in self.world.scene().objects.iter().zip(self.world.objects()) {
+            if o.joint.is_some() {
+                self.joint_msg.name.push(o.id.as_str().to_owned());
+                self.joint_msg.position.push(r.joint_value);
+            }
+        }
+        self.joints.publish(&self.joint_msg, now_unix_ns)
+    }
+}
