@@ -20,6 +20,7 @@ mod record;
 mod replay_cmd;
 mod runtime;
 mod scene_cmd;
+mod sim_node_cmd;
 mod skills_cmd;
 mod summary_text;
 mod udp_input;
@@ -74,6 +75,10 @@ enum Command {
     /// under each condition; writes trials.csv, summary.json, statistics.json, report.md and
     /// plots into --out. `eval merge` combines shards.
     Eval(eval_cmd::EvalArgs),
+    /// The kinematic simulator as a ROS 2 robot over Zenoh, as ROS 2 Jazzy's Zenoh middleware
+    /// speaks it: Servo's twists and the gripper action's goals in, the transforms of the end
+    /// effector and every object and the joints out; --zenoh-router makes it the router.
+    SimNode(sim_node_cmd::SimNodeArgs),
 }
 
 /// Output into a closed pipe (`goalfilter skills history L | head -1`) ends the process quietly,
@@ -106,6 +111,7 @@ fn main() -> ExitCode {
 fn run(cli: &Cli) -> Result<()> {
     match &cli.command {
         Command::Demo(d) => demo_cmd::run(d),
+        Command::SimNode(a) => sim_node_cmd::run(a),
         Command::Bench(b) => bench::run(b),
         Command::Scene(s) => scene_cmd::run(s),
         Command::Propose(p) => propose_cmd::run(p),

@@ -1,0 +1,105 @@
+//! `goalfilter sim-node`: the kinematic simulator as a ROS 2 robot over `rmw_zenoh`'s wire, at
+//! a fixed rate until Ctrl-C (or `--seconds`). With `--zenoh-router` it is the Zenoh router
+//! itself (as `rmw_zenohd` is), so nothing else needs to run.
+
+use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
+
+use anyhow::{Context, Result, bail};
+use clap::Args;
+use goalfilter_ros2::node::{Node, NodeConfig, ZenohConfig};
+use goalfilter_ros2::sim_node::{SimNode, SimNodeConfig};
+use goalfilter_sim::{SimConfig, World};
+
+use crate::scene_cmd::load_scene;
+
+/// Where `rmw_zenohd` listens.
+pub(crate) const ROUTER_ENDPOINT: &str = "tcp/127.0.0.1:7447";
+
+#[derive(Debug, Args)]
+pub(crate) struct SimNodeArgs {
+    /// A built-in scene's name or a scene file.
+    #[arg(long, default_value = "kitchen")]
+    scene: String,
+    /// Be the Zenoh router, listening on --zenoh (default tcp/127.0.0.1:7447).
+    #[arg(long)]
+    zenoh_router: bool,
+    /// The Zenoh endpoint: the router to connect to, or with --zenoh-router the one to listen
+    /// on.
+    #[arg(long, default_value = ROUTER_ENDPOINT)]
+    zenoh: String,
+    /// The ROS domain id.
+    #[arg(long, default_value_t = 0)]
+    domain: u32,
+    /// Stop after this many seconds (default: run until Ctrl-C).
+    #[arg(long)]
+    seconds: Option<f64>,
+}
+
+fn unix_ns() -> i64 {
+    SystemTime::now()
+        .duration_since(UNIX_EPOCH)
+        .map_or(0, |d| i64::try_from(d.as_nanos()).unwrap_or(i64::MAX))
+}
+
+pub(crate) fn run(args: &SimNodeArgs) -> Result<()> {
+    let scene = load_scene(&args.scene)?;
+    let zenoh = if args.zenoh_router {
+        ZenohConfig::router(&args.zenoh)
+    } else {
+        ZenohConfig {
+            connect: vec![args.zenoh.clone()],
+            ..ZenohConfig::default()
+        }
+    };
+    let node = Node::open(NodeConfig {
+        name: "goalfilter_sim".into(),
+        namespace: "/".into(),
+        domain: args.domain,
+        zenoh,
+    })
+    .with_context(|| format!("opening the ROS 2 node on {}", args.zenoh))?;
+    let world = World::new(scene.clone(), SimConfig::default());
+    let period = world.config().step;
+    let cfg = SimNodeConfig::default();
+    let t = &cfg.topics;
+    println!(
+        "sim-node: scene {} ({} objects) at {:.0} Hz, {} {}\n  twists in on {}, gripper goals on {}, /tf out ({} and every object in {}), joints on {}",
+        scene.name,
+        scene.objects.len(),
+        1.0 / period.as_secs_f64(),
+        if args.zenoh_router {
+            "routing on"
+        } else {
+            "connected to"
+        },
+        args.zenoh,
+        t.twist,
+        t.gripper_action,
+        t.ee_frame,
+        t.base_frame,
+        t.joint_states,
+    );
+    let mut robot = SimNode::new(world, node, cfg).context("declaring the simulator's topics")?;
+    let stop = crate::runtime::interrupt_flag()?;
+    let limit = args.seconds.map(Duration::from_secs_f64);
+    let start = Instant::now();
+    let mut steps = 0u32;
+    while !stop.load(std::sync::atomic::Ordering::Relaxed)
+        && limit.is_none_or(|l| start.elapsed() < l)
+    {
+        robot.step(unix_ns()).context("stepping the simulator")?;
+        steps += 1;
+        if let Some(left) = (period * steps).checked_sub(start.elapsed()) {
+            std::thread::sleep(left);
+        }
+    }
+    let s = robot.stats;
+    if s.steps == 0 {
+        bail!("sim-node stopped before its first step");
+    }
+    println!(
+        "sim-node: {} steps, {} twists ({} refused), {} gripper goals, {} steps stopped on a stale twist",
+        s.steps, s.twists, s.bad_twists, s.gripper_goals, s.stale_steps
+    );
+    Ok(())
+}
