@@ -270,6 +270,12 @@ impl<W: Workcell> Session<W> {
             || self.stats.transitions.1 > 0
     }
 
+    /// What it perceived at its last step: the workcell as the session sees it, each part with
+    /// when it was seen.
+    pub fn perceived(&self) -> &PerceivedState {
+        &self.perceived
+    }
+
     /// The workcell it acts in.
     pub fn workcell(&self) -> &W {
         &self.robot.inner

@@ -110,6 +110,14 @@ pub(crate) struct DemoArgs {
     /// the dashboard serves until Ctrl-C.
     #[arg(long, num_args = 0..=1, default_missing_value = crate::dashboard::DEFAULT_ADDR, value_name = "ADDR")]
     pub(crate) dashboard: Option<std::net::SocketAddr>,
+    /// The arm: sim (the built-in simulator) or ros2 (a ROS 2 arm over Zenoh: MoveIt Servo
+    /// twists and a gripper action out, the end effector and the objects from /tf in, the
+    /// scene file for what the objects are; `goalfilter sim-node` is one to try).
+    #[arg(long, default_value = "sim")]
+    pub(crate) robot: String,
+    /// With --robot ros2: the Zenoh router to connect to.
+    #[arg(long, default_value = crate::sim_node_cmd::ROUTER_ENDPOINT)]
+    pub(crate) zenoh: String,
 }
 
 fn scenario_for(scene_arg: &str, scene: &goalfilter_sim::Scene) -> Result<Scenario> {
@@ -131,7 +139,10 @@ fn scenario_for(scene_arg: &str, scene: &goalfilter_sim::Scene) -> Result<Scenar
     Ok(parse_scenario(&beside.display().to_string(), &text, scene)?)
 }
 
-fn library_for(chosen: Option<&Path>, out_of_distribution: bool) -> Result<(SkillLibrary, String)> {
+pub(crate) fn library_for(
+    chosen: Option<&Path>,
+    out_of_distribution: bool,
+) -> Result<(SkillLibrary, String)> {
     if let Some(path) = chosen {
         let lib = crate::library_cmd::open_existing(path)?;
         return Ok((lib, path.display().to_string()));
@@ -149,10 +160,10 @@ fn library_for(chosen: Option<&Path>, out_of_distribution: bool) -> Result<(Skil
 type Lane = Box<dyn TransitionJobs>;
 
 /// `session` with `ahead` as its lane for asking ahead, if there is one.
-fn with_lane(
-    session: goalfilter_session::Session,
+pub(crate) fn with_lane<W: goalfilter_session::Workcell>(
+    session: goalfilter_session::Session<W>,
     ahead: Option<Lane>,
-) -> goalfilter_session::Session {
+) -> goalfilter_session::Session<W> {
     match ahead {
         Some(lane) => session.with_anticipation(lane),
         None => session,
@@ -161,7 +172,7 @@ fn with_lane(
 
 /// Where the transition model lives, sent to the control thread that builds the jobs.
 #[derive(Debug, Clone)]
-struct TransitionSpec {
+pub(crate) struct TransitionSpec {
     proposer: DemoProposer,
     llm: LlmConfig,
     fast: bool,
@@ -169,7 +180,7 @@ struct TransitionSpec {
 }
 
 impl TransitionSpec {
-    fn of(args: &DemoArgs, file: &FileConfig) -> Result<Self> {
+    pub(crate) fn of(args: &DemoArgs, file: &FileConfig) -> Result<Self> {
         let mut llm = file.llm_config();
         if let Some(url) = &args.llm_url {
             llm.base_url.clone_from(url);
@@ -188,7 +199,7 @@ impl TransitionSpec {
     /// The transition jobs, and with `ahead` a second lane of the same backend for asking
     /// ahead (`session.anticipate`). Not while recording: a recording holds one lane of
     /// answers, and its replay has none ahead either.
-    fn lanes(self, ahead: bool) -> Result<(Lane, Option<Lane>)> {
+    pub(crate) fn lanes(self, ahead: bool) -> Result<(Lane, Option<Lane>)> {
         let second = if ahead {
             Some(self.clone().jobs()?)
         } else {
@@ -242,7 +253,7 @@ fn status(r: &Status) -> String {
 
 /// The condition, the rate (Hz) and the time limit (s), after checking the arguments that are
 /// not checked by their types; `file` gives what the flags do not.
-fn check(args: &DemoArgs, file: &FileConfig) -> Result<(Condition, f64, f64)> {
+pub(crate) fn check(args: &DemoArgs, file: &FileConfig) -> Result<(Condition, f64, f64)> {
     let user = args.user.as_str();
     let udp = is_udp(user);
     match user {
@@ -262,8 +273,27 @@ fn check(args: &DemoArgs, file: &FileConfig) -> Result<(Condition, f64, f64)> {
              `cargo build --release -p goalfilter --features gamepad` (on Linux that needs \
              libudev-dev and pkg-config)"
         ),
-        "simulated" | "keyboard" | "gamepad" => {}
-        other => bail!("--user {other:?}: expected simulated, keyboard, gamepad, udp or udp:ADDR"),
+        "simulated" if args.robot == "ros2" => bail!(
+            "--user simulated: the simulated operator drives the built-in simulator; with \
+             --robot ros2 use ros2-joy, keyboard, gamepad or udp"
+        ),
+        "ros2-joy" if args.robot != "ros2" => {
+            bail!("--user ros2-joy reads the joystick over ROS 2: add --robot ros2")
+        }
+        "ros2-joy" if args.fast => {
+            bail!("--user ros2-joy: a person drives in real time: drop --fast")
+        }
+        "simulated" | "keyboard" | "gamepad" | "ros2-joy" => {}
+        other => bail!(
+            "--user {other:?}: expected simulated, keyboard, gamepad, ros2-joy, udp or udp:ADDR"
+        ),
+    }
+    match args.robot.as_str() {
+        "ros2" if args.record.is_some() => {
+            bail!("--robot ros2: recording a session on a ROS 2 arm is not supported yet")
+        }
+        "sim" | "ros2" => {}
+        other => bail!("--robot {other:?}: expected sim or ros2"),
     }
     if args.dashboard.is_some() && args.fast {
         bail!("--dashboard shows a live session: drop --fast");
@@ -287,7 +317,11 @@ fn check(args: &DemoArgs, file: &FileConfig) -> Result<(Condition, f64, f64)> {
 }
 
 pub(crate) fn run(args: &DemoArgs) -> Result<()> {
-    let outcome = execute(args)?;
+    let outcome = if args.robot == "ros2" {
+        crate::demo_ros2::execute(args)?
+    } else {
+        execute(args)?
+    };
     print_summary(args, &outcome)?;
     if let Some(dashboard) = &outcome.dashboard {
         eprintln!(
@@ -417,12 +451,12 @@ fn header(
 }
 
 /// `--user udp` or `--user udp:ADDR`.
-fn is_udp(user: &str) -> bool {
+pub(crate) fn is_udp(user: &str) -> bool {
     user == "udp" || user.starts_with("udp:")
 }
 
 /// The address of `--user udp[:ADDR]`.
-fn udp_address(user: &str) -> Result<std::net::SocketAddr> {
+pub(crate) fn udp_address(user: &str) -> Result<std::net::SocketAddr> {
     let text = user
         .strip_prefix("udp:")
         .unwrap_or(crate::udp_input::DEFAULT_ADDR);
@@ -432,7 +466,13 @@ fn udp_address(user: &str) -> Result<std::net::SocketAddr> {
 }
 
 /// The line that says what is about to run.
-fn banner(args: &DemoArgs, scene: &str, condition: Condition, goals: usize, library: &str) {
+pub(crate) fn banner(
+    args: &DemoArgs,
+    scene: &str,
+    condition: Condition,
+    goals: usize,
+    library: &str,
+) {
     let who = if args.user == "keyboard" {
         "you at the keyboard (w/s x, a/d y, r/f z, space gripper, q or Esc to stop)".to_owned()
     } else if is_udp(&args.user) {
@@ -466,7 +506,7 @@ fn banner(args: &DemoArgs, scene: &str, condition: Condition, goals: usize, libr
 
 /// Removes the temporary library (no `--library` was given), saying so when skills learnt in
 /// it go with it.
-fn tidy_temporary_library(path: &str, skills_learnt: u64, say: bool) {
+pub(crate) fn tidy_temporary_library(path: &str, skills_learnt: u64, say: bool) {
     for suffix in ["", "-wal", "-shm"] {
         let _ = std::fs::remove_file(format!("{path}{suffix}"));
     }
@@ -512,8 +552,8 @@ fn device_for(
 
 /// Runs the session on the control thread, printing the status line (live, on a terminal) and
 /// each first failure once.
-fn run_watched(
-    make: impl FnOnce() -> Result<crate::runtime::Parts> + Send + 'static,
+pub(crate) fn run_watched<W: goalfilter_session::Workcell + 'static>(
+    make: impl FnOnce() -> Result<crate::runtime::Parts<W>> + Send + 'static,
     pace: Pace,
     publisher: Option<crate::dashboard::Publisher>,
     live: bool,
@@ -647,7 +687,7 @@ pub(crate) fn execute(args: &DemoArgs) -> Result<Outcome> {
     })
 }
 
-fn print_summary(args: &DemoArgs, outcome: &Outcome) -> Result<()> {
+pub(crate) fn print_summary(args: &DemoArgs, outcome: &Outcome) -> Result<()> {
     let s = &outcome.summary;
     if args.json {
         let mut j = serde_json::to_value(s)?;

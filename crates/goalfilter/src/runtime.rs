@@ -11,7 +11,7 @@ use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result, anyhow};
 use goalfilter_core::{Goal, Participant};
-use goalfilter_session::{Pacer, Session, StepReport, StepTiming, Summary};
+use goalfilter_session::{Pacer, Session, StepReport, StepTiming, Summary, Workcell};
 use goalfilter_sim::World;
 
 use crate::record::{Entry, Log, ns};
@@ -157,17 +157,17 @@ fn real_time_priority() -> bool {
 
 /// What `make` builds on the control thread: the session, the device that drives it, and the
 /// log that records the run, if any.
-pub(crate) type Parts = (Session, Device, Option<Log>);
+pub(crate) type Parts<W = World> = (Session<W>, Device<W>, Option<Log>);
 
-/// A person at the simulator's world, with what the study knows of them.
-pub(crate) type Device = Box<dyn Participant<World>>;
+/// A person at the world `W` (by default the simulator's), with what the study knows of them.
+pub(crate) type Device<W = World> = Box<dyn Participant<W>>;
 
 /// Runs a session built by `make` on a dedicated control thread (under `SCHED_FIFO` when the
 /// OS allows it, in real time); `on_status` runs on this thread with each status that arrives.
 /// Returns the summary once the run is over, and whether the control thread had real-time
 /// priority.
-pub(crate) fn run_on_control_thread(
-    make: impl FnOnce() -> Result<Parts> + Send + 'static,
+pub(crate) fn run_on_control_thread<W: Workcell + 'static>(
+    make: impl FnOnce() -> Result<Parts<W>> + Send + 'static,
     pace: Pace,
     mut dashboard: Option<crate::dashboard::Publisher>,
     mut on_status: impl FnMut(&Status),
@@ -190,7 +190,7 @@ pub(crate) fn run_on_control_thread(
                 pace.period,
                 pace.limit,
                 &mut pacer,
-                &mut |timing: StepTiming, report: &StepReport, session: &Session| {
+                &mut |timing: StepTiming, report: &StepReport, session: &Session<W>| {
                     let now = timing.now;
                     done += report.completed.len();
                     if let Some(p) = dashboard.as_mut() {

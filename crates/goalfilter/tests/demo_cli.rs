@@ -55,7 +55,20 @@ fn bad_arguments_are_named() {
         (&["--user", "keyboard"], "a person drives in real time"),
         (
             &["--user", "joystick"],
-            "--user \"joystick\": expected simulated, keyboard, gamepad, udp or udp:ADDR",
+            "--user \"joystick\": expected simulated, keyboard, gamepad, ros2-joy, udp or udp:ADDR",
+        ),
+        (&["--robot", "ur5"], "--robot \"ur5\": expected sim or ros2"),
+        (
+            &["--robot", "ros2"],
+            "--user simulated: the simulated operator drives the built-in simulator",
+        ),
+        (
+            &["--robot", "ros2", "--user", "ros2-joy"],
+            "--user ros2-joy: a person drives in real time",
+        ),
+        (
+            &["--user", "ros2-joy"],
+            "--user ros2-joy reads the joystick over ROS 2",
         ),
         (
             &["--scene", "moon"],

@@ -150,6 +150,8 @@ pub(crate) fn run(args: &RuntimeArgs) -> Result<()> {
         record: None,
         compare: 0,
         dashboard,
+        robot: "sim".into(),
+        zenoh: crate::sim_node_cmd::ROUTER_ENDPOINT.into(),
     };
     let outcome = execute(&demo)?;
     let page = match page {

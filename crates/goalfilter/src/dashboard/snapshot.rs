@@ -8,9 +8,8 @@
 
 use std::fmt::Write as _;
 
-use goalfilter_core::{Frame, HistoryEvent, ParticleIndex, Pose};
-use goalfilter_session::{Session, StepReport, TransitionStats};
-use goalfilter_sim::World;
+use goalfilter_core::{Frame, HistoryEvent, ParticleIndex, PerceivedState, Pose};
+use goalfilter_session::{Session, StepReport, TransitionStats, Workcell};
 use serde::{Serialize, Serializer};
 
 /// Events of the history a snapshot carries at most (the newest).
@@ -199,26 +198,28 @@ fn xyz(v: &nalgebra::Vector3<f64>) -> [f64; 3] {
     [v.x, v.y, v.z]
 }
 
-fn fill_objects(out: &mut Vec<ObjectView>, spare: &mut Vec<ObjectView>, world: &World) {
-    let held = match world.held() {
-        goalfilter_sim::Held::Object { index, .. } => Some(index),
-        _ => None,
-    };
-    let scene = &world.scene().objects;
-    resize_kept(out, spare, scene.len());
-    for (k, ((view, o), now)) in out.iter_mut().zip(scene).zip(world.objects()).enumerate() {
-        let (_, _, yaw) = now.world_from_object.orientation.euler_angles();
+fn fill_objects(out: &mut Vec<ObjectView>, spare: &mut Vec<ObjectView>, seen: &PerceivedState) {
+    resize_kept(out, spare, seen.objects.len());
+    for (view, o) in out.iter_mut().zip(&seen.objects) {
+        let (_, _, yaw) = o.world_from_object.orientation.euler_angles();
         set_text(&mut view.id, o.id.as_str());
-        view.position_m = xyz(&now.world_from_object.position_m);
+        view.position_m = xyz(&o.world_from_object.position_m);
         view.size_m = xyz(&o.size_m);
         view.yaw_rad = yaw;
-        view.open = o.joint.as_ref().map(|j| j.fraction_open(now.joint_value));
-        view.held = held == Some(k);
+        view.open = o
+            .joint
+            .as_ref()
+            .map(|j| ((j.value - j.lower) / (j.upper - j.lower)).clamp(0.0, 1.0));
+        view.held = seen.held.as_ref() == Some(&o.id);
     }
 }
 
 /// The MAP goal's waypoints from the one it is heading for, in the world frame.
-fn fill_plan(out: &mut Vec<[f64; 3]>, session: &Session, map: Option<ParticleIndex>) {
+fn fill_plan<W: Workcell>(
+    out: &mut Vec<[f64; 3]>,
+    session: &Session<W>,
+    map: Option<ParticleIndex>,
+) {
     out.clear();
     let Some(tracker) = map.and_then(|i| session.controller().tracker(i)) else {
         return;
@@ -226,9 +227,9 @@ fn fill_plan(out: &mut Vec<[f64; 3]>, session: &Session, map: Option<ParticleInd
     let Some(plan) = tracker.plan() else {
         return;
     };
-    let world = session.world();
+    let seen = session.perceived();
     // Each where it asks the hand to be: a waypoint with an extent, at its point nearest the hand.
-    let ee_m = world.world_from_ee().position_m;
+    let ee_m = seen.robot.world_from_ee.position_m;
     out.extend(
         plan.waypoints()
             .iter()
@@ -237,8 +238,7 @@ fn fill_plan(out: &mut Vec<[f64; 3]>, session: &Session, map: Option<ParticleInd
                 let world_from_frame = match &w.frame {
                     Frame::World => Pose::IDENTITY,
                     Frame::Object(id) => {
-                        let k = world.scene().index_of(id)?;
-                        world.objects().get(k)?.world_from_object
+                        seen.objects.iter().find(|o| &o.id == id)?.world_from_object
                     }
                 };
                 Some(xyz(&w.nearest_m(&world_from_frame, &ee_m)))
@@ -276,10 +276,10 @@ fn fill_history(
 
 impl Snapshot {
     /// The session as it is after the step at `now` that `report` describes.
-    pub(crate) fn of(
+    pub(crate) fn of<W: Workcell>(
         now: std::time::Duration,
         report: &StepReport,
-        session: &Session,
+        session: &Session<W>,
         period_s: f64,
         ticks: TickView,
     ) -> Self {
@@ -289,25 +289,26 @@ impl Snapshot {
     }
 
     /// [`Snapshot::of`] into this snapshot's storage.
-    pub(crate) fn fill(
+    pub(crate) fn fill<W: Workcell>(
         &mut self,
         now: std::time::Duration,
         report: &StepReport,
-        session: &Session,
+        session: &Session<W>,
         period_s: f64,
         ticks: TickView,
     ) {
-        let world = session.world();
+        let seen = session.perceived();
+        let scene = session.workcell().scene();
         let belief = session.controller().belief();
         let map = session.controller().map().map(|(i, _)| i);
-        let ws = &world.scene().workspace;
+        let ws = &scene.workspace;
         let stats = &session.stats;
         self.t_s = now.as_secs_f64();
-        set_text(&mut self.scene, &world.scene().name);
+        set_text(&mut self.scene, &scene.name);
         self.workspace_m = [xyz(&ws.min_m), xyz(&ws.max_m)];
-        fill_objects(&mut self.objects, &mut self.spare.objects, world);
-        self.ee_m = xyz(&world.world_from_ee().position_m);
-        self.gripper_closed = world.gripper() == goalfilter_core::Gripper::Closed;
+        fill_objects(&mut self.objects, &mut self.spare.objects, seen);
+        self.ee_m = xyz(&seen.robot.world_from_ee.position_m);
+        self.gripper_closed = seen.robot.gripper == goalfilter_core::Gripper::Closed;
         resize_kept(&mut self.goals, &mut self.spare.goals, belief.len());
         for (view, (g, w)) in self.goals.iter_mut().zip(belief.iter()) {
             set_text(&mut view.goal, g);

@@ -1,0 +1,122 @@
+//! `demo --robot ros2`: the session on a ROS 2 arm through the bridge. The scene file says what
+//! the objects are; where they are, and where the end effector is, comes from `/tf`. A person
+//! drives (a joystick through ROS 2, the keyboard, a gamepad, or UDP); there is no simulated
+//! participant, since it lives in the simulator's world.
+
+use std::time::Duration;
+
+use anyhow::{Context, Result};
+use goalfilter_core::{Participant, Unknown};
+use goalfilter_ros2::bridge::{BridgeConfig, Ros2Workcell};
+use goalfilter_ros2::node::{Node, NodeConfig, ZenohConfig};
+use goalfilter_session::{SessionConfig, SkillJobs, ThreadedSkills, session_in, skill_work};
+
+use crate::demo_cmd::{DemoArgs, Outcome, TransitionSpec, check, run_watched, with_lane};
+use crate::runtime::Pace;
+
+/// The bridge's reading of the end effector's pose may be this old before the safety layer
+/// stops the arm (the issue's figure for a pose over the network; the simulator's own link
+/// keeps the blueprint's 20 ms).
+const POSE_STOP_AFTER: Duration = Duration::from_millis(100);
+
+/// A person at a ROS 2 arm.
+type Device = Box<dyn Participant<Ros2Workcell> + Send>;
+
+/// Who drives a ROS 2 arm, and the keyboard's raw-terminal guard (kept until the end).
+fn device_for(
+    args: &DemoArgs,
+    zenoh: &ZenohConfig,
+) -> Result<(Device, Option<crate::keyboard::RawTerminal>)> {
+    Ok(match args.user.as_str() {
+        "ros2-joy" => {
+            let topic = BridgeConfig::default().topics.joy;
+            let joy = crate::joy_input::open(zenoh.clone(), 0, &topic)?;
+            (Box::new(Unknown(joy)), None)
+        }
+        "keyboard" => {
+            let (keyboard, terminal) = crate::keyboard::open()?;
+            (Box::new(Unknown(keyboard)), Some(terminal))
+        }
+        #[cfg(feature = "gamepad")]
+        "gamepad" => (Box::new(Unknown(crate::gamepad::open()?)), None),
+        user => {
+            let udp = crate::udp_input::UdpInput::open(crate::demo_cmd::udp_address(user)?)?;
+            (Box::new(Unknown(udp)), None)
+        }
+    })
+}
+
+/// Runs the session the arguments describe on a ROS 2 arm.
+pub(crate) fn execute(args: &DemoArgs) -> Result<Outcome> {
+    let file = crate::config::load_or_default(args.config.as_deref())?;
+    let (condition, rate_hz, seconds) = check(args, &file)?;
+    let scene = crate::scene_cmd::load_scene(&args.scene)?;
+    let zenoh = ZenohConfig {
+        connect: vec![args.zenoh.clone()],
+        ..ZenohConfig::default()
+    };
+    // The terminal stays raw until the run is over (the guard is dropped at the end).
+    let (device, _terminal) = device_for(args, &zenoh)?;
+    let (library, library_path) =
+        crate::demo_cmd::library_for(args.library.as_deref(), scene.out_of_distribution)?;
+    let spec = TransitionSpec::of(args, &file)?;
+    let mut cfg = SessionConfig {
+        seed: args.seed,
+        epoch_unix_ms: crate::library_cmd::now_unix_ms(),
+        ..file.session_config()
+    };
+    cfg.safety.state_stop_after = cfg.safety.state_stop_after.max(POSE_STOP_AFTER);
+    if !args.json {
+        eprintln!(
+            "goalfilter on a ROS 2 arm through {}: scene {} ({} objects), condition {}, {} drives; \
+             twists to {}, poses from {} ({} in {})",
+            args.zenoh,
+            scene.name,
+            scene.objects.len(),
+            condition.name(),
+            args.user,
+            BridgeConfig::default().topics.twist,
+            BridgeConfig::default().topics.tf,
+            BridgeConfig::default().topics.ee_frame,
+            BridgeConfig::default().topics.base_frame,
+        );
+    }
+    let make = move || -> Result<crate::runtime::Parts<Ros2Workcell>> {
+        let node = Node::open(NodeConfig {
+            name: "goalfilter".into(),
+            namespace: "/".into(),
+            domain: 0,
+            zenoh,
+        })
+        .context("opening goalfilter's ROS 2 node")?;
+        let workcell = Ros2Workcell::new(scene, node, BridgeConfig::default())
+            .context("declaring the bridge's topics")?;
+        let (transitions, ahead) = spec.lanes(cfg.anticipate)?;
+        let skills: Box<dyn SkillJobs> =
+            Box::new(ThreadedSkills::new(move || skill_work(library))?);
+        let session = with_lane(
+            session_in(workcell, condition, cfg, transitions, skills)?,
+            ahead,
+        );
+        Ok((session, device, None))
+    };
+    let interrupt = crate::runtime::interrupt_flag()?;
+    let pace = Pace {
+        period: Duration::from_secs_f64(1.0 / rate_hz),
+        limit: Duration::from_secs_f64(seconds),
+        real_time: true,
+        status_every: Duration::from_millis(100),
+        interrupt: Some(std::sync::Arc::clone(&interrupt)),
+    };
+    let (summary, real_time_priority) = run_watched(make, pace, None, !args.json)?;
+    crate::demo_cmd::tidy_temporary_library(&library_path, summary.skills_learnt, !args.json);
+    Ok(Outcome {
+        condition,
+        summary,
+        real_time_priority,
+        baseline: None,
+        dashboard: None,
+        interrupt,
+        latency: crate::summary_text::Latency::Measured,
+    })
+}
