@@ -148,6 +148,14 @@ impl Ros2Workcell {
         })
     }
 
+    /// Publishers of the belief's markers and JSON on its node.
+    ///
+    /// # Errors
+    /// As [`Node::publisher`].
+    pub fn viz(&mut self) -> Result<crate::viz::Viz> {
+        crate::viz::Viz::new(&mut self.node, &self.cfg.topics)
+    }
+
     /// Whether its session reaches a router or a peer now.
     pub fn connected(&self) -> bool {
         self.node.connected()

@@ -18,6 +18,7 @@ pub mod sim_node;
 pub mod tf;
 pub mod topics;
 pub mod types;
+pub mod viz;
 pub mod wire;
 
 pub use error::{Result, Ros2Error};

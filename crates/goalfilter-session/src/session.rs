@@ -270,6 +270,36 @@ impl<W: Workcell> Session<W> {
             || self.stats.transitions.1 > 0
     }
 
+    /// The MAP goal's plan from the waypoint it heads for on, each waypoint at its point
+    /// nearest the hand, in the world frame, into `out` (cleared first; empty without a MAP
+    /// goal with a plan).
+    pub fn map_plan_m(&self, out: &mut Vec<nalgebra::Vector3<f64>>) {
+        out.clear();
+        let map = self.controller.map().map(|(i, _)| i);
+        let Some(tracker) = map.and_then(|i| self.controller.tracker(i)) else {
+            return;
+        };
+        let Some(plan) = tracker.plan() else {
+            return;
+        };
+        let seen = &self.perceived;
+        let ee_m = seen.robot.world_from_ee.position_m;
+        out.extend(
+            plan.waypoints()
+                .iter()
+                .skip(tracker.current_waypoint())
+                .filter_map(|w| {
+                    let world_from_frame = match &w.frame {
+                        goalfilter_core::Frame::World => goalfilter_core::Pose::IDENTITY,
+                        goalfilter_core::Frame::Object(id) => {
+                            seen.objects.iter().find(|o| &o.id == id)?.world_from_object
+                        }
+                    };
+                    Some(w.nearest_m(&world_from_frame, &ee_m))
+                }),
+        );
+    }
+
     /// What it perceived at its last step: the workcell as the session sees it, each part with
     /// when it was seen.
     pub fn perceived(&self) -> &PerceivedState {

@@ -638,7 +638,7 @@ pub(crate) fn execute(args: &DemoArgs) -> Result<Outcome> {
             None => (transitions, skills, device as Box<dyn Participant<World>>),
         };
         let session = with_lane(session(scene, condition, cfg, transitions, skills)?, ahead);
-        Ok((session, device, log))
+        Ok((session, device, log, None))
     };
     let interrupt = crate::runtime::interrupt_flag()?;
     let pace = Pace {

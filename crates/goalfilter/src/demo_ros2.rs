@@ -9,6 +9,7 @@ use anyhow::{Context, Result};
 use goalfilter_core::{Participant, Unknown};
 use goalfilter_ros2::bridge::{BridgeConfig, Ros2Workcell};
 use goalfilter_ros2::node::{Node, NodeConfig, ZenohConfig};
+use goalfilter_ros2::viz::{Shown, Viz};
 use goalfilter_session::{SessionConfig, SkillJobs, ThreadedSkills, session_in, skill_work};
 
 use crate::demo_cmd::{DemoArgs, Outcome, TransitionSpec, check, run_watched, with_lane};
@@ -45,6 +46,44 @@ fn device_for(
         }
     })
 }
+
+/// Publishes the belief as markers and JSON ten times a second.
+fn shown_in_ros(mut viz: Viz) -> crate::runtime::Watch<Ros2Workcell> {
+    let mut last: Option<Duration> = None;
+    let mut plan_m = Vec::new();
+    let mut failed = false;
+    Box::new(move |timing, report, session| {
+        if last.is_some_and(|t| timing.now.saturating_sub(t) < SHOW_EVERY) {
+            return;
+        }
+        last = Some(timing.now);
+        let map = session.controller().map().map(|(i, _)| i);
+        session.map_plan_m(&mut plan_m);
+        let shown = Shown {
+            t_s: timing.now.as_secs_f64(),
+            belief: session.controller().belief(),
+            map: map.map(|i| i.0),
+            plan_m: &plan_m,
+            perceived: session.perceived(),
+            alpha: report.alpha,
+        };
+        if let Err(e) = viz.publish(&shown, unix_ns())
+            && !failed
+        {
+            failed = true;
+            eprintln!("the markers could not be published: {e}");
+        }
+    })
+}
+
+fn unix_ns() -> i64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| i64::try_from(d.as_nanos()).unwrap_or(i64::MAX))
+}
+
+/// How often the markers and the belief go out.
+const SHOW_EVERY: Duration = Duration::from_millis(100);
 
 /// Runs the session the arguments describe on a ROS 2 arm.
 pub(crate) fn execute(args: &DemoArgs) -> Result<Outcome> {
@@ -89,8 +128,9 @@ pub(crate) fn execute(args: &DemoArgs) -> Result<Outcome> {
             zenoh,
         })
         .context("opening goalfilter's ROS 2 node")?;
-        let workcell = Ros2Workcell::new(scene, node, BridgeConfig::default())
+        let mut workcell = Ros2Workcell::new(scene, node, BridgeConfig::default())
             .context("declaring the bridge's topics")?;
+        let watch = shown_in_ros(workcell.viz().context("declaring the markers' topics")?);
         let (transitions, ahead) = spec.lanes(cfg.anticipate)?;
         let skills: Box<dyn SkillJobs> =
             Box::new(ThreadedSkills::new(move || skill_work(library))?);
@@ -98,7 +138,7 @@ pub(crate) fn execute(args: &DemoArgs) -> Result<Outcome> {
             session_in(workcell, condition, cfg, transitions, skills)?,
             ahead,
         );
-        Ok((session, device, None))
+        Ok((session, device, None, Some(watch)))
     };
     let interrupt = crate::runtime::interrupt_flag()?;
     let pace = Pace {

@@ -157,7 +157,10 @@ fn real_time_priority() -> bool {
 
 /// What `make` builds on the control thread: the session, the device that drives it, and the
 /// log that records the run, if any.
-pub(crate) type Parts<W = World> = (Session<W>, Device<W>, Option<Log>);
+pub(crate) type Parts<W = World> = (Session<W>, Device<W>, Option<Log>, Option<Watch<W>>);
+
+/// Something more that sees every step on the control thread (a ROS 2 arm's markers).
+pub(crate) type Watch<W> = Box<dyn FnMut(&StepTiming, &StepReport, &Session<W>)>;
 
 /// A person at the world `W` (by default the simulator's), with what the study knows of them.
 pub(crate) type Device<W = World> = Box<dyn Participant<W>>;
@@ -176,7 +179,7 @@ pub(crate) fn run_on_control_thread<W: Workcell + 'static>(
     let control = std::thread::Builder::new()
         .name("goalfilter-control".to_owned())
         .spawn(move || -> Result<(Summary, bool)> {
-            let (mut session, mut device, log) = make()?;
+            let (mut session, mut device, log, mut watch) = make()?;
             let fifo = pace.real_time && real_time_priority();
             let mut pacer = InstantPacer::new(pace.period, pace.real_time)
                 .interruptible(pace.interrupt.clone());
@@ -193,6 +196,9 @@ pub(crate) fn run_on_control_thread<W: Workcell + 'static>(
                 &mut |timing: StepTiming, report: &StepReport, session: &Session<W>| {
                     let now = timing.now;
                     done += report.completed.len();
+                    if let Some(w) = watch.as_mut() {
+                        w(&timing, report, session);
+                    }
                     if let Some(p) = dashboard.as_mut() {
                         let period_s = pace.period.as_secs_f64();
                         p.offer(&timing, |snapshot, ticks| {

@@ -7,7 +7,7 @@ use std::net::TcpListener;
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
-use goalfilter_ros2::msgs::{Header, Joy, TfMessage};
+use goalfilter_ros2::msgs::{Header, Joy, MarkerArray, StringMsg, TfMessage};
 use goalfilter_ros2::node::{Node, NodeConfig, ZenohConfig};
 
 /// Kills the process when the test ends, however it ends.
@@ -103,6 +103,12 @@ fn a_joystick_over_ros_2_drives_the_simulated_arm_and_start_ends_the_session() {
     .unwrap();
     let tf = node.subscription::<TfMessage>("/tf", 10).unwrap();
     let mut joy = node.publisher::<Joy>("/joy", 10).unwrap();
+    let belief = node
+        .subscription::<StringMsg>("/goalfilter/belief", 10)
+        .unwrap();
+    let markers = node
+        .subscription::<MarkerArray>("/goalfilter/markers", 10)
+        .unwrap();
     let first = first_x(&tf);
     // Left stick fully up (ROS: axes[1] = +1), triggers released, for up to 5 s or until the
     // hand has gone 5 cm forward.
@@ -124,6 +130,14 @@ fn a_joystick_over_ros_2_drives_the_simulated_arm_and_start_ends_the_session() {
         moved >= 0.05,
         "the hand moved {moved:.3} m forward in 5 s of a full stick"
     );
+    // The belief goes out as JSON and as markers for RViz, ten times a second.
+    let json = belief.latest().expect("the belief arrives").data;
+    let parsed: serde_json::Value = serde_json::from_str(&json).unwrap();
+    assert!(
+        parsed["goals"].is_array() && parsed["t_s"].as_f64().unwrap() > 0.0,
+        "{json}"
+    );
+    assert!(markers.latest().is_some_and(|m| !m.markers.is_empty()));
     // Start: the session ends by itself, cleanly, and says so.
     let until = Instant::now() + Duration::from_secs(10);
     while demo.0.try_wait().unwrap().is_none() {

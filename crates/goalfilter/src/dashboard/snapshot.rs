@@ -8,7 +8,7 @@
 
 use std::fmt::Write as _;
 
-use goalfilter_core::{Frame, HistoryEvent, ParticleIndex, PerceivedState, Pose};
+use goalfilter_core::{HistoryEvent, PerceivedState};
 use goalfilter_session::{Session, StepReport, TransitionStats, Workcell};
 use serde::{Serialize, Serializer};
 
@@ -173,6 +173,8 @@ struct Spare {
     objects: Vec<ObjectView>,
     goals: Vec<GoalView>,
     history: Vec<EventView>,
+    /// The MAP goal's plan as the session gives it, before it becomes `plan_m`.
+    plan_m: Vec<nalgebra::Vector3<f64>>,
 }
 
 /// Makes `list` `n` long, moving what it drops into `spare` and taking what it needs from there
@@ -212,38 +214,6 @@ fn fill_objects(out: &mut Vec<ObjectView>, spare: &mut Vec<ObjectView>, seen: &P
             .map(|j| ((j.value - j.lower) / (j.upper - j.lower)).clamp(0.0, 1.0));
         view.held = seen.held.as_ref() == Some(&o.id);
     }
-}
-
-/// The MAP goal's waypoints from the one it is heading for, in the world frame.
-fn fill_plan<W: Workcell>(
-    out: &mut Vec<[f64; 3]>,
-    session: &Session<W>,
-    map: Option<ParticleIndex>,
-) {
-    out.clear();
-    let Some(tracker) = map.and_then(|i| session.controller().tracker(i)) else {
-        return;
-    };
-    let Some(plan) = tracker.plan() else {
-        return;
-    };
-    let seen = session.perceived();
-    // Each where it asks the hand to be: a waypoint with an extent, at its point nearest the hand.
-    let ee_m = seen.robot.world_from_ee.position_m;
-    out.extend(
-        plan.waypoints()
-            .iter()
-            .skip(tracker.current_waypoint())
-            .filter_map(|w| {
-                let world_from_frame = match &w.frame {
-                    Frame::World => Pose::IDENTITY,
-                    Frame::Object(id) => {
-                        seen.objects.iter().find(|o| &o.id == id)?.world_from_object
-                    }
-                };
-                Some(xyz(&w.nearest_m(&world_from_frame, &ee_m)))
-            }),
-    );
 }
 
 /// The newest [`HISTORY`] events, oldest first.
@@ -317,7 +287,9 @@ impl Snapshot {
         self.map = map.map(|i| i.0);
         self.outside = belief.outside();
         self.confident_weight = session.cfg.confident_weight;
-        fill_plan(&mut self.plan_m, session, map);
+        session.map_plan_m(&mut self.spare.plan_m);
+        self.plan_m.clear();
+        self.plan_m.extend(self.spare.plan_m.iter().map(xyz));
         self.alpha = report.alpha;
         self.carrying = !report.human_active && report.alpha > 0.0;
         match &report.offer {
