@@ -47,49 +47,31 @@ fn first_x(tf: &goalfilter_ros2::node::Subscription<TfMessage>) -> f64 {
     }
 }
 
-#[test]
-fn a_joystick_over_ros_2_drives_the_simulated_arm_and_start_ends_the_session() {
-    let endpoint = format!("tcp/127.0.0.1:{}", free_port());
-    let bin = env!("CARGO_BIN_EXE_goalfilter");
-    let _robot = Running(
-        Command::new(bin)
-            .args([
-                "sim-node",
-                "--scene",
-                "kitchen",
-                "--zenoh-router",
-                "--zenoh",
-                &endpoint,
-                "--seconds",
-                "60",
-            ])
-            .stdout(Stdio::null())
-            .spawn()
-            .unwrap(),
-    );
-    std::thread::sleep(Duration::from_millis(500));
-    let mut demo = Running(
-        Command::new(bin)
-            .args([
-                "demo",
-                "--robot",
-                "ros2",
-                "--scene",
-                "kitchen",
-                "--user",
-                "ros2-joy",
-                "--condition",
-                "teleop",
-                "--zenoh",
-                &endpoint,
-                "--seconds",
-                "30",
-                "--json",
-            ])
+/// `goalfilter` with `args` (split at spaces) and then `last`, its output piped.
+fn start(args: &str, last: &str) -> Running {
+    Running(
+        Command::new(env!("CARGO_BIN_EXE_goalfilter"))
+            .args(args.split_whitespace())
+            .arg(last)
             .stdout(Stdio::piped())
             .stderr(Stdio::piped())
             .spawn()
             .unwrap(),
+    )
+}
+
+#[test]
+fn a_joystick_over_ros_2_drives_the_simulated_arm_and_start_ends_the_session() {
+    let endpoint = format!("tcp/127.0.0.1:{}", free_port());
+    let _robot = start(
+        "sim-node --scene kitchen --zenoh-router --seconds 60 --zenoh",
+        &endpoint,
+    );
+    std::thread::sleep(Duration::from_millis(500));
+    let mut demo = start(
+        "demo --robot ros2 --scene kitchen --user ros2-joy --condition teleop --seconds 30 \
+         --json --zenoh",
+        &endpoint,
     );
     let mut node = Node::open(NodeConfig {
         name: "test_joy".into(),
