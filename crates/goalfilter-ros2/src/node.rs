@@ -191,6 +191,8 @@ impl Node {
         let publisher = self
             .session
             .declare_publisher(key)
+            // Sent at once, not batched: a twist or a stick's position is stale in milliseconds.
+            .express(true)
             .wait()
             .map_err(zerr("declaring a publisher"))?;
         Ok(Publisher {

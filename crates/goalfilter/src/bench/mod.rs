@@ -1,5 +1,6 @@
 //! `goalfilter bench …`: measurements that print figures (JSON with `--json`).
 
+mod ros2;
 mod runtime;
 mod sim;
 mod skills;
@@ -37,6 +38,10 @@ pub(crate) enum BenchCommand {
     /// every task of the scene with the paper's method) and report what a step costs and how
     /// many deadlines were missed: the 1 kHz check.
     Runtime(runtime::RuntimeArgs),
+    /// Time the ROS 2 bridge: a joystick's `Joy` in, through a teleoperated session on the
+    /// bridge, to the `TwistStamped` out, against the simulator as a ROS 2 robot, all on
+    /// loopback; and the control loop's deadline misses with the bridge on.
+    Ros2(ros2::Ros2Args),
 }
 
 pub(crate) fn run(cmd: &BenchCommand) -> Result<()> {
@@ -45,6 +50,7 @@ pub(crate) fn run(cmd: &BenchCommand) -> Result<()> {
         BenchCommand::Sim(args) => sim::run(args),
         BenchCommand::Transition(args) => transition::run(args),
         BenchCommand::Skills(args) => skills::run(args),
+        BenchCommand::Ros2(a) => ros2::run(a),
         BenchCommand::Runtime(args) => runtime::run(args),
     }
 }
