@@ -84,6 +84,8 @@ pub struct Ros2Workcell {
     /// The gripper state last sent, and whether its goal was accepted.
     gripper_sent: Gripper,
     goal_count: u8,
+    /// Failed gripper goals already reported.
+    gripper_failures_told: u64,
     started: Instant,
     /// Counts of what went wrong, for the summary's messages.
     pub refused_goals: u64,
@@ -141,6 +143,7 @@ impl Ros2Workcell {
             seen: RefCell::new(Seen::default()),
             gripper_sent: Gripper::Open,
             goal_count: 0,
+            gripper_failures_told: 0,
             started: Instant::now(),
             refused_goals: 0,
             cfg,
@@ -331,9 +334,11 @@ impl Robot for Ros2Workcell {
                 age.as_secs_f64()
             )));
         }
+        // Each failed gripper goal is reported once, with the first reason.
         if let (n, Some(first)) = self.gripper.failures()
-            && n > 0
+            && n > self.gripper_failures_told
         {
+            self.gripper_failures_told = n;
             return Err(backend(format!("gripper: {first}")));
         }
         Ok(())

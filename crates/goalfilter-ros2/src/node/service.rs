@@ -17,8 +17,8 @@ use crate::msgs::Message;
 use crate::wire::{self, Attachment, EntityKind};
 
 impl Node {
-    /// A server of the service `name` whose requests are `Req` and replies `Resp`, of the
-    /// service type `service_type` (`pkg/srv/Name` or an action's `pkg/action/Name_SendGoal`).
+    /// A server of the service `name`, of the service type `service_type` (`pkg/srv/Name`, or
+    /// an action's `pkg/action/Name_SendGoal`), whose requests are `Req`.
     ///
     /// # Errors
     /// As [`Node::publisher`].
