@@ -196,8 +196,9 @@ impl Ros2Workcell {
             .lookup(&self.cfg.topics.base_frame, &self.cfg.topics.ee_frame)
     }
 
-    fn send_zero(&mut self) -> Result<()> {
-        let (linear, angular) = twist_msg(&goalfilter_core::Twist::ZERO);
+    /// Sends `twist`, stamped now in the twist frame.
+    fn send_twist(&mut self, twist: &goalfilter_core::Twist) -> Result<()> {
+        let (linear, angular) = twist_msg(twist);
         let msg = TwistStamped {
             header: Header {
                 stamp: stamp_now(),
@@ -225,7 +226,7 @@ impl Ros2Workcell {
 
 impl Drop for Ros2Workcell {
     fn drop(&mut self) {
-        let _ = self.send_zero();
+        let _ = self.send_twist(&goalfilter_core::Twist::ZERO);
     }
 }
 
@@ -282,17 +283,7 @@ impl Robot for Ros2Workcell {
 
     fn command(&mut self, command: &RobotCommand, _dt: Duration) -> goalfilter_core::Result<()> {
         self.drain();
-        let (linear, angular) = twist_msg(&command.twist);
-        let msg = TwistStamped {
-            header: Header {
-                stamp: stamp_now(),
-                frame_id: self.cfg.topics.twist_frame.clone(),
-            },
-            linear,
-            angular,
-        };
-        self.twists
-            .publish(&msg, unix_ns())
+        self.send_twist(&command.twist)
             .map_err(|e| backend(e.to_string()))?;
         if command.gripper != self.gripper_sent {
             self.gripper_sent = command.gripper;

@@ -14,7 +14,7 @@ use zenoh::liveliness::LivelinessToken;
 use crate::cdr::CdrWriter;
 use crate::error::{Result, Ros2Error};
 use crate::msgs::Message;
-use crate::wire::{self, Attachment, EntityKind, TokenIds};
+use crate::wire::{self, EntityKind, TokenIds};
 
 mod service;
 
@@ -198,8 +198,7 @@ impl Node {
         Ok(Publisher {
             zenoh: publisher,
             writer: CdrWriter::with_capacity(256),
-            sequence: 0,
-            gid: wire::gid(&token),
+            sender: wire::Sender::of(&token),
             _token: declared,
             _m: PhantomData,
         })
@@ -290,6 +289,15 @@ impl<T> Inbox<T> {
     pub(crate) fn take(&self) -> Option<T> {
         self.lock().items.pop_front()
     }
+
+    pub(crate) fn troubles(&self) -> Troubles {
+        let s = self.lock();
+        Troubles {
+            dropped: s.dropped,
+            undecodable: s.bad,
+            first_undecodable: s.first_bad.clone(),
+        }
+    }
 }
 
 /// What a subscription has seen go wrong.
@@ -307,8 +315,7 @@ pub struct Troubles {
 pub struct Publisher<M> {
     zenoh: zenoh::pubsub::Publisher<'static>,
     writer: CdrWriter,
-    sequence: i64,
-    gid: [u8; 16],
+    sender: wire::Sender,
     _token: LivelinessToken,
     _m: PhantomData<fn(&M)>,
 }
@@ -327,12 +334,7 @@ impl<M: Message> Publisher<M> {
     /// # Errors
     /// [`Ros2Error::Zenoh`] when the session is closed.
     pub fn publish(&mut self, msg: &M, now_unix_ns: i64) -> Result<()> {
-        self.sequence += 1;
-        let attachment = Attachment {
-            sequence_number: self.sequence,
-            source_timestamp_ns: now_unix_ns,
-            source_gid: self.gid,
-        };
+        let attachment = self.sender.next(now_unix_ns);
         let payload = msg.encode(&mut self.writer).to_vec();
         self.zenoh
             .put(payload)
@@ -376,11 +378,6 @@ impl<M> Subscription<M> {
 
     /// What went wrong so far.
     pub fn troubles(&self) -> Troubles {
-        let s = self.inbox.lock();
-        Troubles {
-            dropped: s.dropped,
-            undecodable: s.bad,
-            first_undecodable: s.first_bad.clone(),
-        }
+        self.inbox.troubles()
     }
 }

@@ -137,6 +137,35 @@ pub struct Attachment {
     pub source_gid: [u8; 16],
 }
 
+/// An endpoint's count of what it sent, and its GID: what each attachment it sends says.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Sender {
+    /// Samples or requests sent so far.
+    pub sequence: i64,
+    /// The endpoint's GID.
+    pub gid: [u8; 16],
+}
+
+impl Sender {
+    /// One for the endpoint whose liveliness token is `token`.
+    pub fn of(token: &str) -> Self {
+        Self {
+            sequence: 0,
+            gid: gid(token),
+        }
+    }
+
+    /// The attachment of the next thing sent at `now_unix_ns`.
+    pub fn next(&mut self, now_unix_ns: i64) -> Attachment {
+        self.sequence += 1;
+        Attachment {
+            sequence_number: self.sequence,
+            source_timestamp_ns: now_unix_ns,
+            source_gid: self.gid,
+        }
+    }
+}
+
 /// The attachment's size on the wire.
 pub const ATTACHMENT_BYTES: usize = 33;
 

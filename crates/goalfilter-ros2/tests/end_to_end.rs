@@ -14,7 +14,7 @@ use goalfilter_ros2::msgs::TwistStamped;
 use goalfilter_ros2::node::{Node, NodeConfig, ZenohConfig};
 use goalfilter_ros2::sim_node::{SimNode, SimNodeConfig};
 use goalfilter_session::{
-    Condition, InlineSkills, Pacer, SessionConfig, run, session_in, skill_work,
+    Condition, InlineSkills, Pacer, Session, SessionConfig, run, session_in, skill_work,
 };
 use goalfilter_sim::{
     OperatorConfig, SimConfig, SimulatedOperator, World, builtin_scenario, builtin_scene,
@@ -112,29 +112,35 @@ impl Pacer for Brisk {
     }
 }
 
-#[test]
-fn teleoperation_over_ros_2_gets_the_kitchens_first_task_done() {
-    let endpoint = format!("tcp/127.0.0.1:{}", free_port());
+/// The three parties on `endpoint`: the simulated robot (the router), a third node listening
+/// to the twists, and a teleoperated session on the bridge.
+fn parties(
+    endpoint: &str,
+) -> (
+    SimNode,
+    (Node, goalfilter_ros2::node::Subscription<TwistStamped>),
+    Session<Ros2Workcell>,
+) {
     let scene = builtin_scene("kitchen").unwrap();
     let robot = SimNode::new(
         World::new(scene.clone(), SimConfig::default()),
-        node("sim_node", ZenohConfig::router(&endpoint)),
+        node("sim_node", ZenohConfig::router(endpoint)),
         SimNodeConfig::default(),
     )
     .unwrap();
-    let mut watcher = node("watcher", peer(&endpoint));
+    let mut watcher = node("watcher", peer(endpoint));
     let twists = watcher
         .subscription::<TwistStamped>("/servo_node/delta_twist_cmds", 1000)
         .unwrap();
     let workcell = Ros2Workcell::new(
-        scene.clone(),
-        node("goalfilter", peer(&endpoint)),
+        scene,
+        node("goalfilter", peer(endpoint)),
         BridgeConfig::default(),
     )
     .unwrap();
     let mut cfg = SessionConfig::default();
     cfg.safety.state_stop_after = Duration::from_millis(100);
-    let mut session = session_in(
+    let session = session_in(
         workcell,
         Condition::Teleop,
         cfg,
@@ -147,6 +153,14 @@ fn teleoperation_over_ros_2_gets_the_kitchens_first_task_done() {
         )),
     )
     .unwrap();
+    (robot, (watcher, twists), session)
+}
+
+#[test]
+fn teleoperation_over_ros_2_gets_the_kitchens_first_task_done() {
+    let endpoint = format!("tcp/127.0.0.1:{}", free_port());
+    let (robot, watcher, mut session) = parties(&endpoint);
+    let twists = &watcher.1;
     let goals = builtin_scenario("kitchen").unwrap().tasks[0].goals.clone();
     let mut device = AtTheSimulator {
         robot,
@@ -194,38 +208,8 @@ fn teleoperation_over_ros_2_gets_the_kitchens_first_task_done() {
 fn a_silent_robot_stops_the_arm_within_200_ms_and_a_dead_one_is_reported() {
     use goalfilter_core::{Gripper, Twist};
     let endpoint = format!("tcp/127.0.0.1:{}", free_port());
-    let scene = builtin_scene("kitchen").unwrap();
-    let mut robot = SimNode::new(
-        World::new(scene.clone(), SimConfig::default()),
-        node("sim_node", ZenohConfig::router(&endpoint)),
-        SimNodeConfig::default(),
-    )
-    .unwrap();
-    let mut watcher = node("watcher", peer(&endpoint));
-    let twists = watcher
-        .subscription::<TwistStamped>("/servo_node/delta_twist_cmds", 1000)
-        .unwrap();
-    let workcell = Ros2Workcell::new(
-        scene,
-        node("goalfilter", peer(&endpoint)),
-        BridgeConfig::default(),
-    )
-    .unwrap();
-    let mut cfg = SessionConfig::default();
-    cfg.safety.state_stop_after = Duration::from_millis(100);
-    let mut session = session_in(
-        workcell,
-        Condition::Teleop,
-        cfg,
-        Box::new(VirtualTransitions::new(
-            Box::new(BuiltinProposer::default()),
-            Duration::ZERO,
-        )),
-        Box::new(InlineSkills::new(
-            skill_work(SkillLibrary::in_memory().unwrap()).unwrap(),
-        )),
-    )
-    .unwrap();
+    let (mut robot, watcher, mut session) = parties(&endpoint);
+    let twists = &watcher.1;
     let start = Instant::now();
     // Steps in real time (the pose's age is real): the human pushes along +x throughout.
     let step = |session: &mut goalfilter_session::Session<Ros2Workcell>,

@@ -14,7 +14,7 @@ use super::{Inbox, Node, Troubles, zerr};
 use crate::cdr::CdrWriter;
 use crate::error::{Result, Ros2Error};
 use crate::msgs::Message;
-use crate::wire::{self, Attachment, EntityKind};
+use crate::wire::{self, EntityKind};
 
 impl Node {
     /// A server of the service `name`, of the service type `service_type` (`pkg/srv/Name`, or
@@ -67,8 +67,7 @@ impl Node {
             session: self.session.clone(),
             key,
             writer: CdrWriter::with_capacity(64),
-            sequence: 0,
-            gid: wire::gid(&token),
+            sender: wire::Sender::of(&token),
             answers: Arc::new(Inbox::new(16)),
             _token: declared,
             _m: PhantomData,
@@ -130,12 +129,7 @@ impl<Req> ServiceServer<Req> {
 
     /// What went wrong so far.
     pub fn troubles(&self) -> Troubles {
-        let s = self.inbox.lock();
-        Troubles {
-            dropped: s.dropped,
-            undecodable: s.bad,
-            first_undecodable: s.first_bad.clone(),
-        }
+        self.inbox.troubles()
     }
 }
 
@@ -165,8 +159,7 @@ pub struct ServiceClient<Resp> {
     session: zenoh::Session,
     key: String,
     writer: CdrWriter,
-    sequence: i64,
-    gid: [u8; 16],
+    sender: wire::Sender,
     answers: Arc<Inbox<Resp>>,
     _token: LivelinessToken,
     _m: PhantomData<fn() -> Resp>,
@@ -191,12 +184,7 @@ impl<Resp: Message + Send + 'static> ServiceClient<Resp> {
         now_unix_ns: i64,
         timeout: Duration,
     ) -> Result<()> {
-        self.sequence += 1;
-        let attachment = Attachment {
-            sequence_number: self.sequence,
-            source_timestamp_ns: now_unix_ns,
-            source_gid: self.gid,
-        };
+        let attachment = self.sender.next(now_unix_ns);
         let payload = request.encode(&mut self.writer).to_vec();
         let watch = CallWatch {
             sink: Arc::clone(&self.answers),
