@@ -15,7 +15,7 @@
 
 use std::cell::RefCell;
 use std::collections::HashMap;
-use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
+use std::time::{Duration, Instant};
 
 use goalfilter_core::{
     Gripper, JointState as PerceivedJoint, ObjectId, ObjectState, PerceivedState, Pose, Robot,
@@ -32,6 +32,7 @@ use crate::msgs::{
 use crate::node::{Node, Publisher, ServiceClient, Subscription};
 use crate::tf::TfBuffer;
 use crate::topics::{Topics, pose_of, twist_msg};
+use crate::unix_ns;
 
 /// How the bridge behaves.
 #[derive(Debug, Clone, PartialEq)]
@@ -100,19 +101,8 @@ impl std::fmt::Debug for Ros2Workcell {
     }
 }
 
-/// Wall-clock time, ns since the Unix epoch (ROS stamps are wall-clock time).
-fn unix_ns() -> i64 {
-    SystemTime::now()
-        .duration_since(UNIX_EPOCH)
-        .map_or(0, |d| i64::try_from(d.as_nanos()).unwrap_or(i64::MAX))
-}
-
 fn stamp_now() -> Time {
-    let ns = unix_ns();
-    Time {
-        sec: i32::try_from(ns / 1_000_000_000).unwrap_or(i32::MAX),
-        nanosec: u32::try_from(ns % 1_000_000_000).unwrap_or(0),
-    }
+    Time::from_unix_ns(unix_ns())
 }
 
 impl Ros2Workcell {

@@ -22,3 +22,10 @@ pub mod viz;
 pub mod wire;
 
 pub use error::{Result, Ros2Error};
+
+/// Wall-clock time, nanoseconds since the Unix epoch: what ROS stamps and attachments carry.
+pub fn unix_ns() -> i64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| i64::try_from(d.as_nanos()).unwrap_or(i64::MAX))
+}

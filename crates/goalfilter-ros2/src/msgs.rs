@@ -46,17 +46,12 @@ pub struct Time {
 }
 
 impl Time {
-    /// From seconds (negative or non-finite give zero).
-    pub fn from_secs_f64(s: f64) -> Self {
-        if !s.is_finite() || s <= 0.0 {
-            return Self::default();
+    /// From nanoseconds since the Unix epoch (ROS stamps are wall-clock time).
+    pub fn from_unix_ns(ns: i64) -> Self {
+        Self {
+            sec: i32::try_from(ns.div_euclid(1_000_000_000)).unwrap_or(i32::MAX),
+            nanosec: u32::try_from(ns.rem_euclid(1_000_000_000)).unwrap_or(0),
         }
-        #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)] // clamped
-        let (sec, nanosec) = (
-            s.trunc().min(f64::from(i32::MAX)) as i32,
-            ((s.fract() * 1e9) as u32).min(999_999_999),
-        );
-        Self { sec, nanosec }
     }
 
     /// As seconds.

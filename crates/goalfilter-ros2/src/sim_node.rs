@@ -78,17 +78,6 @@ impl std::fmt::Debug for SimNode {
     }
 }
 
-fn stamp(now_unix_ns: i64) -> Time {
-    let (sec, nanosec) = (
-        now_unix_ns.div_euclid(1_000_000_000),
-        now_unix_ns.rem_euclid(1_000_000_000),
-    );
-    Time {
-        sec: i32::try_from(sec).unwrap_or(i32::MAX),
-        nanosec: u32::try_from(nanosec).unwrap_or(0),
-    }
-}
-
 impl SimNode {
     /// `world` on `node`'s session.
     ///
@@ -145,7 +134,7 @@ impl SimNode {
             self.gripper = self.cfg.topics.gripper_of(&request.request.command);
             let answer = SendGoalResponse {
                 accepted: true,
-                stamp: stamp(now_unix_ns),
+                stamp: Time::from_unix_ns(now_unix_ns),
             };
             self.goals.reply(request, &answer)?;
         }
@@ -168,7 +157,7 @@ impl SimNode {
     fn publish(&mut self, now_unix_ns: i64) -> Result<()> {
         let t = &self.cfg.topics;
         let header = Header {
-            stamp: stamp(now_unix_ns),
+            stamp: Time::from_unix_ns(now_unix_ns),
             frame_id: t.base_frame.clone(),
         };
         let frames = std::iter::once((t.ee_frame.as_str(), self.world.world_from_ee())).chain(

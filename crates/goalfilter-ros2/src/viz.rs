@@ -86,7 +86,7 @@ impl Viz {
     /// [`crate::Ros2Error::Zenoh`] when the session is closed.
     pub fn publish(&mut self, shown: &Shown<'_>, now_unix_ns: i64) -> Result<()> {
         let header = Header {
-            stamp: Time::from_secs_f64(now_unix_ns as f64 * 1e-9),
+            stamp: Time::from_unix_ns(now_unix_ns),
             frame_id: self.frame.clone(),
         };
         let marker = |ns: &str, id: i32, kind: i32| Marker {

@@ -43,7 +43,8 @@ pub(crate) struct DemoArgs {
     #[arg(long, default_value = "kitchen")]
     pub(crate) scene: String,
     /// Who drives: simulated (the simulated operator doing the scenario's tasks), keyboard (you,
-    /// in this terminal), gamepad (you, with a pad; needs the gamepad feature), or `udp[:ADDR]`
+    /// in this terminal), gamepad (you, with a pad; needs the gamepad feature), ros2-joy
+    /// (sensor_msgs/msg/Joy on /joy, with --robot ros2), or `udp[:ADDR]`
     /// (another program sends one JSON object per datagram to ADDR, default 127.0.0.1:9870:
     /// {"linear_m_per_s": [x, y, z], "gripper": "open"}, optionally "angular_rad_per_s", "seq"
     /// and "quit": true; {"quit": true} alone ends the session).

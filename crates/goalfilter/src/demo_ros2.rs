@@ -67,19 +67,13 @@ fn shown_in_ros(mut viz: Viz) -> crate::runtime::Watch<Ros2Workcell> {
             perceived: session.perceived(),
             alpha: report.alpha,
         };
-        if let Err(e) = viz.publish(&shown, unix_ns())
+        if let Err(e) = viz.publish(&shown, goalfilter_ros2::unix_ns())
             && !failed
         {
             failed = true;
             eprintln!("the markers could not be published: {e}");
         }
     })
-}
-
-fn unix_ns() -> i64 {
-    std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .map_or(0, |d| i64::try_from(d.as_nanos()).unwrap_or(i64::MAX))
 }
 
 /// How often the markers and the belief go out.

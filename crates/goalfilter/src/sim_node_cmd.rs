@@ -2,7 +2,7 @@
 //! a fixed rate until Ctrl-C (or `--seconds`). With `--zenoh-router` it is the Zenoh router
 //! itself (as `rmw_zenohd` is), so nothing else needs to run.
 
-use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
+use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result, bail};
 use clap::Args;
@@ -33,12 +33,6 @@ pub(crate) struct SimNodeArgs {
     /// Stop after this many seconds (default: run until Ctrl-C).
     #[arg(long)]
     seconds: Option<f64>,
-}
-
-fn unix_ns() -> i64 {
-    SystemTime::now()
-        .duration_since(UNIX_EPOCH)
-        .map_or(0, |d| i64::try_from(d.as_nanos()).unwrap_or(i64::MAX))
 }
 
 pub(crate) fn run(args: &SimNodeArgs) -> Result<()> {
@@ -87,7 +81,9 @@ pub(crate) fn run(args: &SimNodeArgs) -> Result<()> {
     while !stop.load(std::sync::atomic::Ordering::Relaxed)
         && limit.is_none_or(|l| start.elapsed() < l)
     {
-        robot.step(unix_ns()).context("stepping the simulator")?;
+        robot
+            .step(goalfilter_ros2::unix_ns())
+            .context("stepping the simulator")?;
         steps += 1;
         if let Some(left) = (period * steps).checked_sub(start.elapsed()) {
             std::thread::sleep(left);
