@@ -92,8 +92,9 @@ pub trait InputDevice<W: ?Sized> {
 
 /// What the study knows of the person at a device and the system under test must not: whether
 /// they got their tasks done, the goal they pursue and what they were doing. Only a simulated
-/// participant or a replayed log knows it; the session crate's `run` reads it for the
-/// measures, outside the session. Every answer defaults to "not known".
+/// participant, a replayed log or a judge of the person's task outside the session (the session
+/// crate's `JudgedTask`) knows it; the session crate's `run` reads it for the measures, outside
+/// the session. Every answer defaults to "not known".
 pub trait GroundTruth {
     /// Whether the person got everything done; `None` when that is not known.
     fn succeeded(&self) -> Option<bool> {

@@ -29,6 +29,26 @@ pub enum Ros2Error {
         /// How long the call waited.
         timeout: std::time::Duration,
     },
+    /// A topic, service or frame name ROS would refuse (or one that would be a Zenoh wildcard).
+    #[error("{field} = {name:?}: {problem}")]
+    BadName {
+        /// Where the name came from.
+        field: &'static str,
+        /// The name.
+        name: String,
+        /// What is wrong with it.
+        problem: String,
+    },
+    /// A number out of its range.
+    #[error("{field} = {value}: expected {expected}")]
+    OutOfRange {
+        /// Which.
+        field: &'static str,
+        /// What it was, as written.
+        value: String,
+        /// What it should be.
+        expected: &'static str,
+    },
     /// A message or service type whose REP-2016 hash the bridge does not know.
     #[error("{0}: a type the bridge does not know (no REP-2016 hash)")]
     UnknownType(String),

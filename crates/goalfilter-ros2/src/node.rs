@@ -176,6 +176,11 @@ impl Node {
     }
 
     fn key(&self, name: &str, type_name: &'static str) -> Result<String> {
+        wire::check_name(name).map_err(|problem| Ros2Error::BadName {
+            field: "topic or service",
+            name: name.to_owned(),
+            problem,
+        })?;
         wire::data_key(self.cfg.domain, name, type_name)
             .ok_or_else(|| Ros2Error::UnknownType(type_name.into()))
     }

@@ -6,8 +6,9 @@ use nalgebra::{Quaternion as NQuaternion, UnitQuaternion, Vector3 as NVector3};
 
 use crate::msgs::{self, GripperCommand};
 
-/// Topic, action and frame names, and the gripper's widths.
-#[derive(Debug, Clone, PartialEq)]
+/// Topic, action and frame names, and the gripper's widths (the config file's `[ros2.topics]`).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct Topics {
     /// Twist commands out (`geometry_msgs/msg/TwistStamped`). Default
     /// `/servo_node/delta_twist_cmds`, MoveIt Servo's.
@@ -31,6 +32,7 @@ pub struct Topics {
     pub ee_frame: String,
     /// If set, the end effector's pose from this `geometry_msgs/msg/PoseStamped` topic instead
     /// of `/tf`. Default none.
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub ee_pose: Option<String>,
     /// Articulated objects' joints (`sensor_msgs/msg/JointState`, a joint named by its object's
     /// id). Default `/joint_states`.
@@ -66,6 +68,65 @@ impl Default for Topics {
 }
 
 impl Topics {
+    /// Checks every name: topics and the action as ROS names ([`crate::wire::check_name`]),
+    /// frames non-empty, widths and effort finite (effort ≥ 0).
+    ///
+    /// # Errors
+    /// [`crate::Ros2Error::BadName`] or [`crate::Ros2Error::OutOfRange`], naming the field.
+    pub fn validate(&self) -> crate::Result<()> {
+        let topics = [
+            ("twist", Some(&self.twist)),
+            ("gripper_action", Some(&self.gripper_action)),
+            ("tf", Some(&self.tf)),
+            ("ee_pose", self.ee_pose.as_ref()),
+            ("joint_states", Some(&self.joint_states)),
+            ("joy", Some(&self.joy)),
+            ("markers", Some(&self.markers)),
+            ("belief", Some(&self.belief)),
+        ];
+        for (field, name) in topics {
+            if let Some(name) = name {
+                crate::wire::check_name(name).map_err(|problem| crate::Ros2Error::BadName {
+                    field,
+                    name: name.clone(),
+                    problem,
+                })?;
+            }
+        }
+        for (field, frame) in [
+            ("twist_frame", &self.twist_frame),
+            ("base_frame", &self.base_frame),
+            ("ee_frame", &self.ee_frame),
+        ] {
+            if frame.trim().is_empty() {
+                return Err(crate::Ros2Error::BadName {
+                    field,
+                    name: frame.clone(),
+                    problem: "a frame needs a name".into(),
+                });
+            }
+        }
+        for (field, v) in [
+            ("open_width_m", self.open_width_m),
+            ("closed_width_m", self.closed_width_m),
+            ("max_effort_n", self.max_effort_n),
+        ] {
+            let effort = field == "max_effort_n";
+            if !v.is_finite() || (effort && v < 0.0) {
+                return Err(crate::Ros2Error::OutOfRange {
+                    field,
+                    value: v.to_string(),
+                    expected: if effort {
+                        "a force ≥ 0, N"
+                    } else {
+                        "a finite width, m"
+                    },
+                });
+            }
+        }
+        Ok(())
+    }
+
     /// The gripper action's goal service.
     pub fn send_goal_service(&self) -> String {
         format!(

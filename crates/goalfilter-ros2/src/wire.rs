@@ -42,6 +42,37 @@ pub fn mangle(name: &str) -> String {
     name.replace('/', "%")
 }
 
+/// Whether `name` is a topic or service name ROS accepts (ROS 2's "Topic and Service name
+/// design"): tokens of ASCII letters, digits and underscores, none starting with a digit,
+/// separated by single slashes, optionally one leading slash, no trailing one. Anything else —
+/// spaces, `*`, `$`, `#`, `?` — could not be a ROS name, and some would be Zenoh wildcards.
+///
+/// # Errors
+/// What is wrong, in words.
+pub fn check_name(name: &str) -> Result<(), String> {
+    let body = name.strip_prefix('/').unwrap_or(name);
+    if body.is_empty() {
+        return Err("expected a ROS name such as /servo_node/delta_twist_cmds".into());
+    }
+    for token in body.split('/') {
+        let Some(first) = token.chars().next() else {
+            return Err("empty token (a double or trailing slash)".into());
+        };
+        if first.is_ascii_digit() {
+            return Err(format!("the token {token:?} starts with a digit"));
+        }
+        if let Some(c) = token
+            .chars()
+            .find(|c| !(c.is_ascii_alphanumeric() || *c == '_'))
+        {
+            return Err(format!(
+                "{c:?} is not allowed (letters, digits, underscores and slashes only)"
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// A fully qualified ROS name (`/servo_node/delta_twist_cmds`) from a name as given: relative
 /// names are taken from the root.
 pub fn qualify(name: &str) -> String {
@@ -211,6 +242,32 @@ mod tests {
 
     const TWIST_HASH: &str =
         "RIHS01_5f0fcd4f81d5d06ad9b4c4c63e3ea51b82d6ae4d0558f1d475229b1121db6f64";
+
+    #[test]
+    fn names_are_checked_as_ros_checks_them() {
+        for good in [
+            "/servo_node/delta_twist_cmds",
+            "joy",
+            "/gripper_controller/gripper_cmd/_action/send_goal",
+            "/arm_1/tf",
+        ] {
+            assert_eq!(check_name(good), Ok(()), "{good}");
+        }
+        for (bad, why) in [
+            ("", "expected a ROS name"),
+            ("/", "expected a ROS name"),
+            ("/a//b", "empty token"),
+            ("/a/", "empty token"),
+            ("/2arm/tf", "starts with a digit"),
+            ("/a b", "' '"),
+            ("/tf/*", "'*'"),
+            ("/tf/**", "'*'"),
+            ("/x$y", "'$'"),
+        ] {
+            let err = check_name(bad).unwrap_err();
+            assert!(err.contains(why), "{bad:?}: {err}");
+        }
+    }
 
     #[test]
     fn keys_and_tokens_are_the_ones_rmw_zenoh_declares() {

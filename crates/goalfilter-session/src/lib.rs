@@ -13,6 +13,7 @@
 pub mod error;
 pub mod from_sim;
 pub mod inference;
+pub mod judged_task;
 pub mod run;
 pub mod safety;
 pub mod session;
@@ -20,6 +21,7 @@ pub mod skill_jobs;
 pub mod workcell;
 
 pub use error::SessionError;
+pub use judged_task::JudgedTask;
 pub use run::{CountingClock, Ending, Pacer, StepTiming, Summary, run, run_virtual};
 pub use session::{
     GoalSource, Session, SessionConfig, SessionStats, StepReport, TransitionStats, Turns,

@@ -1,5 +1,5 @@
 //! The one TOML configuration: every parameter of the algorithm (the paper's, with its
-//! defaults), the session, the safety limits, the LLM endpoint and the runtime. Each section is the library crate's own
+//! defaults), the session, the safety limits, the LLM endpoint, the runtime and a ROS 2 arm. Each section is the library crate's own
 //! config struct, read with `deny_unknown_fields`, so a misspelt key is an error naming the file,
 //! the line and the key. `goalfilter config default` prints `default_config.toml`, the complete
 //! default with a comment on every field; a test keeps that file equal to the `Default`s.
@@ -64,6 +64,7 @@ pub(crate) struct FileConfig {
     pub safety: SafetyLimits,
     pub llm: LlmConfig,
     pub runtime: RuntimeConfig,
+    pub ros2: crate::ros2_config::Ros2Section,
 }
 
 impl FileConfig {
@@ -93,6 +94,7 @@ impl FileConfig {
     fn validate(&self) -> Result<()> {
         self.core().validate()?;
         self.safety.validate()?;
+        self.ros2.validate()?;
         let r = &self.runtime;
         if !(r.rate_hz.is_finite() && (1.0..=10_000.0).contains(&r.rate_hz)) {
             bail!("runtime.rate_hz = {}: expected 1 to 10000", r.rate_hz);

@@ -77,7 +77,9 @@ pub(crate) struct DemoArgs {
     /// at the start and removed at the end.
     #[arg(long)]
     pub(crate) library: Option<PathBuf>,
-    /// How many of the scenario's tasks the operator does (0: all).
+    /// How many of the scenario's tasks the operator does (0: all). With --robot ros2 the person
+    /// is given them, when the scene has a scenario, and they are judged on what the arm
+    /// perceives: the run ends when they are done.
     #[arg(long, default_value_t = 1)]
     pub(crate) tasks: usize,
     /// Time limit, seconds. Default: the config's runtime.seconds (90, as the paper's trials).
@@ -116,21 +118,29 @@ pub(crate) struct DemoArgs {
     /// scene file for what the objects are; `goalfilter sim-node` is one to try).
     #[arg(long, default_value = "sim")]
     pub(crate) robot: String,
-    /// With --robot ros2: the Zenoh router to connect to.
-    #[arg(long, default_value = crate::sim_node_cmd::ROUTER_ENDPOINT)]
-    pub(crate) zenoh: String,
+    /// With --robot ros2: the Zenoh router to connect to, tcp/HOST:PORT. Default: the config's
+    /// ros2.zenoh (tcp/127.0.0.1:7447, where rmw_zenohd listens); the config's ros2 section
+    /// names the topics, frames and joystick axes.
+    #[arg(long)]
+    pub(crate) zenoh: Option<String>,
 }
 
-fn scenario_for(scene_arg: &str, scene: &goalfilter_sim::Scene) -> Result<Scenario> {
+/// Where a scene file's scenario is: `NAME.scenario.toml` beside `NAME.toml`.
+pub(crate) fn scenario_beside(scene_file: &Path) -> Result<PathBuf> {
+    let stem = scene_file
+        .file_stem()
+        .and_then(|s| s.to_str())
+        .context("the scene file has no name")?;
+    Ok(scene_file.with_file_name(format!("{stem}.scenario.toml")))
+}
+
+/// The scenario of a built-in scene, or the one beside a scene file.
+pub(crate) fn scenario_for(scene_arg: &str, scene: &goalfilter_sim::Scene) -> Result<Scenario> {
     let path = Path::new(scene_arg);
     if !path.exists() {
         return Ok(builtin_scenario(scene_arg)?);
     }
-    let stem = path
-        .file_stem()
-        .and_then(|s| s.to_str())
-        .context("the scene file has no name")?;
-    let beside = path.with_file_name(format!("{stem}.scenario.toml"));
+    let beside = scenario_beside(path)?;
     let text = std::fs::read_to_string(&beside).with_context(|| {
         format!(
             "the simulated operator needs the scene's tasks: cannot read {}",
@@ -361,7 +371,7 @@ pub(crate) struct Outcome {
 ///
 /// # Errors
 /// When the scenario has fewer than `tasks` tasks.
-fn goals_of(scenario: &Scenario, tasks: usize) -> Result<Vec<Goal>> {
+pub(crate) fn goals_of(scenario: &Scenario, tasks: usize) -> Result<Vec<Goal>> {
     if tasks > scenario.tasks.len() {
         bail!(
             "--tasks {tasks}: the {} scenario has {} (0 does them all)",

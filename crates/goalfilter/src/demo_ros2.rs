@@ -6,45 +6,68 @@
 use std::time::Duration;
 
 use anyhow::{Context, Result};
-use goalfilter_core::{Participant, Unknown};
-use goalfilter_ros2::bridge::{BridgeConfig, Ros2Workcell};
+use goalfilter_core::{Goal, InputDevice, Participant, Unknown};
+use goalfilter_ros2::bridge::Ros2Workcell;
 use goalfilter_ros2::node::{Node, NodeConfig, ZenohConfig};
 use goalfilter_ros2::viz::{Shown, Viz};
-use goalfilter_session::{SessionConfig, SkillJobs, ThreadedSkills, session_in, skill_work};
+use goalfilter_session::{
+    JudgedTask, SessionConfig, SkillJobs, ThreadedSkills, session_in, skill_work,
+};
+use goalfilter_sim::Scene;
 
 use crate::demo_cmd::{DemoArgs, Outcome, TransitionSpec, check, run_watched, with_lane};
+use crate::ros2_config::Ros2Section;
 use crate::runtime::Pace;
-
-/// The bridge's reading of the end effector's pose may be this old before the safety layer
-/// stops the arm (the issue's figure for a pose over the network; the simulator's own link
-/// keeps the blueprint's 20 ms).
-const POSE_STOP_AFTER: Duration = Duration::from_millis(100);
 
 /// A person at a ROS 2 arm.
 type Device = Box<dyn Participant<Ros2Workcell> + Send>;
 
-/// Who drives a ROS 2 arm, and the keyboard's raw-terminal guard (kept until the end).
+/// Who drives a ROS 2 arm, and the keyboard's raw-terminal guard (kept until the end). With a
+/// task, the person's device is judged on it ([`JudgedTask`]).
 fn device_for(
     args: &DemoArgs,
-    zenoh: &ZenohConfig,
+    (ros2, zenoh): (&Ros2Section, &ZenohConfig),
+    task: Option<Vec<Goal>>,
 ) -> Result<(Device, Option<crate::keyboard::RawTerminal>)> {
     Ok(match args.user.as_str() {
         "ros2-joy" => {
-            let topic = BridgeConfig::default().topics.joy;
-            let joy = crate::joy_input::open(zenoh.clone(), 0, &topic)?;
-            (Box::new(Unknown(joy)), None)
+            let joy =
+                crate::joy_input::open(zenoh.clone(), ros2.domain, &ros2.topics.joy, ros2.joy)?;
+            (given(joy, task), None)
         }
         "keyboard" => {
             let (keyboard, terminal) = crate::keyboard::open()?;
-            (Box::new(Unknown(keyboard)), Some(terminal))
+            (given(keyboard, task), Some(terminal))
         }
         #[cfg(feature = "gamepad")]
-        "gamepad" => (Box::new(Unknown(crate::gamepad::open()?)), None),
+        "gamepad" => (given(crate::gamepad::open()?, task), None),
         user => {
             let udp = crate::udp_input::UdpInput::open(crate::demo_cmd::udp_address(user)?)?;
-            (Box::new(Unknown(udp)), None)
+            (given(udp, task), None)
         }
     })
+}
+
+/// The person at `device`, given `task` (judged on what the arm perceives) or none.
+fn given<D: InputDevice<Ros2Workcell> + Send + 'static>(
+    device: D,
+    task: Option<Vec<Goal>>,
+) -> Device {
+    match task {
+        Some(goals) => Box::new(JudgedTask::new(device, goals)),
+        None => Box::new(Unknown(device)),
+    }
+}
+
+/// The task the person is given: the scenario's first `--tasks` tasks when the scene has a
+/// scenario (a built-in scene, or `NAME.scenario.toml` beside the scene file), else none.
+fn task_of(args: &DemoArgs, scene: &Scene) -> Result<Option<Vec<Goal>>> {
+    let path = std::path::Path::new(&args.scene);
+    if path.exists() && !crate::demo_cmd::scenario_beside(path)?.exists() {
+        return Ok(None);
+    }
+    let scenario = crate::demo_cmd::scenario_for(&args.scene, scene)?;
+    crate::demo_cmd::goals_of(&scenario, args.tasks).map(Some)
 }
 
 /// Publishes the belief as markers and JSON ten times a second.
@@ -84,12 +107,13 @@ pub(crate) fn execute(args: &DemoArgs) -> Result<Outcome> {
     let file = crate::config::load_or_default(args.config.as_deref())?;
     let (condition, rate_hz, seconds) = check(args, &file)?;
     let scene = crate::scene_cmd::load_scene(&args.scene)?;
-    let zenoh = ZenohConfig {
-        connect: vec![args.zenoh.clone()],
-        ..ZenohConfig::default()
-    };
+    let ros2 = file.ros2.clone();
+    let endpoint = ros2.endpoint(args.zenoh.as_deref()).to_owned();
+    crate::ros2_config::check_endpoint("--zenoh", &endpoint)?;
+    let zenoh = Ros2Section::peer(&endpoint);
     // The terminal stays raw until the run is over (the guard is dropped at the end).
-    let (device, _terminal) = device_for(args, &zenoh)?;
+    let task = task_of(args, &scene)?;
+    let (device, _terminal) = device_for(args, (&ros2, &zenoh), task.clone())?;
     let (library, library_path) =
         crate::demo_cmd::library_for(args.library.as_deref(), scene.out_of_distribution)?;
     let spec = TransitionSpec::of(args, &file)?;
@@ -98,32 +122,49 @@ pub(crate) fn execute(args: &DemoArgs) -> Result<Outcome> {
         epoch_unix_ms: crate::library_cmd::now_unix_ms(),
         ..file.session_config()
     };
-    cfg.safety.state_stop_after = cfg.safety.state_stop_after.max(POSE_STOP_AFTER);
+    // A pose over the network is older than the simulator's: the section's own limit.
+    cfg.safety.state_stop_after = ros2.pose_stop_after;
+    let bridge = ros2.bridge();
     if !args.json {
         eprintln!(
             "goalfilter on a ROS 2 arm through {}: scene {} ({} objects), condition {}, {} drives; \
              twists to {}, poses from {} ({} in {})",
-            args.zenoh,
+            endpoint,
             scene.name,
             scene.objects.len(),
             condition.name(),
             args.user,
-            BridgeConfig::default().topics.twist,
-            BridgeConfig::default().topics.tf,
-            BridgeConfig::default().topics.ee_frame,
-            BridgeConfig::default().topics.base_frame,
+            bridge.topics.twist,
+            bridge
+                .topics
+                .ee_pose
+                .as_deref()
+                .unwrap_or(&bridge.topics.tf),
+            bridge.topics.ee_frame,
+            bridge.topics.base_frame,
         );
+        match &task {
+            Some(goals) => eprintln!(
+                "the task: {} (judged on what the arm perceives; the run ends when it is done)",
+                goals
+                    .iter()
+                    .map(ToString::to_string)
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+            None => eprintln!("no task (the scene has no scenario): the run ends on quit"),
+        }
     }
     let make = move || -> Result<crate::runtime::Parts<Ros2Workcell>> {
         let node = Node::open(NodeConfig {
             name: "goalfilter".into(),
             namespace: "/".into(),
-            domain: 0,
+            domain: ros2.domain,
             zenoh,
         })
         .context("opening goalfilter's ROS 2 node")?;
-        let mut workcell = Ros2Workcell::new(scene, node, BridgeConfig::default())
-            .context("declaring the bridge's topics")?;
+        let mut workcell =
+            Ros2Workcell::new(scene, node, bridge).context("declaring the bridge's topics")?;
         let watch = shown_in_ros(workcell.viz().context("declaring the markers' topics")?);
         let (transitions, ahead) = spec.lanes(cfg.anticipate)?;
         let skills: Box<dyn SkillJobs> =

@@ -2,9 +2,10 @@
 //! node's messages, mapped as the gamepad is mapped (the left stick moves the hand in x and y,
 //! the right stick in z and turns it about z, the triggers roll it, A toggles the gripper,
 //! Start ends the session). Axis and button indices are `joy_node`'s for an Xbox-layout pad
-//! by default ([`JoyMapping`]). ROS's axes point left and up; ours right and up, so x axes are
-//! negated. Triggers read 1 released and −1 pressed. A joystick silent for
-//! [`SILENT_AFTER`] gives no input (the safety layer then fades the arm to a stop).
+//! by default, and the config file's `[ros2.joy]` changes them ([`JoyMapping`]). ROS's axes
+//! point left and up; ours right and up, so x axes are negated. Triggers read 1 released and
+//! −1 pressed. A joystick silent for [`SILENT_AFTER`] gives no input (the safety layer then
+//! fades the arm to a stop).
 
 use std::time::{Duration, Instant};
 
@@ -18,8 +19,9 @@ use crate::gamepad::{PadButton, PadEvent, PadState, StickAxis};
 /// No `Joy` for this long: no input. (`joy_node` repeats its last message at 20 Hz.)
 pub(crate) const SILENT_AFTER: Duration = Duration::from_millis(500);
 
-/// Which `Joy` axis or button is which.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+/// Which `Joy` axis or button is which (the config file's `[ros2.joy]`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub(crate) struct JoyMapping {
     /// Left stick, horizontal (ROS: +1 left). Default 0.
     pub left_x: usize,
@@ -94,7 +96,12 @@ pub(crate) struct RosJoy {
 }
 
 /// Subscribes to `topic` through Zenoh at `zenoh`.
-pub(crate) fn open(zenoh: ZenohConfig, domain: u32, topic: &str) -> Result<RosJoy> {
+pub(crate) fn open(
+    zenoh: ZenohConfig,
+    domain: u32,
+    topic: &str,
+    mapping: JoyMapping,
+) -> Result<RosJoy> {
     let mut node = Node::open(NodeConfig {
         name: "goalfilter_joy".into(),
         namespace: "/".into(),
@@ -107,7 +114,7 @@ pub(crate) fn open(zenoh: ZenohConfig, domain: u32, topic: &str) -> Result<RosJo
         .with_context(|| format!("subscribing to {topic}"))?;
     Ok(RosJoy {
         joy,
-        mapping: JoyMapping::default(),
+        mapping,
         state: PadState::default(),
         last: None,
         _node: node,

@@ -20,6 +20,7 @@ mod library_cmd;
 mod propose_cmd;
 mod record;
 mod replay_cmd;
+mod ros2_config;
 mod runtime;
 mod scene_cmd;
 mod sim_node_cmd;

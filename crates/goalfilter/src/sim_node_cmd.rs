@@ -23,13 +23,17 @@ pub(crate) struct SimNodeArgs {
     /// Be the Zenoh router, listening on --zenoh (default tcp/127.0.0.1:7447).
     #[arg(long)]
     zenoh_router: bool,
-    /// The Zenoh endpoint: the router to connect to, or with --zenoh-router the one to listen
-    /// on.
-    #[arg(long, default_value = ROUTER_ENDPOINT)]
-    zenoh: String,
-    /// The ROS domain id.
-    #[arg(long, default_value_t = 0)]
-    domain: u32,
+    /// The Zenoh endpoint, tcp/HOST:PORT: the router to connect to, or with --zenoh-router the
+    /// one to listen on. Default: the config's ros2.zenoh (tcp/127.0.0.1:7447).
+    #[arg(long)]
+    zenoh: Option<String>,
+    /// The ROS domain id. Default: the config's ros2.domain (0).
+    #[arg(long)]
+    domain: Option<u32>,
+    /// A configuration file: its ros2 section names the topics and frames (the ones
+    /// `demo --robot ros2` uses with the same file).
+    #[arg(long)]
+    config: Option<std::path::PathBuf>,
     /// Stop after this many seconds (default: run until Ctrl-C).
     #[arg(long)]
     seconds: Option<f64>,
@@ -37,24 +41,28 @@ pub(crate) struct SimNodeArgs {
 
 pub(crate) fn run(args: &SimNodeArgs) -> Result<()> {
     let scene = load_scene(&args.scene)?;
+    let ros2 = crate::config::load_or_default(args.config.as_deref())?.ros2;
+    let endpoint = ros2.endpoint(args.zenoh.as_deref());
+    crate::ros2_config::check_endpoint("--zenoh", endpoint)?;
+    let domain = args.domain.unwrap_or(ros2.domain);
     let zenoh = if args.zenoh_router {
-        ZenohConfig::router(&args.zenoh)
+        ZenohConfig::router(endpoint)
     } else {
-        ZenohConfig {
-            connect: vec![args.zenoh.clone()],
-            ..ZenohConfig::default()
-        }
+        crate::ros2_config::Ros2Section::peer(endpoint)
     };
     let node = Node::open(NodeConfig {
         name: "goalfilter_sim".into(),
         namespace: "/".into(),
-        domain: args.domain,
+        domain,
         zenoh,
     })
-    .with_context(|| format!("opening the ROS 2 node on {}", args.zenoh))?;
+    .with_context(|| format!("opening the ROS 2 node on {endpoint}"))?;
     let world = World::new(scene.clone(), SimConfig::default());
     let period = world.config().step;
-    let cfg = SimNodeConfig::default();
+    let cfg = SimNodeConfig {
+        topics: ros2.topics.clone(),
+        ..SimNodeConfig::default()
+    };
     let t = &cfg.topics;
     println!(
         "sim-node: scene {} ({} objects) at {:.0} Hz, {} {}\n  twists in on {}, gripper goals on {}, /tf out ({} and every object in {}), joints on {}",
@@ -66,7 +74,7 @@ pub(crate) fn run(args: &SimNodeArgs) -> Result<()> {
         } else {
             "connected to"
         },
-        args.zenoh,
+        endpoint,
         t.twist,
         t.gripper_action,
         t.ee_frame,

@@ -1,14 +1,26 @@
-//! `goalfilter demo --robot ros2 --user ros2-joy` against `goalfilter sim-node --zenoh-router`,
-//! two processes on loopback (multicast off): the test publishes `sensor_msgs/msg/Joy` with the
-//! left stick pushed up (forward, +x) and watches the simulated arm move in `/tf`; then it
-//! presses Start and the session ends by itself. Every wait is bounded.
+//! `goalfilter demo --robot ros2 --user ros2-joy` on loopback (multicast off), driven by
+//! `sensor_msgs/msg/Joy` messages the test publishes:
+//!
+//! - against `goalfilter sim-node --zenoh-router`, two processes: the left stick pushed up moves
+//!   the simulated arm forward in `/tf`, the belief goes out, and Start ends the session;
+//! - against the simulator as a ROS 2 robot in the test's own process (`SimNode`, the router), a
+//!   simulated participant looking at that world pushes the stick and the gripper's button
+//!   through `Joy`, and gets the kitchen's first task done: the demo judges it done on what it
+//!   perceived over the wire and ends with success.
+//!
+//! Every wait is bounded.
 
 use std::net::TcpListener;
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
+use goalfilter_core::{DeviceView, Gripper, HumanInput, InputDevice, Twist};
 use goalfilter_ros2::msgs::{Header, Joy, MarkerArray, StringMsg, TfMessage};
 use goalfilter_ros2::node::{Node, NodeConfig, ZenohConfig};
+use goalfilter_ros2::sim_node::{SimNode, SimNodeConfig};
+use goalfilter_sim::{
+    OperatorConfig, SimConfig, SimulatedOperator, World, builtin_scenario, builtin_scene,
+};
 
 /// Kills the process when the test ends, however it ends.
 struct Running(Child);
@@ -127,19 +139,211 @@ fn a_joystick_over_ros_2_drives_the_simulated_arm_and_start_ends_the_session() {
         joy.publish(&push(true), 0).unwrap();
         std::thread::sleep(Duration::from_millis(50));
     }
-    let out = std::mem::replace(&mut demo.0, Command::new("true").spawn().unwrap())
-        .wait_with_output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let summary: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let (summary, _) = ended(&mut demo);
     assert_eq!(summary["ended"], "device_finished", "{summary}");
     assert!(
         summary["control_time_s"].as_f64().unwrap() > 0.3,
         "{summary}"
     );
     assert_eq!(summary["command_failures"], 0, "{summary}");
+}
+
+/// The gamepad mapping's top speeds and dead zone (`crates/goalfilter/src/gamepad.rs`): full
+/// deflection is 0.15 m/s and 0.5 rad/s; a stick within 0.15 of its centre is centred.
+const PAD_SPEED_M_PER_S: f64 = 0.15;
+const PAD_TURN_RAD_PER_S: f64 = 0.5;
+const DEAD_ZONE: f64 = 0.15;
+/// A button press, and the pause after it, in the simulator's 10 ms steps.
+const PRESS_STEPS: i32 = 10;
+
+/// Where a stick must be pushed (raw, as `joy_node` reports it) for the mapping to read `(a, b)`
+/// of full deflection: past the radial dead zone, which the mapping rescales away.
+fn stick(a: f64, b: f64) -> (f32, f32) {
+    let m = a.hypot(b);
+    if m < 1e-9 {
+        return (0.0, 0.0);
+    }
+    let r = DEAD_ZONE + m.min(1.0) * (1.0 - DEAD_ZONE);
+    #[allow(clippy::cast_possible_truncation)]
+    ((a / m * r) as f32, (b / m * r) as f32)
+}
+
+/// A thumb on an Xbox-layout pad as `joy_node` numbers it: the `Joy` that asks for `input`'s
+/// twist. ROS's stick axes point left and up: axes 0/1 are the left stick (+y, +x), 3/4 the
+/// right (turn about +z, +z); the triggers (2 left, 5 right) read 1 released and −1 pressed and
+/// roll the hand. Button 0 (A) toggles the gripper; `press` holds it down.
+fn joy_for(input: &HumanInput, press: bool) -> Joy {
+    let v = input.twist.linear_m_per_s / PAD_SPEED_M_PER_S;
+    let w = input.twist.angular_rad_per_s / PAD_TURN_RAD_PER_S;
+    let (left_y_axis, left_x_axis) = stick(v.y, v.x);
+    let (right_turn, right_up) = stick(w.z, v.z);
+    #[allow(clippy::cast_possible_truncation)]
+    let trigger = |p: f64| (1.0 - 2.0 * p.clamp(0.0, 1.0)) as f32;
+    Joy {
+        header: Header::default(),
+        axes: vec![
+            left_y_axis,
+            left_x_axis,
+            trigger(-w.x),
+            right_turn,
+            right_up,
+            trigger(w.x),
+        ],
+        buttons: vec![i32::from(press), 0, 0, 0, 0, 0, 0, 0],
+    }
+}
+
+/// The thumb on the pad: the person's newest input as `Joy`, and the gripper's button, which
+/// toggles. A thumb holds a button down for about 100 ms and lets it up as long before the
+/// next press, so one lost `Joy` message loses no press.
+struct Thumb {
+    held: HumanInput,
+    /// What the pad's toggle says.
+    pad_gripper: Gripper,
+    /// Steps the button stays down (positive) or up before the next press (negative).
+    button_steps: i32,
+}
+
+impl Default for Thumb {
+    fn default() -> Self {
+        Self {
+            held: HumanInput {
+                t: Duration::ZERO,
+                twist: Twist::ZERO,
+                gripper: Gripper::Open,
+            },
+            pad_gripper: Gripper::Open,
+            button_steps: 0,
+        }
+    }
+}
+
+impl Thumb {
+    fn joy(&mut self, input: Option<HumanInput>) -> Joy {
+        if let Some(input) = input {
+            self.held = input;
+        }
+        if self.button_steps == 0 && self.held.gripper != self.pad_gripper {
+            self.pad_gripper = self.held.gripper;
+            self.button_steps = PRESS_STEPS;
+        }
+        let down = self.button_steps > 0;
+        self.button_steps = match self.button_steps {
+            1 => -PRESS_STEPS,
+            n if n > 0 => n - 1,
+            n if n < 0 => n + 1,
+            _ => 0,
+        };
+        joy_for(&self.held, down)
+    }
+}
+
+/// Waits for the demo to end (it has): its summary and what it wrote to stderr.
+fn ended(demo: &mut Running) -> (serde_json::Value, String) {
+    let out = std::mem::replace(&mut demo.0, Command::new("true").spawn().unwrap())
+        .wait_with_output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert!(out.status.success(), "{stderr}");
+    (serde_json::from_slice(&out.stdout).unwrap(), stderr)
+}
+
+#[test]
+fn joy_messages_get_the_kitchens_first_task_done_through_demo_robot_ros2() {
+    let endpoint = format!("tcp/127.0.0.1:{}", free_port());
+    let mut robot = SimNode::new(
+        World::new(builtin_scene("kitchen").unwrap(), SimConfig::default()),
+        Node::open(NodeConfig {
+            name: "sim_node".into(),
+            namespace: "/".into(),
+            domain: 0,
+            zenoh: ZenohConfig::router(&endpoint),
+        })
+        .unwrap(),
+        SimNodeConfig::default(),
+    )
+    .unwrap();
+    let mut demo = start(
+        "demo --robot ros2 --scene kitchen --user ros2-joy --condition ours --tasks 1 \
+         --seconds 80 --json --zenoh",
+        &endpoint,
+    );
+    let mut node = Node::open(NodeConfig {
+        name: "test_thumb".into(),
+        namespace: "/".into(),
+        domain: 0,
+        zenoh: ZenohConfig {
+            connect: vec![endpoint.clone()],
+            ..ZenohConfig::default()
+        },
+    })
+    .unwrap();
+    let mut joy = node.publisher::<Joy>("/joy", 10).unwrap();
+    let goals = builtin_scenario("kitchen").unwrap().tasks[0].goals.clone();
+    let task_goals = goals.len();
+    let mut person = SimulatedOperator::new(goals, OperatorConfig::default());
+    // The simulator steps in real time, the person looks at it each step, and their thumb
+    // goes out as `Joy` at the simulator's rate.
+    let period = robot.world().config().step;
+    let started = Instant::now();
+    let mut steps = 0u32;
+    let mut thumb = Thumb::default();
+    let mut last_ee = robot.world().world_from_ee().position_m;
+    let dt_s = period.as_secs_f64();
+    while demo.0.try_wait().unwrap().is_none() {
+        assert!(
+            started.elapsed() < Duration::from_secs(90),
+            "the demo did not end in 90 s; the person had done {:?} goals",
+            goalfilter_core::GroundTruth::goals_done(&person)
+        );
+        robot.step(goalfilter_ros2::unix_ns()).unwrap();
+        let ee = robot.world().world_from_ee().position_m;
+        let arm_twist = Twist::linear(
+            (ee.x - last_ee.x) / dt_s,
+            (ee.y - last_ee.y) / dt_s,
+            (ee.z - last_ee.z) / dt_s,
+        );
+        last_ee = ee;
+        let view = DeviceView {
+            now: robot.world().time(),
+            world: robot.world(),
+            arm_twist,
+            offer: None,
+        };
+        let input = person.poll(&view);
+        joy.publish(&thumb.joy(input), 0).unwrap();
+        steps += 1;
+        if let Some(left) = (period * steps).checked_sub(started.elapsed()) {
+            std::thread::sleep(left);
+        }
+    }
+    let (summary, stderr) = ended(&mut demo);
+    let person_saw = format!(
+        "the person: {:?} goals done, finished {}, {:?} given up; the simulator: {:?}",
+        goalfilter_core::GroundTruth::goals_done(&person),
+        InputDevice::<World>::finished(&person),
+        person.given_up,
+        builtin_scenario("kitchen").unwrap().tasks[0]
+            .goals
+            .iter()
+            .map(|g| (g.to_string(), goalfilter_sim::evaluate(robot.world(), g)))
+            .collect::<Vec<_>>()
+    );
+    assert_eq!(
+        summary["ended"], "tasks_done",
+        "{summary}\n{person_saw}\n{stderr}"
+    );
+    assert_eq!(summary["success"], true, "{summary}");
+    assert_eq!(summary["goals_completed"], task_goals, "{summary}");
+    assert_eq!(summary["command_failures"], 0, "{summary}");
+    // And it is: in the simulator's own truth, the bread is in the oven and the oven closed.
+    for done in ["place(bread, oven)", "close(oven)"] {
+        let goal = done.parse().unwrap();
+        assert_eq!(
+            goalfilter_sim::evaluate(robot.world(), &goal),
+            goalfilter_sim::Truth::Holds,
+            "{done}"
+        );
+    }
+    assert!(robot.stats.gripper_goals >= 2, "{:?}", robot.stats);
 }

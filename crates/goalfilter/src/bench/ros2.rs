@@ -168,7 +168,12 @@ pub(crate) fn run(args: &Ros2Args) -> Result<()> {
         connect: vec![endpoint.clone()],
         ..ZenohConfig::default()
     };
-    let device = crate::joy_input::open(zenoh.clone(), 0, &BridgeConfig::default().topics.joy)?;
+    let device = crate::joy_input::open(
+        zenoh.clone(),
+        0,
+        &BridgeConfig::default().topics.joy,
+        crate::joy_input::JoyMapping::default(),
+    )?;
     let make = move || -> Result<crate::runtime::Parts<Ros2Workcell>> {
         let workcell =
             Ros2Workcell::new(scene, node("goalfilter", zenoh)?, BridgeConfig::default())?;

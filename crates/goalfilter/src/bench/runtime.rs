@@ -151,7 +151,7 @@ pub(crate) fn run(args: &RuntimeArgs) -> Result<()> {
         compare: 0,
         dashboard,
         robot: "sim".into(),
-        zenoh: crate::sim_node_cmd::ROUTER_ENDPOINT.into(),
+        zenoh: None,
     };
     let outcome = execute(&demo)?;
     let page = match page {
