@@ -128,7 +128,9 @@ fn thumb(endpoint: &str, until: Instant) -> Result<(Vec<Duration>, usize)> {
             } else if pushed.elapsed() > Duration::from_millis(500) {
                 break None;
             } else {
-                std::hint::spin_loop();
+                // A short sleep, not a spin: on a small machine a spinning thread takes the
+                // core Zenoh's threads need to deliver the very twist it waits for.
+                std::thread::sleep(Duration::from_micros(50));
             }
         };
         match answered {
