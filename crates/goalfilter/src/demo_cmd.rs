@@ -594,6 +594,25 @@ pub(crate) fn run_watched<W: goalfilter_session::Workcell + 'static>(
     Ok((summary, real_time_priority))
 }
 
+/// The live dashboard `--dashboard` asks for, serving already, and what feeds it.
+pub(crate) fn dashboard_for(
+    args: &DemoArgs,
+    pace: &Pace,
+) -> Result<(
+    Option<crate::dashboard::Dashboard>,
+    Option<crate::dashboard::Publisher>,
+)> {
+    Ok(match args.dashboard {
+        Some(addr) => {
+            let (dashboard, publisher) =
+                crate::dashboard::start(addr, crate::dashboard::SNAPSHOT_EVERY, pace.period)?;
+            eprintln!("dashboard: {}", dashboard.url);
+            (Some(dashboard), Some(publisher))
+        }
+        None => (None, None),
+    })
+}
+
 /// Runs the session the arguments describe (printing the status line unless `--json`).
 pub(crate) fn execute(args: &DemoArgs) -> Result<Outcome> {
     let file = crate::config::load_or_default(args.config.as_deref())?;
@@ -660,15 +679,7 @@ pub(crate) fn execute(args: &DemoArgs) -> Result<Outcome> {
         interrupt: Some(std::sync::Arc::clone(&interrupt)),
     };
     let live = !args.json;
-    let (dashboard, publisher) = match args.dashboard {
-        Some(addr) => {
-            let (dashboard, publisher) =
-                crate::dashboard::start(addr, crate::dashboard::SNAPSHOT_EVERY, pace.period)?;
-            eprintln!("dashboard: {}", dashboard.url);
-            (Some(dashboard), Some(publisher))
-        }
-        None => (None, None),
-    };
+    let (dashboard, publisher) = dashboard_for(args, &pace)?;
     let (summary, real_time_priority) = run_watched(make, pace.clone(), publisher, live)?;
     if let Some((log, logger)) = recording {
         finish_recording(log, logger, args.record.as_deref(), live)?;

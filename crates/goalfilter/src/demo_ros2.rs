@@ -183,14 +183,15 @@ pub(crate) fn execute(args: &DemoArgs) -> Result<Outcome> {
         status_every: Duration::from_millis(100),
         interrupt: Some(std::sync::Arc::clone(&interrupt)),
     };
-    let (summary, real_time_priority) = run_watched(make, pace, None, !args.json)?;
+    let (dashboard, publisher) = crate::demo_cmd::dashboard_for(args, &pace)?;
+    let (summary, real_time_priority) = run_watched(make, pace, publisher, !args.json)?;
     crate::demo_cmd::tidy_temporary_library(&library_path, summary.skills_learnt, !args.json);
     Ok(Outcome {
         condition,
         summary,
         real_time_priority,
         baseline: None,
-        dashboard: None,
+        dashboard,
         interrupt,
         latency: crate::summary_text::Latency::Measured,
     })

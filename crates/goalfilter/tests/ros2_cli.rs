@@ -2,7 +2,8 @@
 //! `sensor_msgs/msg/Joy` messages the test publishes:
 //!
 //! - against `goalfilter sim-node --zenoh-router`, two processes: the left stick pushed up moves
-//!   the simulated arm forward in `/tf`, the belief goes out, and Start ends the session;
+//!   the simulated arm forward in `/tf`, the belief goes out, the live dashboard shows the arm
+//!   where `/tf` has it, Start ends the session and the dashboard then replays it;
 //! - against the simulator as a ROS 2 robot in the test's own process (`SimNode`, the router), a
 //!   simulated participant looking at that world pushes the stick and the gripper's button
 //!   through `Joy`, and gets the kitchen's first task done: the demo judges it done on what it
@@ -59,6 +60,25 @@ fn first_x(tf: &goalfilter_ros2::node::Subscription<TfMessage>) -> f64 {
     }
 }
 
+/// The first snapshot the dashboard at `addr` sends over its WebSocket, within 10 s.
+fn first_snapshot(addr: &str) -> serde_json::Value {
+    let until = Instant::now() + Duration::from_secs(10);
+    let stream = std::net::TcpStream::connect(addr).unwrap();
+    stream
+        .set_read_timeout(Some(Duration::from_millis(200)))
+        .unwrap();
+    let (mut ws, _) = tungstenite::client(format!("ws://{addr}/ws"), stream).unwrap();
+    loop {
+        assert!(
+            Instant::now() < until,
+            "no snapshot from the dashboard in 10 s"
+        );
+        if let Ok(tungstenite::Message::Text(text)) = ws.read() {
+            return serde_json::from_str(text.as_str()).unwrap();
+        }
+    }
+}
+
 /// `goalfilter` with `args` (split at spaces) and then `last`, its output piped.
 fn start(args: &str, last: &str) -> Running {
     Running(
@@ -75,14 +95,17 @@ fn start(args: &str, last: &str) -> Running {
 #[test]
 fn a_joystick_over_ros_2_drives_the_simulated_arm_and_start_ends_the_session() {
     let endpoint = format!("tcp/127.0.0.1:{}", free_port());
+    let dashboard = format!("127.0.0.1:{}", free_port());
     let _robot = start(
         "sim-node --scene kitchen --zenoh-router --seconds 60 --zenoh",
         &endpoint,
     );
     std::thread::sleep(Duration::from_millis(500));
     let mut demo = start(
-        "demo --robot ros2 --scene kitchen --user ros2-joy --condition teleop --seconds 30 \
-         --json --zenoh",
+        &format!(
+            "demo --robot ros2 --scene kitchen --user ros2-joy --condition teleop --seconds 30 \
+             --json --dashboard {dashboard} --zenoh"
+        ),
         &endpoint,
     );
     let mut node = Node::open(NodeConfig {
@@ -132,13 +155,34 @@ fn a_joystick_over_ros_2_drives_the_simulated_arm_and_start_ends_the_session() {
         "{json}"
     );
     assert!(markers.latest().is_some_and(|m| !m.markers.is_empty()));
-    // Start: the session ends by itself, cleanly, and says so.
-    let until = Instant::now() + Duration::from_secs(10);
-    while demo.0.try_wait().unwrap().is_none() {
-        assert!(Instant::now() < until, "the session did not end on Start");
+    // The live dashboard shows the arm where `/tf` says it is.
+    let snapshot = first_snapshot(&dashboard);
+    let shown_x = snapshot["ee_m"][0].as_f64().unwrap();
+    let tf_x = tf.latest().as_ref().and_then(ee_x).unwrap();
+    assert!((shown_x - tf_x).abs() < 0.03, "{shown_x} against {tf_x}");
+    assert_eq!(
+        snapshot["objects"].as_array().unwrap().len(),
+        builtin_scene("kitchen").unwrap().objects.len(),
+        "{snapshot}"
+    );
+    // Start: the session ends by itself, cleanly, and says so. The dashboard then serves the
+    // session's replay until told to stop (as Ctrl-C would).
+    for _ in 0..20 {
         joy.publish(&push(true), 0).unwrap();
         std::thread::sleep(Duration::from_millis(50));
     }
+    assert!(
+        demo.0.try_wait().unwrap().is_none(),
+        "the dashboard serves on"
+    );
+    let replay = first_snapshot(&dashboard);
+    let replayed = replay["timeline"].as_array().map_or(0, Vec::len);
+    assert!(replayed >= 5, "{replayed} snapshots replayed");
+    let stopped = Command::new("kill")
+        .args(["-TERM", &demo.0.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(stopped.success());
     let (summary, _) = ended(&mut demo);
     assert_eq!(summary["ended"], "device_finished", "{summary}");
     assert!(
