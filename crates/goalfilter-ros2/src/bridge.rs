@@ -11,7 +11,9 @@
 //!
 //! **What is held.** ROS says nothing of it, so the bridge judges as the simulator does: on
 //! closing, the object whose surface, or the handle, is within `grasp_tolerance_m` of the end
-//! effector is held until the gripper opens.
+//! effector is held until the gripper opens. The gripper action's result then has the last
+//! word: fingers that closed to the closed width without stalling on anything hold nothing
+//! ([`EMPTY_GRASP_GAP_M`]). A server that sends no results leaves the judgement on closing.
 
 use std::cell::RefCell;
 use std::collections::HashMap;
@@ -25,14 +27,14 @@ use goalfilter_session::Workcell;
 use goalfilter_sim::Scene;
 
 use crate::error::Result;
-use crate::msgs::{
-    Header, JointState, PoseStamped, SendGoalRequest, SendGoalResponse, TfMessage, Time,
-    TwistStamped,
-};
-use crate::node::{Node, Publisher, ServiceClient, Subscription};
+use crate::msgs::{Header, JointState, PoseStamped, TfMessage, Time, TwistStamped, goal_status};
+use crate::node::{Node, Publisher, Subscription};
 use crate::tf::TfBuffer;
 use crate::topics::{Topics, pose_of, twist_msg};
 use crate::unix_ns;
+
+mod gripper;
+use gripper::{GripperLink, Heard};
 
 /// How the bridge behaves.
 #[derive(Debug, Clone, PartialEq)]
@@ -42,8 +44,10 @@ pub struct BridgeConfig {
     /// With no end-effector pose for this long, commands are reported as failed. Default
     /// 0.5 s.
     pub link_timeout: Duration,
-    /// How long a gripper goal may wait for its answer. Default 1 s.
+    /// How long a gripper goal may wait to be accepted. Default 1 s.
     pub gripper_timeout: Duration,
+    /// How long an accepted goal's result may take (the fingers' travel). Default 3 s.
+    pub gripper_result_timeout: Duration,
     /// Closing this near an object's surface or a handle holds it. Default 3 cm (the
     /// simulator's).
     pub grasp_tolerance_m: f64,
@@ -55,6 +59,7 @@ impl Default for BridgeConfig {
             topics: Topics::default(),
             link_timeout: Duration::from_millis(500),
             gripper_timeout: Duration::from_secs(1),
+            gripper_result_timeout: Duration::from_secs(3),
             grasp_tolerance_m: goalfilter_sim::SimConfig::default().grasp_tolerance_m,
         }
     }
@@ -77,16 +82,15 @@ pub struct Ros2Workcell {
     scene: Scene,
     cfg: BridgeConfig,
     twists: Publisher<TwistStamped>,
-    gripper: ServiceClient<SendGoalResponse>,
+    gripper: GripperLink,
     tf: Subscription<TfMessage>,
     pose: Option<Subscription<PoseStamped>>,
     joints: Subscription<JointState>,
     seen: RefCell<Seen>,
-    /// The gripper state last sent, and whether its goal was accepted.
+    /// The gripper state last sent.
     gripper_sent: Gripper,
-    goal_count: u8,
-    /// Failed gripper goals already reported.
-    gripper_failures_told: u64,
+    /// Failed gripper goals, and results that did not arrive, already reported.
+    gripper_failures_told: (u64, u64),
     started: Instant,
     /// Counts of what went wrong, for the summary's messages.
     pub refused_goals: u64,
@@ -113,9 +117,10 @@ impl Ros2Workcell {
     pub fn new(scene: Scene, mut node: Node, cfg: BridgeConfig) -> Result<Self> {
         let t = &cfg.topics;
         let twists = node.publisher(&t.twist, 10)?;
-        let gripper = node.service_client(
-            &t.send_goal_service(),
-            "control_msgs/action/GripperCommand_SendGoal",
+        let gripper = GripperLink::new(
+            &mut node,
+            t,
+            (cfg.gripper_timeout, cfg.gripper_result_timeout),
         )?;
         let tf = node.subscription(&t.tf, 100)?;
         let pose = match &t.ee_pose {
@@ -132,8 +137,7 @@ impl Ros2Workcell {
             joints,
             seen: RefCell::new(Seen::default()),
             gripper_sent: Gripper::Open,
-            goal_count: 0,
-            gripper_failures_told: 0,
+            gripper_failures_told: (0, 0),
             started: Instant::now(),
             refused_goals: 0,
             cfg,
@@ -198,19 +202,6 @@ impl Ros2Workcell {
             angular,
         };
         self.twists.publish(&msg, unix_ns())
-    }
-
-    fn send_gripper(&mut self, state: Gripper) -> Result<()> {
-        self.goal_count = self.goal_count.wrapping_add(1);
-        let mut goal_id = [0u8; 16];
-        goal_id[..8].copy_from_slice(&unix_ns().to_le_bytes());
-        goal_id[8] = self.goal_count;
-        let request = SendGoalRequest {
-            goal_id,
-            command: self.cfg.topics.gripper_command(state),
-        };
-        self.gripper
-            .call(&request, unix_ns(), self.cfg.gripper_timeout)
     }
 }
 
@@ -288,18 +279,11 @@ impl Robot for Ros2Workcell {
                     seen.handle_held = None;
                 }
             }
-            self.send_gripper(command.gripper)
+            self.gripper
+                .send(command.gripper, &self.cfg.topics)
                 .map_err(|e| backend(e.to_string()))?;
         }
-        while let Some(answer) = self.gripper.answer() {
-            if !answer.accepted {
-                self.refused_goals += 1;
-                return Err(backend(format!(
-                    "the gripper refused its goal on {}",
-                    self.cfg.topics.gripper_action
-                )));
-            }
-        }
+        self.hear_the_gripper()?;
         let t = &self.cfg.topics;
         let age = match self.ee() {
             Some((_, at)) => at.elapsed(),
@@ -315,12 +299,61 @@ impl Robot for Ros2Workcell {
                 age.as_secs_f64()
             )));
         }
-        // Each failed gripper goal is reported once, with the first reason.
-        if let (n, Some(first)) = self.gripper.failures()
-            && n > self.gripper_failures_told
+        self.gripper_failures()
+    }
+}
+
+/// Fingers that stopped within this of the closed width closed on nothing.
+pub const EMPTY_GRASP_GAP_M: f64 = 0.005;
+
+impl Ros2Workcell {
+    /// Takes in the gripper's answers: a refused goal is a failure; a closing that ended with
+    /// the fingers at the closed width, not stalled on anything, holds nothing, whatever was
+    /// near the hand.
+    fn hear_the_gripper(&mut self) -> goalfilter_core::Result<()> {
+        while let Some(heard) = self.gripper.heard().map_err(|e| backend(e.to_string()))? {
+            match heard {
+                Heard::Refused => {
+                    self.refused_goals += 1;
+                    return Err(backend(format!(
+                        "the gripper refused its goal on {}",
+                        self.cfg.topics.gripper_action
+                    )));
+                }
+                Heard::Ended(end) => {
+                    let empty = !end.result.stalled
+                        && end.result.position
+                            <= self.cfg.topics.closed_width_m + EMPTY_GRASP_GAP_M;
+                    let over = matches!(end.status, goal_status::SUCCEEDED | goal_status::ABORTED);
+                    if self.gripper_sent == Gripper::Closed && over && empty {
+                        let mut seen = self.seen.borrow_mut();
+                        seen.held = None;
+                        seen.handle_held = None;
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Each failed gripper goal is reported once, with the first reason; results that do not
+    /// arrive only once in all (what is held is then judged on closing alone).
+    fn gripper_failures(&mut self) -> goalfilter_core::Result<()> {
+        if let (n, Some(first)) = self.gripper.goal_failures()
+            && n > self.gripper_failures_told.0
         {
-            self.gripper_failures_told = n;
+            self.gripper_failures_told.0 = n;
             return Err(backend(format!("gripper: {first}")));
+        }
+        if let (n, Some(first)) = self.gripper.result_failures()
+            && n > 0
+            && self.gripper_failures_told.1 == 0
+        {
+            self.gripper_failures_told.1 = n;
+            return Err(backend(format!(
+                "gripper: its goals' results do not arrive ({first}); what is held is judged on \
+                 closing alone"
+            )));
         }
         Ok(())
     }

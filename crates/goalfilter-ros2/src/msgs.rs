@@ -399,5 +399,8 @@ impl Message for StringMsg {
 mod gripper;
 mod marker;
 
-pub use gripper::{GoalId, GripperCommand, SendGoalRequest, SendGoalResponse};
+pub use gripper::{
+    GetResultRequest, GetResultResponse, GoalId, GripperCommand, GripperResult, SendGoalRequest,
+    SendGoalResponse, goal_status,
+};
 pub use marker::{Color, Marker, MarkerArray, action, kind};

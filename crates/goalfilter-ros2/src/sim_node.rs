@@ -4,17 +4,20 @@
 //! drivers and a marker detector would. A lab can drive it with goalfilter or its own nodes.
 //!
 //! A twist older than [`SimNodeConfig::command_timeout`] is taken as zero, as MoveIt Servo
-//! halts on stale commands (`incoming_command_timeout`, 0.1 s by default).
+//! halts on stale commands (`incoming_command_timeout`, 0.1 s by default). The gripper moves at
+//! once; a goal's result (`get_result`) says where its fingers stopped: on the object the
+//! simulator has it grasp (stalled, at the object's width) or at the goal's width.
 
 use std::time::Duration;
 
 use goalfilter_core::{Gripper, RobotCommand, Twist};
-use goalfilter_sim::World;
+use goalfilter_sim::{Held, World};
 
 use crate::error::Result;
 use crate::msgs::{
-    Header, JointState, SendGoalRequest, SendGoalResponse, TfMessage, Time, TransformStamped,
-    TwistStamped,
+    GetResultRequest, GetResultResponse, GoalId, GripperResult, Header, JointState,
+    SendGoalRequest, SendGoalResponse, TfMessage, Time, TransformStamped, TwistStamped,
+    goal_status,
 };
 use crate::node::{Node, Publisher, ServiceServer, Subscription};
 use crate::topics::{Topics, pose, twist_of};
@@ -52,12 +55,21 @@ pub struct SimNodeStats {
     pub stale_steps: u64,
 }
 
+/// How many goals' ids the node remembers for their results.
+const RECENT_GOALS: usize = 16;
+
+/// How wide a handle is between the fingers, m.
+const HANDLE_WIDTH_M: f64 = 0.02;
+
 /// The simulator on the wire.
 pub struct SimNode {
     world: World,
     cfg: SimNodeConfig,
     twists: Subscription<TwistStamped>,
     goals: ServiceServer<SendGoalRequest>,
+    results: ServiceServer<GetResultRequest>,
+    /// The newest goals' ids and states, newest last.
+    recent_goals: std::collections::VecDeque<(GoalId, Gripper)>,
     tf: Publisher<TfMessage>,
     joints: Publisher<JointState>,
     tf_msg: TfMessage,
@@ -91,6 +103,11 @@ impl SimNode {
             "control_msgs/action/GripperCommand_SendGoal",
             10,
         )?;
+        let results = node.service_server(
+            &t.get_result_service(),
+            "control_msgs/action/GripperCommand_GetResult",
+            10,
+        )?;
         let tf = node.publisher(&t.tf, 100)?;
         let joints = node.publisher(&t.joint_states, 10)?;
         let gripper = world.gripper();
@@ -98,6 +115,8 @@ impl SimNode {
             world,
             twists,
             goals,
+            results,
+            recent_goals: std::collections::VecDeque::with_capacity(RECENT_GOALS),
             tf,
             joints,
             tf_msg: TfMessage::default(),
@@ -132,6 +151,11 @@ impl SimNode {
         while let Some(request) = self.goals.take() {
             self.stats.gripper_goals += 1;
             self.gripper = self.cfg.topics.gripper_of(&request.request.command);
+            if self.recent_goals.len() == RECENT_GOALS {
+                self.recent_goals.pop_front();
+            }
+            self.recent_goals
+                .push_back((request.request.goal_id, self.gripper));
             let answer = SendGoalResponse {
                 accepted: true,
                 stamp: Time::from_unix_ns(now_unix_ns),
@@ -151,7 +175,64 @@ impl SimNode {
             gripper: self.gripper,
         });
         self.stats.steps += 1;
+        self.answer_results()?;
         self.publish(now_unix_ns)
+    }
+
+    /// Answers every request for a goal's result, the world having stepped with the goal.
+    fn answer_results(&mut self) -> Result<()> {
+        while let Some(request) = self.results.take() {
+            let id = request.request.goal_id;
+            let newest = self.recent_goals.back().is_some_and(|(g, _)| *g == id);
+            let answer = match self.recent_goals.iter().find(|(g, _)| *g == id) {
+                None => GetResultResponse {
+                    status: goal_status::UNKNOWN,
+                    result: GripperResult::default(),
+                },
+                Some((_, state)) => GetResultResponse {
+                    // A goal a newer one replaced was given up.
+                    status: if newest {
+                        goal_status::SUCCEEDED
+                    } else {
+                        goal_status::ABORTED
+                    },
+                    result: self.fingers(*state),
+                },
+            };
+            self.results.reply(request, &answer)?;
+        }
+        Ok(())
+    }
+
+    /// Where the fingers are after a goal for `state`: closed on what the world has grasped
+    /// (stalled at its narrower side), or at the goal's width.
+    fn fingers(&self, state: Gripper) -> GripperResult {
+        let t = &self.cfg.topics;
+        let grasped = match self.world.held() {
+            Held::Object { index, .. } => self
+                .world
+                .scene()
+                .objects
+                .get(index)
+                .map(|o| o.size_m.x.min(o.size_m.y).min(t.open_width_m)),
+            // A handle is narrower than the fingers' travel: they stop on it.
+            Held::Handle { .. } => Some(t.closed_width_m + HANDLE_WIDTH_M),
+            Held::Nothing => None,
+        };
+        match (state, grasped) {
+            (Gripper::Closed, Some(width_m)) => GripperResult {
+                position: width_m,
+                effort: t.max_effort_n,
+                stalled: true,
+                reached_goal: false,
+            },
+            _ => GripperResult {
+                position: t.gripper_command(state).position,
+                effort: 0.0,
+                stalled: false,
+                reached_goal: true,
+            },
+        }
     }
 
     fn publish(&mut self, now_unix_ns: i64) -> Result<()> {

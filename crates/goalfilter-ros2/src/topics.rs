@@ -135,6 +135,14 @@ impl Topics {
         )
     }
 
+    /// The gripper action's result service.
+    pub fn get_result_service(&self) -> String {
+        format!(
+            "{}/_action/get_result",
+            self.gripper_action.trim_end_matches('/')
+        )
+    }
+
     /// The command that puts the gripper in `state`.
     pub fn gripper_command(&self, state: Gripper) -> GripperCommand {
         GripperCommand {

@@ -109,8 +109,9 @@ fn a_twist_crosses_and_a_gripper_goal_is_answered() {
             max_effort: 20.0,
         },
     };
+    let mut calls = 0;
     let answer = within(Duration::from_secs(5), || {
-        client.call(&goal, 0, Duration::from_millis(200)).unwrap();
+        calls = client.call(&goal, 0, Duration::from_millis(200)).unwrap();
         let served = within(Duration::from_millis(250), || server.take());
         if let Some(request) = served {
             assert_eq!(request.request, goal);
@@ -126,7 +127,13 @@ fn a_twist_crosses_and_a_gripper_goal_is_answered() {
         }
         within(Duration::from_millis(250), || client.answer())
     });
-    assert_eq!(answer.map(|r| r.accepted), Some(true));
+    let (call, answer) = answer.expect("an answer");
+    assert!(answer.accepted);
+    // Calls are numbered from 1, and each answer carries its call's number.
+    assert!(
+        (1..=calls).contains(&call),
+        "answer to call {call} of {calls}"
+    );
 }
 
 #[test]

@@ -29,9 +29,15 @@ pub(crate) struct Ros2Section {
     /// With no end-effector pose for this long, commands are reported as failed. Default 0.5 s.
     #[serde(rename = "link_timeout_s", with = "goalfilter_core::serde_secs")]
     pub link_timeout: Duration,
-    /// How long a gripper goal may wait for its answer. Default 1 s.
+    /// How long a gripper goal may wait to be accepted. Default 1 s.
     #[serde(rename = "gripper_timeout_s", with = "goalfilter_core::serde_secs")]
     pub gripper_timeout: Duration,
+    /// How long an accepted gripper goal's result may take (the fingers' travel). Default 3 s.
+    #[serde(
+        rename = "gripper_result_timeout_s",
+        with = "goalfilter_core::serde_secs"
+    )]
+    pub gripper_result_timeout: Duration,
     /// Closing this near an object's surface or a handle holds it. Default 0.03 m.
     pub grasp_tolerance_m: f64,
     /// Topic, action and frame names and the gripper's widths.
@@ -49,6 +55,7 @@ impl Default for Ros2Section {
             pose_stop_after: Duration::from_millis(100),
             link_timeout: bridge.link_timeout,
             gripper_timeout: bridge.gripper_timeout,
+            gripper_result_timeout: bridge.gripper_result_timeout,
             grasp_tolerance_m: bridge.grasp_tolerance_m,
             topics: bridge.topics,
             joy: JoyMapping::default(),
@@ -76,6 +83,7 @@ impl Ros2Section {
             ("pose_stop_after_s", self.pose_stop_after),
             ("link_timeout_s", self.link_timeout),
             ("gripper_timeout_s", self.gripper_timeout),
+            ("gripper_result_timeout_s", self.gripper_result_timeout),
         ] {
             if d.is_zero() {
                 bail!("ros2.{key} = 0: expected a positive time");
@@ -99,6 +107,7 @@ impl Ros2Section {
             topics: self.topics.clone(),
             link_timeout: self.link_timeout,
             gripper_timeout: self.gripper_timeout,
+            gripper_result_timeout: self.gripper_result_timeout,
             grasp_tolerance_m: self.grasp_tolerance_m,
         }
     }

@@ -69,6 +69,7 @@ impl Node {
             writer: CdrWriter::with_capacity(64),
             sender: wire::Sender::of(&token),
             answers: Arc::new(Inbox::new(16)),
+            calls: 0,
             _token: declared,
             _m: PhantomData,
         })
@@ -136,7 +137,7 @@ impl<Req> ServiceServer<Req> {
 /// A call in flight. Zenoh drops a query's callback when the query is over; if no reply came
 /// by then, no server answered within the timeout, and that is a failure of the call.
 struct CallWatch<Resp> {
-    sink: Arc<Inbox<Resp>>,
+    sink: Arc<Inbox<(u64, Resp)>>,
     key: String,
     timeout: Duration,
     answered: AtomicBool,
@@ -153,14 +154,17 @@ impl<Resp> Drop for CallWatch<Resp> {
     }
 }
 
-/// Calls one service without waiting: [`ServiceClient::call`] sends, and the answers arrive for
-/// [`ServiceClient::answer`] (or a failure, when no server answers in time).
+/// Calls one service without waiting: [`ServiceClient::call`] sends and numbers the call, and
+/// the answers arrive for [`ServiceClient::answer`] with their call's number (or a failure,
+/// when no server answers in time).
 pub struct ServiceClient<Resp> {
     session: zenoh::Session,
     key: String,
     writer: CdrWriter,
     sender: wire::Sender,
-    answers: Arc<Inbox<Resp>>,
+    answers: Arc<Inbox<(u64, Resp)>>,
+    /// Calls made so far.
+    calls: u64,
     _token: LivelinessToken,
     _m: PhantomData<fn() -> Resp>,
 }
@@ -174,7 +178,8 @@ impl<Resp> std::fmt::Debug for ServiceClient<Resp> {
 }
 
 impl<Resp: Message + Send + 'static> ServiceClient<Resp> {
-    /// Sends `request`; its answer (or, after `timeout` without one, a failure) arrives later.
+    /// Sends `request`; its answer (or, after `timeout` without one, a failure) arrives later,
+    /// with the number this returns (1 for the first call).
     ///
     /// # Errors
     /// [`Ros2Error::Zenoh`] when the query cannot be sent.
@@ -183,7 +188,9 @@ impl<Resp: Message + Send + 'static> ServiceClient<Resp> {
         request: &Req,
         now_unix_ns: i64,
         timeout: Duration,
-    ) -> Result<()> {
+    ) -> Result<u64> {
+        self.calls += 1;
+        let number = self.calls;
         let attachment = self.sender.next(now_unix_ns);
         let payload = request.encode(&mut self.writer).to_vec();
         let watch = CallWatch {
@@ -200,7 +207,9 @@ impl<Resp: Message + Send + 'static> ServiceClient<Resp> {
             .callback(move |reply| {
                 watch.answered.store(true, Ordering::Relaxed);
                 match reply.result() {
-                    Ok(sample) => watch.sink.push(Resp::decode(&sample.payload().to_bytes())),
+                    Ok(sample) => watch.sink.push(
+                        Resp::decode(&sample.payload().to_bytes()).map(|answer| (number, answer)),
+                    ),
                     Err(e) => watch.sink.push(Err(Ros2Error::Zenoh(format!(
                         "{}: {}",
                         watch.key,
@@ -209,11 +218,12 @@ impl<Resp: Message + Send + 'static> ServiceClient<Resp> {
                 }
             })
             .wait()
-            .map_err(zerr("calling a service"))
+            .map_err(zerr("calling a service"))?;
+        Ok(number)
     }
 
-    /// The oldest answer waiting.
-    pub fn answer(&self) -> Option<Resp> {
+    /// The oldest answer waiting, and the number of the call it answers.
+    pub fn answer(&self) -> Option<(u64, Resp)> {
         self.answers.take()
     }
 
