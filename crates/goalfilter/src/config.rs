@@ -37,6 +37,8 @@ pub(crate) struct RuntimeConfig {
     pub virtual_transition_latency_s: f64,
     /// The skill library; empty for a fresh temporary starter library.
     pub library: PathBuf,
+    /// The arm `demo` drives: `sim` (the built-in simulator) or `ros2`. Default `sim`.
+    pub robot: String,
 }
 
 impl Default for RuntimeConfig {
@@ -46,6 +48,7 @@ impl Default for RuntimeConfig {
             seconds: 90.0,
             virtual_transition_latency_s: 2.0,
             library: PathBuf::new(),
+            robot: "sim".into(),
         }
     }
 }
@@ -104,6 +107,9 @@ impl FileConfig {
                 "runtime.seconds = {}: expected a positive number",
                 r.seconds
             );
+        }
+        if !matches!(r.robot.as_str(), "sim" | "ros2") {
+            bail!("runtime.robot = {:?}: expected sim or ros2", r.robot);
         }
         if !(r.virtual_transition_latency_s.is_finite() && r.virtual_transition_latency_s >= 0.0) {
             bail!(

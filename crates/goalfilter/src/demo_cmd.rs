@@ -37,7 +37,7 @@ pub(crate) enum DemoProposer {
 
 // Doc comments here are --help text, shown verbatim: no Markdown backticks.
 #[allow(clippy::doc_markdown)]
-#[derive(Debug, Args)]
+#[derive(Debug, Clone, Args)]
 pub(crate) struct DemoArgs {
     /// A scene file (with its NAME.scenario.toml beside it), or the name of a built-in scene.
     #[arg(long, default_value = "kitchen")]
@@ -115,9 +115,10 @@ pub(crate) struct DemoArgs {
     pub(crate) dashboard: Option<std::net::SocketAddr>,
     /// The arm: sim (the built-in simulator) or ros2 (a ROS 2 arm over Zenoh: MoveIt Servo
     /// twists and a gripper action out, the end effector and the objects from /tf in, the
-    /// scene file for what the objects are; `goalfilter sim-node` is one to try).
-    #[arg(long, default_value = "sim")]
-    pub(crate) robot: String,
+    /// scene file for what the objects are; `goalfilter sim-node` is one to try). Default: the
+    /// config's runtime.robot (sim).
+    #[arg(long)]
+    pub(crate) robot: Option<String>,
     /// With --robot ros2: the Zenoh router to connect to, tcp/HOST:PORT. Default: the config's
     /// ros2.zenoh (tcp/127.0.0.1:7447, where rmw_zenohd listens); the config's ros2 section
     /// names the topics, frames and joystick axes.
@@ -284,11 +285,11 @@ pub(crate) fn check(args: &DemoArgs, file: &FileConfig) -> Result<(Condition, f6
              `cargo build --release -p goalfilter --features gamepad` (on Linux that needs \
              libudev-dev and pkg-config)"
         ),
-        "simulated" if args.robot == "ros2" => bail!(
+        "simulated" if args.robot() == "ros2" => bail!(
             "--user simulated: the simulated operator drives the built-in simulator; with \
              --robot ros2 use ros2-joy, keyboard, gamepad or udp"
         ),
-        "ros2-joy" if args.robot != "ros2" => {
+        "ros2-joy" if args.robot() != "ros2" => {
             bail!("--user ros2-joy reads the joystick over ROS 2: add --robot ros2")
         }
         "ros2-joy" if args.fast => {
@@ -299,7 +300,7 @@ pub(crate) fn check(args: &DemoArgs, file: &FileConfig) -> Result<(Condition, f6
             "--user {other:?}: expected simulated, keyboard, gamepad, ros2-joy, udp or udp:ADDR"
         ),
     }
-    match args.robot.as_str() {
+    match args.robot() {
         "ros2" if args.record.is_some() => {
             bail!("--robot ros2: recording a session on a ROS 2 arm is not supported yet")
         }
@@ -327,8 +328,27 @@ pub(crate) fn check(args: &DemoArgs, file: &FileConfig) -> Result<(Condition, f6
     Ok((condition, rate_hz, seconds))
 }
 
+impl DemoArgs {
+    /// The arm, `--robot` or else `sim` (`run` fills it in from the config first).
+    pub(crate) fn robot(&self) -> &str {
+        self.robot.as_deref().unwrap_or("sim")
+    }
+}
+
 pub(crate) fn run(args: &DemoArgs) -> Result<()> {
-    let outcome = if args.robot == "ros2" {
+    // The arm: the flag, or else the config's.
+    let resolved;
+    let args = if args.robot.is_none() {
+        let file = crate::config::load_or_default(args.config.as_deref())?;
+        resolved = DemoArgs {
+            robot: Some(file.runtime.robot),
+            ..args.clone()
+        };
+        &resolved
+    } else {
+        args
+    };
+    let outcome = if args.robot() == "ros2" {
         crate::demo_ros2::execute(args)?
     } else {
         execute(args)?

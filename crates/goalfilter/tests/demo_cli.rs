@@ -102,6 +102,44 @@ fn bad_arguments_are_named() {
 }
 
 #[test]
+fn the_config_file_chooses_the_arm_and_the_flag_wins() {
+    let dir = std::env::temp_dir().join(format!("goalfilter-robot-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("lab.toml");
+    std::fs::write(&file, "[runtime]\nrobot = \"ros2\"\n").unwrap();
+    let demo = |extra: &[&str]| {
+        let out = Command::new(env!("CARGO_BIN_EXE_goalfilter"))
+            .args(["demo", "--fast", "--json", "--compare", "0", "--config"])
+            .arg(&file)
+            .args(extra)
+            .output()
+            .unwrap();
+        (
+            out.status.code(),
+            String::from_utf8_lossy(&out.stderr).into_owned(),
+        )
+    };
+    // The file says ros2: the simulated operator cannot drive it.
+    let (code, stderr) = demo(&[]);
+    assert_eq!(code, Some(2), "{stderr}");
+    assert!(
+        stderr.contains("with --robot ros2 use ros2-joy"),
+        "{stderr}"
+    );
+    // --robot sim wins over the file.
+    let (code, stderr) = demo(&["--robot", "sim"]);
+    assert_eq!(code, Some(0), "{stderr}");
+    std::fs::write(&file, "[runtime]\nrobot = \"ur5\"\n").unwrap();
+    let (code, stderr) = demo(&[]);
+    assert_eq!(code, Some(2), "{stderr}");
+    assert!(
+        stderr.contains("runtime.robot = \"ur5\": expected sim or ros2"),
+        "{stderr}"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
 fn another_program_drives_the_arm_over_udp_and_ends_the_session() {
     // A free port: bound, read and released (another process could take it in between).
     let addr = UdpSocket::bind("127.0.0.1:0")

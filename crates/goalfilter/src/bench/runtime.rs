@@ -150,7 +150,7 @@ pub(crate) fn run(args: &RuntimeArgs) -> Result<()> {
         record: None,
         compare: 0,
         dashboard,
-        robot: "sim".into(),
+        robot: Some("sim".into()),
         zenoh: None,
     };
     let outcome = execute(&demo)?;
