@@ -62,6 +62,57 @@ fn every_hash_is_the_one_ros_2_jazzy_uses() {
     assert!(wrong.is_empty(), "{}", wrong.join("\n"));
 }
 
+/// The gripper action's messages, hashed by `rosbags` 0.11.9 (`hash_rihs01`) from
+/// `control_msgs`' Jazzy definitions registered with its `get_types_from_msg`: an implementation
+/// we did not write. (Its services' hashes cover the request, the response and the event, which
+/// `rosbags` does not build; they are hashed as the Fibonacci action's, whose published values
+/// match above.)
+const GRIPPER_BY_ROSBAGS: &[(&str, &str)] = &[
+    (
+        "control_msgs/msg/GripperCommand",
+        "RIHS01_57eb8f326c9889ca8bb34ead82cc94cc09bf6bc5c3b6c09546dca3a00b589890",
+    ),
+    (
+        "control_msgs/action/GripperCommand_Goal",
+        "RIHS01_607d9f41eb241e1922e90f02125e87ae6bfb78f7f64a71dc92630263d01f8b6d",
+    ),
+    (
+        "control_msgs/action/GripperCommand_Result",
+        "RIHS01_bf512d5aa6a0e4fe4d8be22b2ec4a1973c3d250fa1f65e47450322c25c45c0a0",
+    ),
+    (
+        "control_msgs/action/GripperCommand_Feedback",
+        "RIHS01_8f7c520077bab528bb9161ee3b83c81eee1f8aecadb8922ce82c79d667a819c4",
+    ),
+    (
+        "control_msgs/action/GripperCommand_FeedbackMessage",
+        "RIHS01_392ff03fcd872f9dc2405cbeb2897fcf011ad9998458b6aa85c603b8a49e431d",
+    ),
+    (
+        "control_msgs/action/GripperCommand_SendGoal_Request",
+        "RIHS01_1b869b7b4042272dc0f8ed65468c4e57c9e532ea5e53ce74fda0767eefbfa983",
+    ),
+    (
+        "control_msgs/action/GripperCommand_SendGoal_Response",
+        "RIHS01_0c8dda5e9d39ab5e3162b66e79b292a4258659ddfcf8722d39463f718b6c59bc",
+    ),
+    (
+        "control_msgs/action/GripperCommand_GetResult_Request",
+        "RIHS01_1a3308da3acbc62cd8a3c823de80ba9e5f9b6bb6f6056d1ad6b29f5f285f97ae",
+    ),
+    (
+        "control_msgs/action/GripperCommand_GetResult_Response",
+        "RIHS01_32ed5e1b5906767a3e9914dca4c4aed22529918f6c2360e6fb382363d4df4b45",
+    ),
+];
+
+#[test]
+fn the_gripper_actions_messages_hash_as_rosbags_hashes_them() {
+    for (name, expected) in GRIPPER_BY_ROSBAGS {
+        assert_eq!(rihs01(name).as_deref(), Some(*expected), "{name}");
+    }
+}
+
 #[test]
 fn the_gripper_action_is_hashed_like_the_fibonacci_one() {
     for part in ["SendGoal", "GetResult", "FeedbackMessage"] {
