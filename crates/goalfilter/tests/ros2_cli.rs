@@ -7,7 +7,9 @@
 //! - against the simulator as a ROS 2 robot in the test's own process (`SimNode`, the router), a
 //!   simulated participant looking at that world pushes the stick and the gripper's button
 //!   through `Joy`, and gets the kitchen's first task done: the demo judges it done on what it
-//!   perceived over the wire and ends with success.
+//!   perceived over the wire and ends with success;
+//! - with the test as the router, a `sim-node` killed mid-push: within 200 ms every twist the
+//!   demo sends is zero, and it names what is missing and where to look.
 //!
 //! Every wait is bounded.
 
@@ -79,6 +81,16 @@ fn first_snapshot(addr: &str) -> serde_json::Value {
     }
 }
 
+/// The left stick fully up (ROS: axes[1] = +1), triggers released; with `start`, the stick
+/// centred and Start held instead.
+fn push(start: bool) -> Joy {
+    Joy {
+        header: Header::default(),
+        axes: vec![0.0, if start { 0.0 } else { 1.0 }, 1.0, 0.0, 0.0, 1.0],
+        buttons: vec![0, 0, 0, 0, 0, 0, 0, i32::from(start)],
+    }
+}
+
 /// `goalfilter` with `args` (split at spaces) and then `last`, its output piped.
 fn start(args: &str, last: &str) -> Running {
     Running(
@@ -127,13 +139,7 @@ fn a_joystick_over_ros_2_drives_the_simulated_arm_and_start_ends_the_session() {
         .subscription::<MarkerArray>("/goalfilter/markers", 10)
         .unwrap();
     let first = first_x(&tf);
-    // Left stick fully up (ROS: axes[1] = +1), triggers released, for up to 5 s or until the
-    // hand has gone 5 cm forward.
-    let push = |start: bool| Joy {
-        header: Header::default(),
-        axes: vec![0.0, if start { 0.0 } else { 1.0 }, 1.0, 0.0, 0.0, 1.0],
-        buttons: vec![0, 0, 0, 0, 0, 0, 0, i32::from(start)],
-    };
+    // The stick pushed for up to 5 s or until the hand has gone 5 cm forward.
     let until = Instant::now() + Duration::from_secs(5);
     let mut moved = 0.0;
     while Instant::now() < until && moved < 0.05 {
@@ -390,4 +396,87 @@ fn joy_messages_get_the_kitchens_first_task_done_through_demo_robot_ros2() {
         );
     }
     assert!(robot.stats.gripper_goals >= 2, "{:?}", robot.stats);
+}
+
+/// The test is the router; `sim-node` and the demo connect to it. The stick pushes the arm,
+/// then `sim-node` is killed while the stick still pushes: within 200 ms every twist the demo
+/// sends is zero, the demo says why, and it ends cleanly on Start.
+#[test]
+fn a_killed_sim_node_gets_zero_twists_within_200_ms_and_a_clear_message() {
+    use goalfilter_ros2::msgs::TwistStamped;
+    let endpoint = format!("tcp/127.0.0.1:{}", free_port());
+    let mut router = Node::open(NodeConfig {
+        name: "test_router".into(),
+        namespace: "/".into(),
+        domain: 0,
+        zenoh: ZenohConfig::router(&endpoint),
+    })
+    .unwrap();
+    let tf = router.subscription::<TfMessage>("/tf", 10).unwrap();
+    let twists = router
+        .subscription::<TwistStamped>("/servo_node/delta_twist_cmds", 1000)
+        .unwrap();
+    let mut joy = router.publisher::<Joy>("/joy", 10).unwrap();
+    let mut robot = start("sim-node --scene kitchen --seconds 60 --zenoh", &endpoint);
+    let mut demo = start(
+        "demo --robot ros2 --scene kitchen --user ros2-joy --condition teleop --seconds 30 \
+         --json --zenoh",
+        &endpoint,
+    );
+    let first = first_x(&tf);
+    let until = Instant::now() + Duration::from_secs(5);
+    while tf
+        .latest()
+        .as_ref()
+        .and_then(ee_x)
+        .is_none_or(|x| x - first < 0.03)
+    {
+        assert!(
+            Instant::now() < until,
+            "the stick did not move the arm 3 cm in 5 s"
+        );
+        joy.publish(&push(false), 0).unwrap();
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    robot.0.kill().unwrap();
+    robot.0.wait().unwrap();
+    let killed_s = goalfilter_ros2::unix_ns() as f64 * 1e-9;
+    while twists.take().is_some() {}
+    // The stick keeps pushing for another 1.5 s.
+    let (mut late_moving, mut late_zero) = (Vec::new(), 0);
+    let pushing = Instant::now();
+    while pushing.elapsed() < Duration::from_millis(1500) {
+        joy.publish(&push(false), 0).unwrap();
+        std::thread::sleep(Duration::from_millis(20));
+        while let Some(t) = twists.take() {
+            let after_s =
+                f64::from(t.header.stamp.sec) + f64::from(t.header.stamp.nanosec) * 1e-9 - killed_s;
+            if after_s > 0.2 {
+                if t.linear.x == 0.0 && t.linear.y == 0.0 && t.linear.z == 0.0 {
+                    late_zero += 1;
+                } else {
+                    late_moving.push(after_s);
+                }
+            }
+        }
+    }
+    assert!(
+        late_moving.is_empty(),
+        "moving twists {late_moving:?} s after sim-node was killed"
+    );
+    assert!(late_zero > 20, "{late_zero} zero twists after the kill");
+    for _ in 0..20 {
+        joy.publish(&push(true), 0).unwrap();
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    let (summary, stderr) = ended(&mut demo);
+    assert_eq!(summary["ended"], "device_finished", "{summary}");
+    let why = summary["first_command_failure"]
+        .as_str()
+        .unwrap_or_default();
+    assert!(
+        why.contains("no end-effector pose") && why.contains("sim-node"),
+        "{summary}"
+    );
+    assert!(!stderr.contains("panicked"), "{stderr}");
 }
