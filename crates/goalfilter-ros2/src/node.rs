@@ -43,6 +43,15 @@ impl Default for ZenohConfig {
 }
 
 impl ZenohConfig {
+    /// A peer connected to the router at `endpoint`, as `rmw_zenoh`'s nodes are (listening on
+    /// a free loopback port for the peers the router tells it of).
+    pub fn peer_of(endpoint: &str) -> Self {
+        Self {
+            connect: vec![endpoint.into()],
+            ..Self::default()
+        }
+    }
+
     /// A router listening on `endpoint` (what `sim-node --zenoh-router` is).
     pub fn router(endpoint: &str) -> Self {
         Self {
@@ -83,6 +92,30 @@ pub struct NodeConfig {
     pub domain: u32,
     /// How it reaches the others.
     pub zenoh: ZenohConfig,
+}
+
+impl NodeConfig {
+    /// A node called `name` in the root namespace of domain 0, reaching the others by `zenoh`.
+    pub fn named(name: &str, zenoh: ZenohConfig) -> Self {
+        Self {
+            name: name.into(),
+            namespace: "/".into(),
+            domain: 0,
+            zenoh,
+        }
+    }
+}
+
+/// A Zenoh endpoint on loopback at a port free now (bound, read and released, so another
+/// process could take it in between): for tests, benchmarks and routers of one's own.
+///
+/// # Errors
+/// When no port can be bound on 127.0.0.1.
+pub fn free_loopback_endpoint() -> std::io::Result<String> {
+    let port = std::net::TcpListener::bind("127.0.0.1:0")?
+        .local_addr()?
+        .port();
+    Ok(format!("tcp/127.0.0.1:{port}"))
 }
 
 /// A node: a Zenoh session and the tokens that announce it and its endpoints.

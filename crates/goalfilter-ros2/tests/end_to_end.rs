@@ -4,14 +4,13 @@
 //! task under teleoperation, and gets it done; then the robot goes quiet, and the bridge says so
 //! and the arm stands still.
 
-use std::net::TcpListener;
 use std::time::{Duration, Instant};
 
 use goalfilter_core::{DeviceView, GroundTruth, HumanInput, InputDevice, Participant};
 use goalfilter_llm::{BuiltinProposer, VirtualTransitions};
 use goalfilter_ros2::bridge::{BridgeConfig, Ros2Workcell};
 use goalfilter_ros2::msgs::TwistStamped;
-use goalfilter_ros2::node::{Node, NodeConfig, ZenohConfig};
+use goalfilter_ros2::node::{Node, NodeConfig, ZenohConfig, free_loopback_endpoint};
 use goalfilter_ros2::sim_node::{SimNode, SimNodeConfig};
 use goalfilter_session::{
     Condition, InlineSkills, Pacer, Session, SessionConfig, run, session_in, skill_work,
@@ -21,31 +20,13 @@ use goalfilter_sim::{
 };
 use goalfilter_skills::SkillLibrary;
 
-fn free_port() -> u16 {
-    TcpListener::bind("127.0.0.1:0")
-        .unwrap()
-        .local_addr()
-        .unwrap()
-        .port()
-}
-
 fn node(name: &str, zenoh: ZenohConfig) -> Node {
-    Node::open(NodeConfig {
-        name: name.into(),
-        namespace: "/".into(),
-        domain: 0,
-        zenoh,
-    })
-    .unwrap()
+    Node::open(NodeConfig::named(name, zenoh)).unwrap()
 }
 
-/// A peer as `rmw_zenoh`'s nodes are: connected to the router, listening on a free loopback
-/// port for the other peers the router tells it of.
+/// A peer as `rmw_zenoh`'s nodes are.
 fn peer(endpoint: &str) -> ZenohConfig {
-    ZenohConfig {
-        connect: vec![endpoint.into()],
-        ..ZenohConfig::default()
-    }
+    ZenohConfig::peer_of(endpoint)
 }
 
 /// The participant at the simulator: each poll first steps the simulated robot (so the two
@@ -158,7 +139,7 @@ fn parties(
 
 #[test]
 fn teleoperation_over_ros_2_gets_the_kitchens_first_task_done() {
-    let endpoint = format!("tcp/127.0.0.1:{}", free_port());
+    let endpoint = free_loopback_endpoint().unwrap();
     let (robot, watcher, mut session) = parties(&endpoint);
     let twists = &watcher.1;
     let goals = builtin_scenario("kitchen").unwrap().tasks[0].goals.clone();
@@ -207,7 +188,7 @@ fn teleoperation_over_ros_2_gets_the_kitchens_first_task_done() {
 #[test]
 fn a_silent_robot_stops_the_arm_within_200_ms_and_a_dead_one_is_reported() {
     use goalfilter_core::{Gripper, Twist};
-    let endpoint = format!("tcp/127.0.0.1:{}", free_port());
+    let endpoint = free_loopback_endpoint().unwrap();
     let (mut robot, watcher, mut session) = parties(&endpoint);
     let twists = &watcher.1;
     let start = Instant::now();

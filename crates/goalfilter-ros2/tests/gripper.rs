@@ -3,7 +3,6 @@
 //! bridge's gripper goal and answers its result as a real gripper controller would — fingers
 //! stalled on the bread, or closed to nothing. Every wait is bounded.
 
-use std::net::TcpListener;
 use std::time::{Duration, Instant};
 
 use goalfilter_core::{Gripper, ObjectId, PerceivedState, Robot, RobotCommand, SceneSource, Twist};
@@ -12,31 +11,17 @@ use goalfilter_ros2::msgs::{
     GetResultRequest, GetResultResponse, GripperResult, Header, SendGoalRequest, SendGoalResponse,
     TfMessage, Time, TransformStamped, goal_status,
 };
-use goalfilter_ros2::node::{Node, NodeConfig, ZenohConfig};
+use goalfilter_ros2::node::{Node, NodeConfig, ZenohConfig, free_loopback_endpoint};
 use goalfilter_sim::builtin_scene;
 
-fn free_port() -> u16 {
-    TcpListener::bind("127.0.0.1:0")
-        .unwrap()
-        .local_addr()
-        .unwrap()
-        .port()
-}
-
 fn node(name: &str, zenoh: ZenohConfig) -> Node {
-    Node::open(NodeConfig {
-        name: name.into(),
-        namespace: "/".into(),
-        domain: 0,
-        zenoh,
-    })
-    .unwrap()
+    Node::open(NodeConfig::named(name, zenoh)).unwrap()
 }
 
 /// Closes the gripper at the bread with an arm whose controller answers `fingers`; what the
 /// bridge then perceives as held.
 fn held_after_closing_on(fingers: GripperResult) -> Option<ObjectId> {
-    let endpoint = format!("tcp/127.0.0.1:{}", free_port());
+    let endpoint = free_loopback_endpoint().unwrap();
     let scene = builtin_scene("kitchen").unwrap();
     let bread_pose = scene
         .objects
@@ -64,13 +49,7 @@ fn held_after_closing_on(fingers: GripperResult) -> Option<ObjectId> {
         .unwrap();
     let mut bridge = Ros2Workcell::new(
         scene,
-        node(
-            "goalfilter",
-            ZenohConfig {
-                connect: vec![endpoint.clone()],
-                ..ZenohConfig::default()
-            },
-        ),
+        node("goalfilter", ZenohConfig::peer_of(&endpoint)),
         BridgeConfig::default(),
     )
     .unwrap();

@@ -1,29 +1,18 @@
 //! Two nodes over Zenoh on loopback (peer to peer, multicast off, no router): a topic, a
 //! service, a sample that does not decode, and a call no one answers. Every wait is bounded.
 
-use std::net::TcpListener;
 use std::time::{Duration, Instant};
 
 use goalfilter_ros2::cdr::{CdrReader, CdrWriter};
 use goalfilter_ros2::msgs::{
     GripperCommand, Header, Message, SendGoalRequest, SendGoalResponse, Time, TwistStamped, Vector3,
 };
-use goalfilter_ros2::node::{Node, NodeConfig, ZenohConfig};
+use goalfilter_ros2::node::{Node, NodeConfig, ZenohConfig, free_loopback_endpoint};
 
 const SEND_GOAL: &str = "control_msgs/action/GripperCommand_SendGoal";
 
-/// A port free on loopback now.
-fn free_port() -> u16 {
-    TcpListener::bind("127.0.0.1:0")
-        .unwrap()
-        .local_addr()
-        .unwrap()
-        .port()
-}
-
 fn pair() -> (Node, Node) {
-    let port = free_port();
-    let endpoint = format!("tcp/127.0.0.1:{port}");
+    let endpoint = free_loopback_endpoint().unwrap();
     let a = Node::open(NodeConfig {
         name: "a".into(),
         namespace: "/".into(),

@@ -110,7 +110,7 @@ pub(crate) fn execute(args: &DemoArgs) -> Result<Outcome> {
     let ros2 = file.ros2.clone();
     let endpoint = ros2.endpoint(args.zenoh.as_deref()).to_owned();
     crate::ros2_config::check_endpoint("--zenoh", &endpoint)?;
-    let zenoh = Ros2Section::peer(&endpoint);
+    let zenoh = ZenohConfig::peer_of(&endpoint);
     // The terminal stays raw until the run is over (the guard is dropped at the end).
     let task = task_of(args, &scene)?;
     let (device, _terminal) = device_for(args, (&ros2, &zenoh), task.clone())?;

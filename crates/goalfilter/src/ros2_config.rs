@@ -7,7 +7,6 @@ use std::time::Duration;
 
 use anyhow::{Result, bail};
 use goalfilter_ros2::bridge::BridgeConfig;
-use goalfilter_ros2::node::ZenohConfig;
 use goalfilter_ros2::topics::Topics;
 use serde::{Deserialize, Serialize};
 
@@ -115,14 +114,6 @@ impl Ros2Section {
     /// The endpoint: `flag` if given, else the file's.
     pub(crate) fn endpoint<'a>(&'a self, flag: Option<&'a str>) -> &'a str {
         flag.unwrap_or(&self.zenoh)
-    }
-
-    /// A peer connected to `endpoint` (multicast off, as always).
-    pub(crate) fn peer(endpoint: &str) -> ZenohConfig {
-        ZenohConfig {
-            connect: vec![endpoint.to_owned()],
-            ..ZenohConfig::default()
-        }
     }
 }
 

@@ -48,7 +48,7 @@ pub(crate) fn run(args: &SimNodeArgs) -> Result<()> {
     let zenoh = if args.zenoh_router {
         ZenohConfig::router(endpoint)
     } else {
-        crate::ros2_config::Ros2Section::peer(endpoint)
+        ZenohConfig::peer_of(endpoint)
     };
     let node = Node::open(NodeConfig {
         name: "goalfilter_sim".into(),

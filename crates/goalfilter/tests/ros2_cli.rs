@@ -19,7 +19,7 @@ use std::time::{Duration, Instant};
 
 use goalfilter_core::{DeviceView, Gripper, HumanInput, InputDevice, Twist};
 use goalfilter_ros2::msgs::{Header, Joy, MarkerArray, StringMsg, TfMessage};
-use goalfilter_ros2::node::{Node, NodeConfig, ZenohConfig};
+use goalfilter_ros2::node::{Node, NodeConfig, ZenohConfig, free_loopback_endpoint};
 use goalfilter_ros2::sim_node::{SimNode, SimNodeConfig};
 use goalfilter_sim::{
     OperatorConfig, SimConfig, SimulatedOperator, World, builtin_scenario, builtin_scene,
@@ -41,6 +41,11 @@ fn free_port() -> u16 {
         .local_addr()
         .unwrap()
         .port()
+}
+
+/// The test's own node, called `name`, on `zenoh`.
+fn node(name: &str, zenoh: ZenohConfig) -> Node {
+    Node::open(NodeConfig::named(name, zenoh)).unwrap()
 }
 
 fn ee_x(tf: &TfMessage) -> Option<f64> {
@@ -106,7 +111,7 @@ fn start(args: &str, last: &str) -> Running {
 
 #[test]
 fn a_joystick_over_ros_2_drives_the_simulated_arm_and_start_ends_the_session() {
-    let endpoint = format!("tcp/127.0.0.1:{}", free_port());
+    let endpoint = free_loopback_endpoint().unwrap();
     let dashboard = format!("127.0.0.1:{}", free_port());
     let _robot = start(
         "sim-node --scene kitchen --zenoh-router --seconds 60 --zenoh",
@@ -120,16 +125,7 @@ fn a_joystick_over_ros_2_drives_the_simulated_arm_and_start_ends_the_session() {
         ),
         &endpoint,
     );
-    let mut node = Node::open(NodeConfig {
-        name: "test_joy".into(),
-        namespace: "/".into(),
-        domain: 0,
-        zenoh: ZenohConfig {
-            connect: vec![endpoint.clone()],
-            ..ZenohConfig::default()
-        },
-    })
-    .unwrap();
+    let mut node = node("test_joy", ZenohConfig::peer_of(&endpoint));
     let tf = node.subscription::<TfMessage>("/tf", 10).unwrap();
     let mut joy = node.publisher::<Joy>("/joy", 10).unwrap();
     let belief = node
@@ -300,16 +296,10 @@ fn ended(demo: &mut Running) -> (serde_json::Value, String) {
 
 #[test]
 fn joy_messages_get_the_kitchens_first_task_done_through_demo_robot_ros2() {
-    let endpoint = format!("tcp/127.0.0.1:{}", free_port());
+    let endpoint = free_loopback_endpoint().unwrap();
     let mut robot = SimNode::new(
         World::new(builtin_scene("kitchen").unwrap(), SimConfig::default()),
-        Node::open(NodeConfig {
-            name: "sim_node".into(),
-            namespace: "/".into(),
-            domain: 0,
-            zenoh: ZenohConfig::router(&endpoint),
-        })
-        .unwrap(),
+        node("sim_node", ZenohConfig::router(&endpoint)),
         SimNodeConfig::default(),
     )
     .unwrap();
@@ -318,16 +308,7 @@ fn joy_messages_get_the_kitchens_first_task_done_through_demo_robot_ros2() {
          --seconds 80 --json --zenoh",
         &endpoint,
     );
-    let mut node = Node::open(NodeConfig {
-        name: "test_thumb".into(),
-        namespace: "/".into(),
-        domain: 0,
-        zenoh: ZenohConfig {
-            connect: vec![endpoint.clone()],
-            ..ZenohConfig::default()
-        },
-    })
-    .unwrap();
+    let mut node = node("test_thumb", ZenohConfig::peer_of(&endpoint));
     let mut joy = node.publisher::<Joy>("/joy", 10).unwrap();
     let goals = builtin_scenario("kitchen").unwrap().tasks[0].goals.clone();
     let task_goals = goals.len();
@@ -404,14 +385,8 @@ fn joy_messages_get_the_kitchens_first_task_done_through_demo_robot_ros2() {
 #[test]
 fn a_killed_sim_node_gets_zero_twists_within_200_ms_and_a_clear_message() {
     use goalfilter_ros2::msgs::TwistStamped;
-    let endpoint = format!("tcp/127.0.0.1:{}", free_port());
-    let mut router = Node::open(NodeConfig {
-        name: "test_router".into(),
-        namespace: "/".into(),
-        domain: 0,
-        zenoh: ZenohConfig::router(&endpoint),
-    })
-    .unwrap();
+    let endpoint = free_loopback_endpoint().unwrap();
+    let mut router = node("test_router", ZenohConfig::router(&endpoint));
     let tf = router.subscription::<TfMessage>("/tf", 10).unwrap();
     let twists = router
         .subscription::<TwistStamped>("/servo_node/delta_twist_cmds", 1000)

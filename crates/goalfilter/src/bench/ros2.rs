@@ -6,7 +6,6 @@
 //! waiting for the control loop's next step, up to one period. It also reports the control
 //! loop's step cost and deadline misses with the bridge on.
 
-use std::net::TcpListener;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
@@ -59,13 +58,7 @@ struct Report {
 }
 
 fn node(name: &str, zenoh: ZenohConfig) -> Result<Node> {
-    Node::open(NodeConfig {
-        name: name.into(),
-        namespace: "/".into(),
-        domain: 0,
-        zenoh,
-    })
-    .with_context(|| format!("opening the {name} node"))
+    Node::open(NodeConfig::named(name, zenoh)).with_context(|| format!("opening the {name} node"))
 }
 
 /// The simulator as a ROS 2 robot, stepped at its rate until `stop`.
@@ -94,13 +87,7 @@ fn robot(endpoint: &str, stop: Arc<AtomicBool>) -> Result<std::thread::JoinHandl
 
 /// Pushes and releases the stick until `until`; each push's latency to the first moving twist.
 fn thumb(endpoint: &str, until: Instant) -> Result<(Vec<Duration>, usize)> {
-    let mut me = node(
-        "bench",
-        ZenohConfig {
-            connect: vec![endpoint.into()],
-            ..ZenohConfig::default()
-        },
-    )?;
+    let mut me = node("bench", ZenohConfig::peer_of(endpoint))?;
     let twists = me.subscription::<TwistStamped>(&BridgeConfig::default().topics.twist, 1000)?;
     let mut joy = me.publisher::<Joy>(&BridgeConfig::default().topics.joy, 10)?;
     let stick = |up: f32| Joy {
@@ -156,20 +143,14 @@ fn percentile_us(sorted: &[Duration], q: f64) -> f64 {
 }
 
 pub(crate) fn run(args: &Ros2Args) -> Result<()> {
-    let endpoint = format!(
-        "tcp/127.0.0.1:{}",
-        TcpListener::bind("127.0.0.1:0")?.local_addr()?.port()
-    );
+    let endpoint = goalfilter_ros2::node::free_loopback_endpoint()?;
     let stop = Arc::new(AtomicBool::new(false));
     let robot = robot(&endpoint, Arc::clone(&stop))?;
     let until = Instant::now() + Duration::from_secs_f64(args.seconds);
     let thumb_endpoint = endpoint.clone();
     let thumb = std::thread::spawn(move || thumb(&thumb_endpoint, until));
     let scene = goalfilter_sim::builtin_scene("kitchen")?;
-    let zenoh = ZenohConfig {
-        connect: vec![endpoint.clone()],
-        ..ZenohConfig::default()
-    };
+    let zenoh = ZenohConfig::peer_of(&endpoint);
     let device = crate::joy_input::open(
         zenoh.clone(),
         0,
