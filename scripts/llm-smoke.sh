@@ -66,10 +66,13 @@ sys.exit("llama.cpp's server did not become healthy in 120 s; see llama-server.l
 PY
 
 echo "== the real-LLM test"
-GOALFILTER_LLM_URL="$url" cargo test --release -p goalfilter-llm --test real_llm -- --ignored --nocapture
+# --workspace: the features the workspace's test build resolved, so nothing is rebuilt.
+GOALFILTER_LLM_URL="$url" cargo test --release --workspace --test real_llm -- --ignored --nocapture
 
 echo "== goalfilter propose --proposer llm"
-cargo run --release -p goalfilter -- propose --scene kitchen --proposer llm --llm-url "$url" --per-request 4 --deadline-s 180 --json > "$cache/propose.json"
+# GOALFILTER_BIN: a goalfilter already built (CI's); else cargo builds it.
+if [ -n "${GOALFILTER_BIN:-}" ]; then gf=("$GOALFILTER_BIN"); else gf=(cargo run --release -p goalfilter --); fi
+"${gf[@]}" propose --scene kitchen --proposer llm --llm-url "$url" --per-request 4 --deadline-s 180 --json > "$cache/propose.json"
 python3 - "$cache/propose.json" <<'PY'
 import json, sys
 r = json.load(open(sys.argv[1]))
