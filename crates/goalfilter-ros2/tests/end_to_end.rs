@@ -7,14 +7,11 @@
 use std::time::{Duration, Instant};
 
 use goalfilter_core::{DeviceView, GroundTruth, HumanInput, InputDevice, Participant};
-use goalfilter_llm::{BuiltinProposer, VirtualTransitions};
 use goalfilter_ros2::bridge::{BridgeConfig, Ros2Workcell};
 use goalfilter_ros2::msgs::TwistStamped;
 use goalfilter_ros2::node::{Node, NodeConfig, ZenohConfig, free_loopback_endpoint};
 use goalfilter_ros2::sim_node::{SimNode, SimNodeConfig};
-use goalfilter_session::{
-    Condition, InlineSkills, Pacer, Session, SessionConfig, run, session_in, skill_work,
-};
+use goalfilter_session::{Condition, Pacer, Session, SessionConfig, run, virtual_session_in};
 use goalfilter_sim::{
     OperatorConfig, SimConfig, SimulatedOperator, World, builtin_scenario, builtin_scene,
 };
@@ -121,17 +118,12 @@ fn parties(
     .unwrap();
     let mut cfg = SessionConfig::default();
     cfg.safety.state_stop_after = Duration::from_millis(100);
-    let session = session_in(
+    let session = virtual_session_in(
         workcell,
         Condition::Teleop,
         cfg,
-        Box::new(VirtualTransitions::new(
-            Box::new(BuiltinProposer::default()),
-            Duration::ZERO,
-        )),
-        Box::new(InlineSkills::new(
-            skill_work(SkillLibrary::in_memory().unwrap()).unwrap(),
-        )),
+        SkillLibrary::in_memory().unwrap(),
+        Duration::ZERO,
     )
     .unwrap();
     (robot, (watcher, twists), session)

@@ -28,7 +28,7 @@ pub use session::{
 };
 pub use workcell::{FakeWorkcell, Workcell};
 pub mod setup;
-pub use setup::{Condition, session, session_in, skill_work, virtual_session};
+pub use setup::{Condition, session, session_in, skill_work, virtual_session, virtual_session_in};
 pub use skill_jobs::{
     InlineSkills, LearnRequest, PlanRequest, SkillAnswer, SkillJobs, SkillRefused, SkillWork,
     ThreadedSkills,

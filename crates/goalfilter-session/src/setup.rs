@@ -321,11 +321,32 @@ pub fn virtual_session(
     library: SkillLibrary,
     latency: Duration,
 ) -> Result<Session, SessionError> {
+    virtual_session_in(
+        World::new(scene, SimConfig::default()),
+        condition,
+        cfg,
+        library,
+        latency,
+    )
+}
+
+/// [`virtual_session`] acting in `workcell` (a robot behind a bridge, say): the built-in
+/// proposer answering after `latency`, and skill jobs done inline.
+///
+/// # Errors
+/// As [`session_in`].
+pub fn virtual_session_in<W: Workcell>(
+    workcell: W,
+    condition: Condition,
+    cfg: SessionConfig,
+    library: SkillLibrary,
+    latency: Duration,
+) -> Result<Session<W>, SessionError> {
     let transitions = VirtualTransitions::new(Box::new(BuiltinProposer::default()), latency);
     let ahead = VirtualTransitions::new(Box::new(BuiltinProposer::default()), latency);
     let skills = InlineSkills::new(skill_work(library)?);
-    Ok(session(
-        scene,
+    Ok(session_in(
+        workcell,
         condition,
         cfg,
         Box::new(transitions),

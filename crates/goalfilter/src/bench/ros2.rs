@@ -13,12 +13,11 @@ use std::time::{Duration, Instant};
 use anyhow::{Context, Result, anyhow};
 use clap::Args;
 use goalfilter_core::Unknown;
-use goalfilter_llm::{BuiltinProposer, VirtualTransitions};
 use goalfilter_ros2::bridge::{BridgeConfig, Ros2Workcell};
 use goalfilter_ros2::msgs::{Joy, TwistStamped};
 use goalfilter_ros2::node::{Node, NodeConfig, ZenohConfig};
 use goalfilter_ros2::sim_node::{SimNode, SimNodeConfig};
-use goalfilter_session::{Condition, InlineSkills, SessionConfig, session_in, skill_work};
+use goalfilter_session::{Condition, SessionConfig, virtual_session_in};
 use goalfilter_sim::{SimConfig, World};
 use goalfilter_skills::SkillLibrary;
 use serde::Serialize;
@@ -162,15 +161,12 @@ pub(crate) fn run(args: &Ros2Args) -> Result<()> {
             Ros2Workcell::new(scene, node("goalfilter", zenoh)?, BridgeConfig::default())?;
         let mut cfg = SessionConfig::default();
         cfg.safety.state_stop_after = Duration::from_millis(100);
-        let session = session_in(
+        let session = virtual_session_in(
             workcell,
             Condition::Teleop,
             cfg,
-            Box::new(VirtualTransitions::new(
-                Box::new(BuiltinProposer::default()),
-                Duration::ZERO,
-            )),
-            Box::new(InlineSkills::new(skill_work(SkillLibrary::in_memory()?)?)),
+            SkillLibrary::in_memory()?,
+            Duration::ZERO,
         )?;
         Ok((session, Box::new(Unknown(device)), None, None))
     };
