@@ -21,6 +21,9 @@ pub enum Ros2Error {
     /// Zenoh failed (a session that cannot open, a declaration refused, a closed session).
     #[error("zenoh: {0}")]
     Zenoh(String),
+    /// DDS failed (a participant that cannot be created, a topic or endpoint refused).
+    #[error("dds: {0}")]
+    Dds(String),
     /// A service call no server answered in time (no server, or a server that died).
     #[error("{service}: no answer within {timeout:?} (is its server running?)")]
     NoAnswer {

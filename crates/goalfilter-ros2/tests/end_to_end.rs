@@ -1,15 +1,17 @@
 //! goalfilter drives the simulator over ROS 2: a session on the bridge's workcell, talking
 //! `rmw_zenoh`'s wire over loopback to the simulator as a ROS 2 robot (the router itself,
-//! multicast off). A simulated participant at the simulator's world does the kitchen's first
+//! multicast off), and then the same over DDS (on loopback, in a network namespace of its own). A simulated participant at the simulator's world does the kitchen's first
 //! task under teleoperation, and gets it done; then the robot goes quiet, and the bridge says so
 //! and the arm stands still.
+
+mod common;
 
 use std::time::{Duration, Instant};
 
 use goalfilter_core::{DeviceView, GroundTruth, HumanInput, InputDevice, Participant};
 use goalfilter_ros2::bridge::{BridgeConfig, Ros2Workcell};
 use goalfilter_ros2::msgs::TwistStamped;
-use goalfilter_ros2::node::{Node, NodeConfig, ZenohConfig, free_loopback_endpoint};
+use goalfilter_ros2::node::{Node, ServiceMapping};
 use goalfilter_ros2::sim_node::{SimNode, SimNodeConfig};
 use goalfilter_session::{Condition, Pacer, Session, SessionConfig, run, virtual_session_in};
 use goalfilter_sim::{
@@ -17,14 +19,7 @@ use goalfilter_sim::{
 };
 use goalfilter_skills::SkillLibrary;
 
-fn node(name: &str, zenoh: ZenohConfig) -> Node {
-    Node::open(NodeConfig::named(name, zenoh)).unwrap()
-}
-
-/// A peer as `rmw_zenoh`'s nodes are.
-fn peer(endpoint: &str) -> ZenohConfig {
-    ZenohConfig::peer_of(endpoint)
-}
+use common::{Wire, in_loopback_namespace};
 
 /// The participant at the simulator: each poll first steps the simulated robot (so the two
 /// run in lockstep), then the operator looks at its world.
@@ -90,10 +85,10 @@ impl Pacer for Brisk {
     }
 }
 
-/// The three parties on `endpoint`: the simulated robot (the router), a third node listening
-/// to the twists, and a teleoperated session on the bridge.
+/// The three parties on `wire`: the simulated robot (the router, on Zenoh), a third node
+/// listening to the twists, and a teleoperated session on the bridge.
 fn parties(
-    endpoint: &str,
+    wire: &Wire,
 ) -> (
     SimNode,
     (Node, goalfilter_ros2::node::Subscription<TwistStamped>),
@@ -102,17 +97,17 @@ fn parties(
     let scene = builtin_scene("kitchen").unwrap();
     let robot = SimNode::new(
         World::new(scene.clone(), SimConfig::default()),
-        node("sim_node", ZenohConfig::router(endpoint)),
+        wire.node("sim_node", true),
         SimNodeConfig::default(),
     )
     .unwrap();
-    let mut watcher = node("watcher", peer(endpoint));
+    let mut watcher = wire.node("watcher", false);
     let twists = watcher
         .subscription::<TwistStamped>("/servo_node/delta_twist_cmds", 1000)
         .unwrap();
     let workcell = Ros2Workcell::new(
         scene,
-        node("goalfilter", peer(endpoint)),
+        wire.node("goalfilter", false),
         BridgeConfig::default(),
     )
     .unwrap();
@@ -131,8 +126,19 @@ fn parties(
 
 #[test]
 fn teleoperation_over_ros_2_gets_the_kitchens_first_task_done() {
-    let endpoint = free_loopback_endpoint().unwrap();
-    let (robot, watcher, mut session) = parties(&endpoint);
+    teleoperation_gets_the_kitchens_first_task_done(&Wire::zenoh());
+}
+
+#[test]
+fn teleoperation_over_dds_gets_the_kitchens_first_task_done() {
+    in_loopback_namespace(
+        "teleoperation_over_dds_gets_the_kitchens_first_task_done",
+        || teleoperation_gets_the_kitchens_first_task_done(&Wire::Dds(ServiceMapping::FastDds)),
+    );
+}
+
+fn teleoperation_gets_the_kitchens_first_task_done(wire: &Wire) {
+    let (robot, watcher, mut session) = parties(wire);
     let twists = &watcher.1;
     let goals = builtin_scenario("kitchen").unwrap().tasks[0].goals.clone();
     let mut device = AtTheSimulator {
@@ -179,9 +185,20 @@ fn teleoperation_over_ros_2_gets_the_kitchens_first_task_done() {
 
 #[test]
 fn a_silent_robot_stops_the_arm_within_200_ms_and_a_dead_one_is_reported() {
+    silence_stops_the_arm(&Wire::zenoh());
+}
+
+#[test]
+fn over_dds_a_silent_robot_stops_the_arm_within_200_ms_and_a_dead_one_is_reported() {
+    in_loopback_namespace(
+        "over_dds_a_silent_robot_stops_the_arm_within_200_ms_and_a_dead_one_is_reported",
+        || silence_stops_the_arm(&Wire::Dds(ServiceMapping::FastDds)),
+    );
+}
+
+fn silence_stops_the_arm(wire: &Wire) {
     use goalfilter_core::{Gripper, Twist};
-    let endpoint = free_loopback_endpoint().unwrap();
-    let (mut robot, watcher, mut session) = parties(&endpoint);
+    let (mut robot, watcher, mut session) = parties(wire);
     let twists = &watcher.1;
     let start = Instant::now();
     // Steps in real time (the pose's age is real): the human pushes along +x throughout.

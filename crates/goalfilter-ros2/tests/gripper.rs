@@ -1,7 +1,10 @@
 //! The gripper action's result has the last word on what is held: an arm of the test's own
-//! (a router on loopback, multicast off) puts the end effector at the kitchen's bread, takes the
-//! bridge's gripper goal and answers its result as a real gripper controller would — fingers
-//! stalled on the bread, or closed to nothing. Every wait is bounded.
+//! (a router on loopback, multicast off; or a DDS node on loopback, in a network namespace of
+//! its own) puts the end effector at the kitchen's bread, takes the bridge's gripper goal and
+//! answers its result as a real gripper controller would — fingers stalled on the bread, or
+//! closed to nothing. On DDS, in both service mappings. Every wait is bounded.
+
+mod common;
 
 use std::time::{Duration, Instant};
 
@@ -11,17 +14,14 @@ use goalfilter_ros2::msgs::{
     GetResultRequest, GetResultResponse, GripperResult, Header, SendGoalRequest, SendGoalResponse,
     TfMessage, Time, TransformStamped, goal_status,
 };
-use goalfilter_ros2::node::{Node, NodeConfig, ZenohConfig, free_loopback_endpoint};
+use goalfilter_ros2::node::ServiceMapping;
 use goalfilter_sim::builtin_scene;
 
-fn node(name: &str, zenoh: ZenohConfig) -> Node {
-    Node::open(NodeConfig::named(name, zenoh)).unwrap()
-}
+use common::{Wire, in_loopback_namespace};
 
 /// Closes the gripper at the bread with an arm whose controller answers `fingers`; what the
 /// bridge then perceives as held.
-fn held_after_closing_on(fingers: GripperResult) -> Option<ObjectId> {
-    let endpoint = free_loopback_endpoint().unwrap();
+fn held_after_closing_on(wire: &Wire, fingers: GripperResult) -> Option<ObjectId> {
     let scene = builtin_scene("kitchen").unwrap();
     let bread_pose = scene
         .objects
@@ -30,7 +30,7 @@ fn held_after_closing_on(fingers: GripperResult) -> Option<ObjectId> {
         .unwrap()
         .world_from_object;
     let bread = bread_pose.position_m;
-    let mut arm = node("arm", ZenohConfig::router(&endpoint));
+    let mut arm = wire.node("arm", true);
     let topics = BridgeConfig::default().topics;
     let mut tf = arm.publisher::<TfMessage>(&topics.tf, 10).unwrap();
     let mut goals = arm
@@ -49,7 +49,7 @@ fn held_after_closing_on(fingers: GripperResult) -> Option<ObjectId> {
         .unwrap();
     let mut bridge = Ros2Workcell::new(
         scene,
-        node("goalfilter", ZenohConfig::peer_of(&endpoint)),
+        wire.node("goalfilter", false),
         BridgeConfig::default(),
     )
     .unwrap();
@@ -111,8 +111,8 @@ fn held_after_closing_on(fingers: GripperResult) -> Option<ObjectId> {
     seen.held
 }
 
-#[test]
-fn fingers_stalled_on_the_bread_hold_it_and_fingers_closed_to_nothing_hold_nothing() {
+/// Stalled fingers hold the bread; fingers closed to nothing hold nothing.
+fn the_result_has_the_last_word(wire: &Wire) {
     let stalled = GripperResult {
         position: 0.06,
         effort: 20.0,
@@ -120,7 +120,7 @@ fn fingers_stalled_on_the_bread_hold_it_and_fingers_closed_to_nothing_hold_nothi
         reached_goal: false,
     };
     assert_eq!(
-        held_after_closing_on(stalled)
+        held_after_closing_on(wire, stalled)
             .as_ref()
             .map(ObjectId::as_str),
         Some("bread")
@@ -131,5 +131,22 @@ fn fingers_stalled_on_the_bread_hold_it_and_fingers_closed_to_nothing_hold_nothi
         stalled: false,
         reached_goal: true,
     };
-    assert_eq!(held_after_closing_on(empty), None);
+    assert_eq!(held_after_closing_on(wire, empty), None);
+}
+
+#[test]
+fn fingers_stalled_on_the_bread_hold_it_and_fingers_closed_to_nothing_hold_nothing() {
+    the_result_has_the_last_word(&Wire::zenoh());
+}
+
+#[test]
+fn over_dds_the_result_has_the_last_word_in_both_service_mappings() {
+    in_loopback_namespace(
+        "over_dds_the_result_has_the_last_word_in_both_service_mappings",
+        || {
+            for mapping in [ServiceMapping::FastDds, ServiceMapping::CycloneDds] {
+                the_result_has_the_last_word(&Wire::Dds(mapping));
+            }
+        },
+    );
 }

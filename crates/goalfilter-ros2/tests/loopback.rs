@@ -1,38 +1,50 @@
 //! Two nodes over Zenoh on loopback (peer to peer, multicast off, no router): a topic, a
 //! service, a sample that does not decode, and a call no one answers. Every wait is bounded.
 
+mod common;
+
 use std::time::{Duration, Instant};
 
 use goalfilter_ros2::cdr::{CdrReader, CdrWriter};
 use goalfilter_ros2::msgs::{
     GripperCommand, Header, Message, SendGoalRequest, SendGoalResponse, Time, TwistStamped, Vector3,
 };
-use goalfilter_ros2::node::{Node, NodeConfig, ZenohConfig, free_loopback_endpoint};
+use goalfilter_ros2::node::{
+    Node, NodeConfig, ServiceMapping, ZenohConfig, free_loopback_endpoint,
+};
+
+use common::{Wire, in_loopback_namespace};
 
 const SEND_GOAL: &str = "control_msgs/action/GripperCommand_SendGoal";
 
-fn pair() -> (Node, Node) {
+/// Two nodes that reach each other: on Zenoh two peers, one listening and one connecting.
+fn pair(wire: &Wire) -> (Node, Node) {
+    if let Wire::Dds(_) = wire {
+        return (wire.node("a", true), wire.node("b", false));
+    }
     let endpoint = free_loopback_endpoint().unwrap();
     let a = Node::open(NodeConfig {
         name: "a".into(),
         namespace: "/".into(),
         domain: 0,
-        zenoh: ZenohConfig {
+        transport: ZenohConfig {
             mode: "peer".into(),
             connect: vec![],
             listen: vec![endpoint.clone()],
-        },
+        }
+        .into(),
     })
     .unwrap();
     let b = Node::open(NodeConfig {
         name: "b".into(),
         namespace: "/".into(),
         domain: 0,
-        zenoh: ZenohConfig {
+        transport: ZenohConfig {
             mode: "peer".into(),
             connect: vec![endpoint],
             listen: vec![],
-        },
+        }
+        .into(),
     })
     .unwrap();
     (a, b)
@@ -52,19 +64,40 @@ fn within<T>(limit: Duration, mut f: impl FnMut() -> Option<T>) -> Option<T> {
 
 #[test]
 fn a_twist_crosses_and_a_gripper_goal_is_answered() {
-    let (mut a, mut b) = pair();
-    assert!(within(Duration::from_secs(5), || a.connected().then_some(())).is_some());
+    a_twist_crosses_and_a_goal_is_answered(
+        &Wire::zenoh(),
+        "0/servo_node/delta_twist_cmds/geometry_msgs::msg::dds_::TwistStamped_/\
+         RIHS01_5f0fcd4f81d5d06ad9b4c4c63e3ea51b82d6ae4d0558f1d475229b1121db6f64",
+    );
+}
+
+#[test]
+fn over_dds_a_twist_crosses_and_a_gripper_goal_is_answered_in_both_mappings() {
+    in_loopback_namespace(
+        "over_dds_a_twist_crosses_and_a_gripper_goal_is_answered_in_both_mappings",
+        || {
+            for mapping in [ServiceMapping::FastDds, ServiceMapping::CycloneDds] {
+                a_twist_crosses_and_a_goal_is_answered(
+                    &Wire::Dds(mapping),
+                    "rt/servo_node/delta_twist_cmds",
+                );
+            }
+        },
+    );
+}
+
+/// `key` is where the twist is published.
+fn a_twist_crosses_and_a_goal_is_answered(wire: &Wire, key: &str) {
+    let (mut a, mut b) = pair(wire);
     let sub = b
         .subscription::<TwistStamped>("/servo_node/delta_twist_cmds", 10)
         .unwrap();
     let mut publisher = a
         .publisher::<TwistStamped>("/servo_node/delta_twist_cmds", 10)
         .unwrap();
-    assert_eq!(
-        publisher.key(),
-        "0/servo_node/delta_twist_cmds/geometry_msgs::msg::dds_::TwistStamped_/\
-         RIHS01_5f0fcd4f81d5d06ad9b4c4c63e3ea51b82d6ae4d0558f1d475229b1121db6f64"
-    );
+    // Each sees the other (on DDS, by the other's endpoints).
+    assert!(within(Duration::from_secs(5), || a.connected().then_some(())).is_some());
+    assert_eq!(publisher.key(), key);
     let twist = TwistStamped {
         header: Header {
             stamp: Time { sec: 1, nanosec: 2 },
@@ -127,7 +160,19 @@ fn a_twist_crosses_and_a_gripper_goal_is_answered() {
 
 #[test]
 fn a_call_no_one_answers_fails_and_bad_bytes_are_counted() {
-    let (mut a, mut b) = pair();
+    unanswered_calls_fail_and_bad_bytes_are_counted(&Wire::zenoh());
+}
+
+#[test]
+fn over_dds_a_call_no_one_answers_fails_and_bad_bytes_are_counted() {
+    in_loopback_namespace(
+        "over_dds_a_call_no_one_answers_fails_and_bad_bytes_are_counted",
+        || unanswered_calls_fail_and_bad_bytes_are_counted(&Wire::Dds(ServiceMapping::CycloneDds)),
+    );
+}
+
+fn unanswered_calls_fail_and_bad_bytes_are_counted(wire: &Wire) {
+    let (mut a, mut b) = pair(wire);
     let mut client = b
         .service_client::<SendGoalResponse>("/nobody/send_goal", SEND_GOAL)
         .unwrap();

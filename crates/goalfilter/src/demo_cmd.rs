@@ -113,7 +113,7 @@ pub(crate) struct DemoArgs {
     /// the dashboard serves until Ctrl-C.
     #[arg(long, num_args = 0..=1, default_missing_value = crate::dashboard::DEFAULT_ADDR, value_name = "ADDR")]
     pub(crate) dashboard: Option<std::net::SocketAddr>,
-    /// The arm: sim (the built-in simulator) or ros2 (a ROS 2 arm over Zenoh: MoveIt Servo
+    /// The arm: sim (the built-in simulator) or ros2 (a ROS 2 arm over Zenoh or DDS: MoveIt Servo
     /// twists and a gripper action out, the end effector and the objects from /tf in, the
     /// scene file for what the objects are; `goalfilter sim-node` is one to try). Default: the
     /// config's runtime.robot (sim).
@@ -124,6 +124,11 @@ pub(crate) struct DemoArgs {
     /// names the topics, frames and joystick axes.
     #[arg(long)]
     pub(crate) zenoh: Option<String>,
+    /// With --robot ros2: the wire, zenoh (ROS 2's Zenoh middleware) or dds (its default DDS ones;
+    /// the config's ros2.dds section says on which interfaces and which service mapping).
+    /// Default: the config's ros2.transport (zenoh).
+    #[arg(long)]
+    pub(crate) transport: Option<String>,
 }
 
 /// Where a scene file's scenario is: `NAME.scenario.toml` beside `NAME.toml`.
@@ -351,6 +356,9 @@ pub(crate) fn run(args: &DemoArgs) -> Result<()> {
     let outcome = if args.robot() == "ros2" {
         crate::demo_ros2::execute(args)?
     } else {
+        if args.zenoh.is_some() || args.transport.is_some() {
+            bail!("--zenoh and --transport are for --robot ros2 (the arm here is the simulator)");
+        }
         execute(args)?
     };
     print_summary(args, &outcome)?;

@@ -8,7 +8,7 @@ use std::time::Duration;
 use anyhow::{Context, Result};
 use goalfilter_core::{Goal, InputDevice, Participant, Unknown};
 use goalfilter_ros2::bridge::Ros2Workcell;
-use goalfilter_ros2::node::{Node, NodeConfig, ZenohConfig};
+use goalfilter_ros2::node::{Node, NodeConfig, Transport};
 use goalfilter_ros2::viz::{Shown, Viz};
 use goalfilter_session::{
     JudgedTask, SessionConfig, SkillJobs, ThreadedSkills, session_in, skill_work,
@@ -26,13 +26,13 @@ type Device = Box<dyn Participant<Ros2Workcell> + Send>;
 /// task, the person's device is judged on it ([`JudgedTask`]).
 fn device_for(
     args: &DemoArgs,
-    (ros2, zenoh): (&Ros2Section, &ZenohConfig),
+    (ros2, transport): (&Ros2Section, &Transport),
     task: Option<Vec<Goal>>,
 ) -> Result<(Device, Option<crate::keyboard::RawTerminal>)> {
     Ok(match args.user.as_str() {
         "ros2-joy" => {
             let joy =
-                crate::joy_input::open(zenoh.clone(), ros2.domain, &ros2.topics.joy, ros2.joy)?;
+                crate::joy_input::open(transport.clone(), ros2.domain, &ros2.topics.joy, ros2.joy)?;
             (given(joy, task), None)
         }
         "keyboard" => {
@@ -108,12 +108,11 @@ pub(crate) fn execute(args: &DemoArgs) -> Result<Outcome> {
     let (condition, rate_hz, seconds) = check(args, &file)?;
     let scene = crate::scene_cmd::load_scene(&args.scene)?;
     let ros2 = file.ros2.clone();
-    let endpoint = ros2.endpoint(args.zenoh.as_deref()).to_owned();
-    crate::ros2_config::check_endpoint("--zenoh", &endpoint)?;
-    let zenoh = ZenohConfig::peer_of(&endpoint);
+    let transport = ros2.transport(args.transport.as_deref(), args.zenoh.as_deref(), false)?;
+    let at = crate::ros2_config::describe(&transport, ros2.domain);
     // The terminal stays raw until the run is over (the guard is dropped at the end).
     let task = task_of(args, &scene)?;
-    let (device, _terminal) = device_for(args, (&ros2, &zenoh), task.clone())?;
+    let (device, _terminal) = device_for(args, (&ros2, &transport), task.clone())?;
     let (library, library_path) =
         crate::demo_cmd::library_for(args.library.as_deref(), scene.out_of_distribution)?;
     let spec = TransitionSpec::of(args, &file)?;
@@ -129,7 +128,7 @@ pub(crate) fn execute(args: &DemoArgs) -> Result<Outcome> {
         eprintln!(
             "goalfilter on a ROS 2 arm through {}: scene {} ({} objects), condition {}, {} drives; \
              twists to {}, poses from {} ({} in {})",
-            endpoint,
+            at,
             scene.name,
             scene.objects.len(),
             condition.name(),
@@ -160,7 +159,7 @@ pub(crate) fn execute(args: &DemoArgs) -> Result<Outcome> {
             name: "goalfilter".into(),
             namespace: "/".into(),
             domain: ros2.domain,
-            zenoh,
+            transport,
         })
         .context("opening goalfilter's ROS 2 node")?;
         let mut workcell =

@@ -12,7 +12,7 @@ use std::time::{Duration, Instant};
 use anyhow::{Context, Result};
 use goalfilter_core::{DeviceView, HumanInput, InputDevice};
 use goalfilter_ros2::msgs::Joy;
-use goalfilter_ros2::node::{Node, NodeConfig, Subscription, ZenohConfig};
+use goalfilter_ros2::node::{Node, NodeConfig, Subscription, Transport};
 
 use crate::gamepad::{PadButton, PadEvent, PadState, StickAxis};
 
@@ -95,9 +95,9 @@ pub(crate) struct RosJoy {
     _node: Node,
 }
 
-/// Subscribes to `topic` through Zenoh at `zenoh`.
+/// Subscribes to `topic` over `transport`.
 pub(crate) fn open(
-    zenoh: ZenohConfig,
+    transport: Transport,
     domain: u32,
     topic: &str,
     mapping: JoyMapping,
@@ -106,7 +106,7 @@ pub(crate) fn open(
         name: "goalfilter_joy".into(),
         namespace: "/".into(),
         domain,
-        zenoh,
+        transport,
     })
     .context("opening the joystick's ROS 2 node")?;
     let joy = node

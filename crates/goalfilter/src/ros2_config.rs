@@ -1,12 +1,15 @@
-//! The configuration file's `[ros2]` section: where the ROS 2 side is (the Zenoh endpoint, the
-//! domain, topic and frame names, the gripper's widths), how stale a pose may be, and which
-//! `Joy` axis and button is which. `demo --robot ros2` and `sim-node` both read it, so a robot
+//! The configuration file's `[ros2]` section: which wire (Zenoh or DDS) and where the ROS 2
+//! side is on it (the Zenoh endpoint, the DDS interfaces and service mapping, the domain),
+//! topic and frame names, the gripper's widths, how stale a pose may be, and which `Joy` axis
+//! and button is which. `demo --robot ros2` and `sim-node` both read it, so a robot
 //! and goalfilter given the same file agree on every name.
 
+use std::net::IpAddr;
 use std::time::Duration;
 
 use anyhow::{Result, bail};
 use goalfilter_ros2::bridge::BridgeConfig;
+use goalfilter_ros2::node::{DdsConfig, ServiceMapping, Transport, ZenohConfig};
 use goalfilter_ros2::topics::Topics;
 use serde::{Deserialize, Serialize};
 
@@ -16,6 +19,9 @@ use crate::joy_input::JoyMapping;
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub(crate) struct Ros2Section {
+    /// The wire: `zenoh` (`rmw_zenoh`'s, the default) or `dds` (ROS 2's default middlewares');
+    /// `--transport` wins.
+    pub transport: String,
     /// The Zenoh endpoint: the router to connect to (`--zenoh` wins). Default
     /// `tcp/127.0.0.1:7447`, where `rmw_zenohd` listens.
     pub zenoh: String,
@@ -43,12 +49,71 @@ pub(crate) struct Ros2Section {
     pub topics: Topics,
     /// The joystick's axes and buttons.
     pub joy: JoyMapping,
+    /// How DDS is used, with `transport = "dds"`.
+    pub dds: DdsSection,
+}
+
+/// The `[ros2.dds]` section.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub(crate) struct DdsSection {
+    /// The addresses of the interfaces DDS may use (discovery's multicast and the locators
+    /// advertised). Empty (the default): all. `["127.0.0.1"]`: this machine only, and no
+    /// multicast at all.
+    pub interfaces: Vec<String>,
+    /// How services match a reply to its request, as the other nodes' middleware does:
+    /// `fastdds` (`rmw_fastrtps_cpp`, ROS 2's default) or `cyclonedds` (`rmw_cyclonedds_cpp`).
+    pub services: String,
+}
+
+impl Default for DdsSection {
+    fn default() -> Self {
+        Self {
+            interfaces: Vec::new(),
+            services: ServiceMapping::default().name().into(),
+        }
+    }
+}
+
+/// The wires this build speaks, by their names in the file and on the command line.
+pub(crate) const TRANSPORTS: [&str; 2] = ["zenoh", "dds"];
+
+impl DdsSection {
+    /// The DDS settings, checked.
+    ///
+    /// # Errors
+    /// An interface that is not an IP address, or an unknown service mapping; errors name the
+    /// key.
+    pub(crate) fn config(&self) -> Result<DdsConfig> {
+        let mut interfaces = Vec::with_capacity(self.interfaces.len());
+        for (i, a) in self.interfaces.iter().enumerate() {
+            match a.parse::<IpAddr>() {
+                Ok(ip) => interfaces.push(ip),
+                Err(_) => bail!(
+                    "ros2.dds.interfaces[{i}] = {a:?}: expected an interface's IP address, \
+                     e.g. \"127.0.0.1\" or \"192.168.1.20\""
+                ),
+            }
+        }
+        let Some(services) = ServiceMapping::from_name(&self.services) else {
+            bail!(
+                "ros2.dds.services = {:?}: expected fastdds (rmw_fastrtps_cpp, ROS 2's default) \
+                 or cyclonedds (rmw_cyclonedds_cpp)",
+                self.services
+            );
+        };
+        Ok(DdsConfig {
+            interfaces,
+            services,
+        })
+    }
 }
 
 impl Default for Ros2Section {
     fn default() -> Self {
         let bridge = BridgeConfig::default();
         Self {
+            transport: TRANSPORTS[0].into(),
             zenoh: crate::sim_node_cmd::ROUTER_ENDPOINT.into(),
             domain: 0,
             pose_stop_after: Duration::from_millis(100),
@@ -58,6 +123,7 @@ impl Default for Ros2Section {
             grasp_tolerance_m: bridge.grasp_tolerance_m,
             topics: bridge.topics,
             joy: JoyMapping::default(),
+            dds: DdsSection::default(),
         }
     }
 }
@@ -71,7 +137,9 @@ impl Ros2Section {
     /// # Errors
     /// The first value out of range.
     pub(crate) fn validate(&self) -> Result<()> {
+        check_transport("ros2.transport", &self.transport)?;
         check_endpoint("ros2.zenoh", &self.zenoh)?;
+        self.dds.config()?;
         if self.domain > MAX_DOMAIN {
             bail!(
                 "ros2.domain = {}: expected a ROS domain id, 0 to {MAX_DOMAIN}",
@@ -114,6 +182,77 @@ impl Ros2Section {
     /// The endpoint: `flag` if given, else the file's.
     pub(crate) fn endpoint<'a>(&'a self, flag: Option<&'a str>) -> &'a str {
         flag.unwrap_or(&self.zenoh)
+    }
+
+    /// The wire and how to reach the others on it: `--transport` (`transport_flag`) over the
+    /// file's, `--zenoh` (`zenoh_flag`) over the file's endpoint; a Zenoh node is a peer of
+    /// that router, or with `router` the router itself.
+    ///
+    /// # Errors
+    /// An unknown transport, a malformed endpoint, or a Zenoh flag given with DDS.
+    pub(crate) fn transport(
+        &self,
+        transport_flag: Option<&str>,
+        zenoh_flag: Option<&str>,
+        router: bool,
+    ) -> Result<Transport> {
+        let name = transport_flag.unwrap_or(&self.transport);
+        check_transport("--transport", name)?;
+        if name == "dds" {
+            if zenoh_flag.is_some() || router {
+                bail!(
+                    "--zenoh and --zenoh-router are for the zenoh transport; DDS finds the other \
+                     nodes itself (see ros2.dds.interfaces)"
+                );
+            }
+            return Ok(Transport::Dds(self.dds.config()?));
+        }
+        let endpoint = self.endpoint(zenoh_flag);
+        check_endpoint("--zenoh", endpoint)?;
+        Ok(Transport::Zenoh(if router {
+            ZenohConfig::router(endpoint)
+        } else {
+            ZenohConfig::peer_of(endpoint)
+        }))
+    }
+}
+
+/// Says where a node of `transport` is, for the terminal.
+pub(crate) fn describe(transport: &Transport, domain: u32) -> String {
+    match transport {
+        Transport::Zenoh(z) => {
+            let at = if z.mode == "router" {
+                &z.listen
+            } else {
+                &z.connect
+            };
+            format!("Zenoh {} (domain {domain})", at.join(", "))
+        }
+        Transport::Dds(d) => {
+            let interfaces = if d.interfaces.is_empty() {
+                "every interface".to_owned()
+            } else {
+                d.interfaces
+                    .iter()
+                    .map(ToString::to_string)
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            };
+            format!(
+                "DDS domain {domain} on {interfaces} ({} services)",
+                d.services.name()
+            )
+        }
+    }
+}
+
+fn check_transport(key: &str, name: &str) -> Result<()> {
+    if TRANSPORTS.contains(&name) {
+        Ok(())
+    } else {
+        bail!(
+            "{key} = {name:?}: expected zenoh (rmw_zenoh) or dds (rmw_fastrtps_cpp, rmw_cyclonedds_cpp)"
+        )
     }
 }
 
@@ -170,6 +309,12 @@ mod tests {
             ),
             ("[ros2.topics]\nmax_effort_n = -1.0\n", "max_effort_n = -1"),
             ("[ros2.joy]\nstart = 7\n", "unknown field `start`"),
+            ("[ros2]\ntransport = \"udp\"\n", "ros2.transport = \"udp\""),
+            (
+                "[ros2.dds]\ninterfaces = [\"eth0\"]\n",
+                "ros2.dds.interfaces[0] = \"eth0\"",
+            ),
+            ("[ros2.dds]\nservices = \"connext\"\n", "ros2.dds.services"),
         ] {
             let err = format!("{:#}", FileConfig::parse("lab.toml", text).unwrap_err());
             assert!(
@@ -177,5 +322,47 @@ mod tests {
                 "{text}: {err}"
             );
         }
+    }
+
+    #[test]
+    fn the_transport_comes_from_the_flag_or_the_file() {
+        let zenoh = Ros2Section::default();
+        assert_eq!(
+            zenoh.transport(None, None, false).unwrap(),
+            Transport::Zenoh(ZenohConfig::peer_of("tcp/127.0.0.1:7447"))
+        );
+        assert_eq!(
+            zenoh
+                .transport(None, Some("tcp/127.0.0.1:9000"), true)
+                .unwrap(),
+            Transport::Zenoh(ZenohConfig::router("tcp/127.0.0.1:9000"))
+        );
+        let file = FileConfig::parse(
+            "lab.toml",
+            "[ros2]\ntransport = \"dds\"\n[ros2.dds]\ninterfaces = [\"127.0.0.1\"]\n\
+             services = \"cyclonedds\"\n",
+        )
+        .unwrap();
+        let dds = file.ros2.transport(None, None, false).unwrap();
+        assert_eq!(
+            dds,
+            Transport::Dds(DdsConfig {
+                interfaces: vec![IpAddr::from([127, 0, 0, 1])],
+                services: ServiceMapping::CycloneDds,
+            })
+        );
+        assert!(describe(&dds, 0).contains("127.0.0.1 (cyclonedds services)"));
+        let err = file
+            .ros2
+            .transport(None, Some("tcp/127.0.0.1:9000"), false)
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("--zenoh"), "{err}");
+        assert!(matches!(
+            file.ros2.transport(Some("zenoh"), None, false).unwrap(),
+            Transport::Zenoh(_)
+        ));
+        let err = zenoh.transport(Some("ros1"), None, false).unwrap_err();
+        assert!(err.to_string().contains("--transport = \"ros1\""), "{err}");
     }
 }

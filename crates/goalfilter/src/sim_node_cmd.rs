@@ -1,12 +1,12 @@
-//! `goalfilter sim-node`: the kinematic simulator as a ROS 2 robot over `rmw_zenoh`'s wire, at
-//! a fixed rate until Ctrl-C (or `--seconds`). With `--zenoh-router` it is the Zenoh router
-//! itself (as `rmw_zenohd` is), so nothing else needs to run.
+//! `goalfilter sim-node`: the kinematic simulator as a ROS 2 robot, over `rmw_zenoh`'s wire or
+//! DDS's, at a fixed rate until Ctrl-C (or `--seconds`). With `--zenoh-router` it is the Zenoh
+//! router itself (as `rmw_zenohd` is), so nothing else needs to run; DDS needs no router.
 
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result, bail};
 use clap::Args;
-use goalfilter_ros2::node::{Node, NodeConfig, ZenohConfig};
+use goalfilter_ros2::node::{Node, NodeConfig};
 use goalfilter_ros2::sim_node::{SimNode, SimNodeConfig};
 use goalfilter_sim::{SimConfig, World};
 
@@ -27,6 +27,10 @@ pub(crate) struct SimNodeArgs {
     /// one to listen on. Default: the config's ros2.zenoh (tcp/127.0.0.1:7447).
     #[arg(long)]
     zenoh: Option<String>,
+    /// The wire: zenoh (ROS 2's Zenoh middleware) or dds (its default DDS ones; the config's
+    /// ros2.dds section says on which interfaces). Default: the config's ros2.transport (zenoh).
+    #[arg(long)]
+    transport: Option<String>,
     /// The ROS domain id. Default: the config's ros2.domain (0).
     #[arg(long)]
     domain: Option<u32>,
@@ -42,21 +46,20 @@ pub(crate) struct SimNodeArgs {
 pub(crate) fn run(args: &SimNodeArgs) -> Result<()> {
     let scene = load_scene(&args.scene)?;
     let ros2 = crate::config::load_or_default(args.config.as_deref())?.ros2;
-    let endpoint = ros2.endpoint(args.zenoh.as_deref());
-    crate::ros2_config::check_endpoint("--zenoh", endpoint)?;
+    let transport = ros2.transport(
+        args.transport.as_deref(),
+        args.zenoh.as_deref(),
+        args.zenoh_router,
+    )?;
     let domain = args.domain.unwrap_or(ros2.domain);
-    let zenoh = if args.zenoh_router {
-        ZenohConfig::router(endpoint)
-    } else {
-        ZenohConfig::peer_of(endpoint)
-    };
+    let at = crate::ros2_config::describe(&transport, domain);
     let node = Node::open(NodeConfig {
         name: "goalfilter_sim".into(),
         namespace: "/".into(),
         domain,
-        zenoh,
+        transport,
     })
-    .with_context(|| format!("opening the ROS 2 node on {endpoint}"))?;
+    .with_context(|| format!("opening the ROS 2 node on {at}"))?;
     let world = World::new(scene.clone(), SimConfig::default());
     let period = world.config().step;
     let cfg = SimNodeConfig {
@@ -72,9 +75,9 @@ pub(crate) fn run(args: &SimNodeArgs) -> Result<()> {
         if args.zenoh_router {
             "routing on"
         } else {
-            "connected to"
+            "on"
         },
-        endpoint,
+        at,
         t.twist,
         t.gripper_action,
         t.ee_frame,

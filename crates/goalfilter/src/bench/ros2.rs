@@ -1,6 +1,8 @@
 //! `goalfilter bench ros2`: the session on the ROS 2 bridge against the simulator as a ROS 2
-//! robot, three parties on loopback in one process (the robot as the Zenoh router, goalfilter's
-//! control thread with a `Joy` device, and the bench's own node). The bench pushes the stick
+//! robot, three parties on loopback in one process (the robot, as the Zenoh router on Zenoh;
+//! goalfilter's control thread with a `Joy` device; and the bench's own node). On DDS
+//! (`--transport dds`) they use 127.0.0.1 only, which carries no multicast, in a domain of
+//! their own ([`DDS_DOMAIN`]). The bench pushes the stick
 //! and lets it go, again and again, and times each push from the `Joy` message it published to
 //! the first `TwistStamped` it hears that moves: what a person's thumb waits for. That includes
 //! waiting for the control loop's next step, up to one period. It also reports the control
@@ -15,7 +17,7 @@ use clap::Args;
 use goalfilter_core::Unknown;
 use goalfilter_ros2::bridge::{BridgeConfig, Ros2Workcell};
 use goalfilter_ros2::msgs::{Joy, TwistStamped};
-use goalfilter_ros2::node::{Node, NodeConfig, ZenohConfig};
+use goalfilter_ros2::node::{DdsConfig, Node, NodeConfig, Transport, ZenohConfig};
 use goalfilter_ros2::sim_node::{SimNode, SimNodeConfig};
 use goalfilter_session::{Condition, SessionConfig, virtual_session_in};
 use goalfilter_sim::{SimConfig, World};
@@ -32,13 +34,70 @@ pub(crate) struct Ros2Args {
     /// How long to run, seconds.
     #[arg(long, default_value_t = 10.0)]
     seconds: f64,
+    /// The wire: zenoh or dds.
+    #[arg(long, default_value = "zenoh")]
+    transport: String,
     /// Print one JSON object instead of a table.
     #[arg(long)]
     json: bool,
 }
 
+/// The DDS domain the bench's nodes meet in, away from domain 0's.
+const DDS_DOMAIN: u32 = 231;
+
+/// How the three parties reach each other.
+#[derive(Debug, Clone)]
+enum Wire {
+    /// Through a Zenoh router at this endpoint (the robot is the router).
+    Zenoh(String),
+    /// DDS on loopback.
+    Dds,
+}
+
+impl Wire {
+    fn node(&self, name: &str, router: bool) -> Result<Node> {
+        let cfg = match self {
+            Self::Zenoh(endpoint) => NodeConfig::named(
+                name,
+                if router {
+                    ZenohConfig::router(endpoint)
+                } else {
+                    ZenohConfig::peer_of(endpoint)
+                },
+            ),
+            Self::Dds => NodeConfig {
+                domain: DDS_DOMAIN,
+                ..NodeConfig::named(name, loopback_dds())
+            },
+        };
+        Node::open(cfg).with_context(|| format!("opening the {name} node"))
+    }
+
+    fn domain(&self) -> u32 {
+        match self {
+            Self::Zenoh(_) => 0,
+            Self::Dds => DDS_DOMAIN,
+        }
+    }
+
+    fn transport(&self) -> Transport {
+        match self {
+            Self::Zenoh(endpoint) => ZenohConfig::peer_of(endpoint).into(),
+            Self::Dds => loopback_dds().into(),
+        }
+    }
+}
+
+fn loopback_dds() -> DdsConfig {
+    DdsConfig {
+        interfaces: vec![std::net::Ipv4Addr::LOCALHOST.into()],
+        ..DdsConfig::default()
+    }
+}
+
 #[derive(Debug, Serialize)]
 struct Report {
+    transport: String,
     rate_hz: f64,
     seconds: f64,
     /// Pushes timed.
@@ -56,18 +115,14 @@ struct Report {
     command_failures: u64,
 }
 
-fn node(name: &str, zenoh: ZenohConfig) -> Result<Node> {
-    Node::open(NodeConfig::named(name, zenoh)).with_context(|| format!("opening the {name} node"))
-}
-
 /// The simulator as a ROS 2 robot, stepped at its rate until `stop`.
-fn robot(endpoint: &str, stop: Arc<AtomicBool>) -> Result<std::thread::JoinHandle<Result<()>>> {
+fn robot(wire: &Wire, stop: Arc<AtomicBool>) -> Result<std::thread::JoinHandle<Result<()>>> {
     let mut sim = SimNode::new(
         World::new(
             goalfilter_sim::builtin_scene("kitchen")?,
             SimConfig::default(),
         ),
-        node("sim_node", ZenohConfig::router(endpoint))?,
+        wire.node("sim_node", true)?,
         SimNodeConfig::default(),
     )?;
     Ok(std::thread::spawn(move || -> Result<()> {
@@ -85,8 +140,8 @@ fn robot(endpoint: &str, stop: Arc<AtomicBool>) -> Result<std::thread::JoinHandl
 }
 
 /// Pushes and releases the stick until `until`; each push's latency to the first moving twist.
-fn thumb(endpoint: &str, until: Instant) -> Result<(Vec<Duration>, usize)> {
-    let mut me = node("bench", ZenohConfig::peer_of(endpoint))?;
+fn thumb(wire: &Wire, until: Instant) -> Result<(Vec<Duration>, usize)> {
+    let mut me = wire.node("bench", false)?;
     let twists = me.subscription::<TwistStamped>(&BridgeConfig::default().topics.twist, 1000)?;
     let mut joy = me.publisher::<Joy>(&BridgeConfig::default().topics.joy, 10)?;
     let stick = |up: f32| Joy {
@@ -142,23 +197,29 @@ fn percentile_us(sorted: &[Duration], q: f64) -> f64 {
 }
 
 pub(crate) fn run(args: &Ros2Args) -> Result<()> {
-    let endpoint = goalfilter_ros2::node::free_loopback_endpoint()?;
+    let wire = match args.transport.as_str() {
+        "zenoh" => Wire::Zenoh(goalfilter_ros2::node::free_loopback_endpoint()?),
+        "dds" => Wire::Dds,
+        other => anyhow::bail!("--transport {other}: expected zenoh or dds"),
+    };
     let stop = Arc::new(AtomicBool::new(false));
-    let robot = robot(&endpoint, Arc::clone(&stop))?;
+    let robot = robot(&wire, Arc::clone(&stop))?;
     let until = Instant::now() + Duration::from_secs_f64(args.seconds);
-    let thumb_endpoint = endpoint.clone();
-    let thumb = std::thread::spawn(move || thumb(&thumb_endpoint, until));
+    let thumb_wire = wire.clone();
+    let thumb = std::thread::spawn(move || thumb(&thumb_wire, until));
     let scene = goalfilter_sim::builtin_scene("kitchen")?;
-    let zenoh = ZenohConfig::peer_of(&endpoint);
     let device = crate::joy_input::open(
-        zenoh.clone(),
-        0,
+        wire.transport(),
+        wire.domain(),
         &BridgeConfig::default().topics.joy,
         crate::joy_input::JoyMapping::default(),
     )?;
     let make = move || -> Result<crate::runtime::Parts<Ros2Workcell>> {
-        let workcell =
-            Ros2Workcell::new(scene, node("goalfilter", zenoh)?, BridgeConfig::default())?;
+        let workcell = Ros2Workcell::new(
+            scene,
+            wire.node("goalfilter", false)?,
+            BridgeConfig::default(),
+        )?;
         let mut cfg = SessionConfig::default();
         cfg.safety.state_stop_after = Duration::from_millis(100);
         let session = virtual_session_in(
@@ -187,6 +248,7 @@ pub(crate) fn run(args: &Ros2Args) -> Result<()> {
         .map_err(|_| anyhow!("the simulated robot panicked"))??;
     latencies.sort_unstable();
     let report = Report {
+        transport: args.transport.clone(),
         rate_hz: args.rate_hz,
         seconds: args.seconds,
         pushes: latencies.len(),
@@ -204,7 +266,8 @@ pub(crate) fn run(args: &Ros2Args) -> Result<()> {
         println!("{}", serde_json::to_string(&report)?);
     } else {
         println!(
-            "Joy → TwistStamped over loopback at {:.0} Hz: p50 {:.0} µs, p99 {:.0} µs, max {:.0} µs over {} pushes ({} unanswered); step p50 {:.1} µs, p99 {:.1} µs; {} deadline misses in {} steps",
+            "Joy → TwistStamped over loopback ({}) at {:.0} Hz: p50 {:.0} µs, p99 {:.0} µs, max {:.0} µs over {} pushes ({} unanswered); step p50 {:.1} µs, p99 {:.1} µs; {} deadline misses in {} steps",
+            report.transport,
             report.rate_hz,
             report.p50_us,
             report.p99_us,

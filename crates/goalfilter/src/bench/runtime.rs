@@ -152,6 +152,7 @@ pub(crate) fn run(args: &RuntimeArgs) -> Result<()> {
         dashboard,
         robot: Some("sim".into()),
         zenoh: None,
+        transport: None,
     };
     let outcome = execute(&demo)?;
     let page = match page {
