@@ -8,6 +8,11 @@
 //! hash, and `rmw_zenoh` subscribers and queryables declare the real one: a C++ MoveIt Servo
 //! would never hear our twists. Here each type's hash is computed from its description
 //! ([`types`]) and checked against the hashes ROS prints.
+//!
+//! For labs on ROS 2's default middlewares the same [`node::Node`] speaks DDS
+//! ([`node::Transport::Dds`]) on `rustdds`, the RTPS stack `ros2-client`'s DDS side is built on,
+//! used directly so that each message keeps its one codec: the bytes are the Zenoh side's, and
+//! only the names (`rt/…`, `pkg::msg::dds_::Name_`) and the services' framing differ.
 
 pub mod bridge;
 pub mod cdr;

@@ -9,9 +9,14 @@
 //!   through `Joy`, and gets the kitchen's first task done: the demo judges it done on what it
 //!   perceived over the wire and ends with success;
 //! - with the test as the router, a `sim-node` killed mid-push: within 200 ms every twist the
-//!   demo sends is zero, and it names what is missing and where to look.
+//!   demo sends is zero, and it names what is missing and where to look;
+//! - the first again over DDS (`--transport dds`, 127.0.0.1 only, in a network namespace that
+//!   holds only loopback): the stick moves the arm, Start ends the session.
 //!
 //! Every wait is bounded.
+
+#[path = "../../goalfilter-ros2/tests/common/mod.rs"]
+mod common;
 
 use std::net::TcpListener;
 use std::process::{Child, Command, Stdio};
@@ -454,4 +459,61 @@ fn a_killed_sim_node_gets_zero_twists_within_200_ms_and_a_clear_message() {
         "{summary}"
     );
     assert!(!stderr.contains("panicked"), "{stderr}");
+}
+
+#[test]
+fn over_dds_a_joystick_drives_sim_node_and_start_ends_the_session() {
+    common::in_loopback_namespace(
+        "over_dds_a_joystick_drives_sim_node_and_start_ends_the_session",
+        || {
+            let config = std::env::temp_dir().join(format!("gf-dds-{}.toml", std::process::id()));
+            std::fs::write(
+                &config,
+                "[ros2]\ntransport = \"dds\"\n[ros2.dds]\ninterfaces = [\"127.0.0.1\"]\n",
+            )
+            .unwrap();
+            let _cleanup = Cleanup(config.clone());
+            let config = config.to_str().unwrap();
+            let _robot = start("sim-node --scene kitchen --seconds 60 --config", config);
+            let mut demo = start(
+                "demo --robot ros2 --scene kitchen --user ros2-joy --condition teleop \
+                 --seconds 30 --json --config",
+                config,
+            );
+            let mut node = common::Wire::Dds(goalfilter_ros2::node::ServiceMapping::FastDds)
+                .node("test_joy", false);
+            let tf = node.subscription::<TfMessage>("/tf", 10).unwrap();
+            let mut joy = node.publisher::<Joy>("/joy", 10).unwrap();
+            let first = first_x(&tf);
+            let until = Instant::now() + Duration::from_secs(10);
+            let mut moved = 0.0;
+            while Instant::now() < until && moved < 0.05 {
+                joy.publish(&push(false), 0).unwrap();
+                std::thread::sleep(Duration::from_millis(20));
+                if let Some(x) = tf.latest().as_ref().and_then(ee_x) {
+                    moved = x - first;
+                }
+            }
+            assert!(
+                moved >= 0.05,
+                "the hand moved {moved:.3} m forward in 10 s of a full stick over DDS"
+            );
+            for _ in 0..20 {
+                joy.publish(&push(true), 0).unwrap();
+                std::thread::sleep(Duration::from_millis(50));
+            }
+            let (summary, _) = ended(&mut demo);
+            assert_eq!(summary["ended"], "device_finished", "{summary}");
+            assert_eq!(summary["command_failures"], 0, "{summary}");
+        },
+    );
+}
+
+/// Removes a file when the test ends, however it ends.
+struct Cleanup(std::path::PathBuf);
+
+impl Drop for Cleanup {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_file(&self.0);
+    }
 }
