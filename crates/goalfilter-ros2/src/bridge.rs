@@ -44,6 +44,10 @@ pub struct BridgeConfig {
     /// With no end-effector pose for this long, commands are reported as failed. Default
     /// 0.5 s.
     pub link_timeout: Duration,
+    /// Until the first end-effector pose, commands are reported as failed only after this
+    /// long: finding the arm (a router's answer, DDS discovery) takes longer than losing it.
+    /// The safety layer stops the arm meanwhile all the same. Default 5 s.
+    pub first_pose_timeout: Duration,
     /// How long a gripper goal may wait to be accepted. Default 1 s.
     pub gripper_timeout: Duration,
     /// How long an accepted goal's result may take (the fingers' travel). Default 3 s.
@@ -58,6 +62,7 @@ impl Default for BridgeConfig {
         Self {
             topics: Topics::default(),
             link_timeout: Duration::from_millis(500),
+            first_pose_timeout: Duration::from_secs(5),
             gripper_timeout: Duration::from_secs(1),
             gripper_result_timeout: Duration::from_secs(3),
             grasp_tolerance_m: goalfilter_sim::SimConfig::default().grasp_tolerance_m,
@@ -285,13 +290,17 @@ impl Robot for Ros2Workcell {
         }
         self.hear_the_gripper()?;
         let t = &self.cfg.topics;
-        let age = match self.ee() {
-            Some((_, at)) => at.elapsed(),
-            None => self.started.elapsed(),
+        let (age, limit, since) = match self.ee() {
+            Some((_, at)) => (at.elapsed(), self.cfg.link_timeout, "for"),
+            None => (
+                self.started.elapsed(),
+                self.cfg.first_pose_timeout,
+                "yet, after",
+            ),
         };
-        if age > self.cfg.link_timeout {
+        if age > limit {
             return Err(backend(format!(
-                "no end-effector pose ({} in {} on {}) for {:.1} s: is the arm's driver, or \
+                "no end-effector pose ({} in {} on {}) {since} {:.1} s: is the arm's driver, or \
                  sim-node, running and reachable?",
                 t.ee_frame,
                 t.base_frame,

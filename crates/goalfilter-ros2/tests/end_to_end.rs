@@ -261,3 +261,44 @@ fn silence_stops_the_arm(wire: &Wire) {
         "{why}"
     );
 }
+
+#[test]
+fn a_bridge_that_never_hears_a_pose_says_so_only_after_its_first_pose_timeout() {
+    use goalfilter_core::{Gripper, Robot, RobotCommand, Twist};
+    let wire = Wire::zenoh();
+    let _router = wire.node("nobody", true);
+    // Longer than the link's timeout (0.5 s), which applies once a pose was seen.
+    let cfg = BridgeConfig {
+        first_pose_timeout: Duration::from_millis(800),
+        ..BridgeConfig::default()
+    };
+    let mut bridge = Ros2Workcell::new(
+        builtin_scene("kitchen").unwrap(),
+        wire.node("goalfilter", false),
+        cfg,
+    )
+    .unwrap();
+    let still = RobotCommand {
+        twist: Twist::ZERO,
+        gripper: Gripper::Open,
+    };
+    let start = Instant::now();
+    let mut first_failure = None;
+    while start.elapsed() < Duration::from_millis(1100) {
+        if let Err(e) = bridge.command(&still, Duration::from_millis(10))
+            && first_failure.is_none()
+        {
+            first_failure = Some((start.elapsed(), e.to_string()));
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    let (at, why) = first_failure.expect("a bridge with no pose reports it");
+    assert!(
+        at >= Duration::from_millis(800),
+        "reported after {at:?}, before the first pose's 800 ms"
+    );
+    assert!(
+        why.contains("no end-effector pose") && why.contains("yet"),
+        "{why}"
+    );
+}

@@ -34,6 +34,10 @@ pub(crate) struct Ros2Section {
     /// With no end-effector pose for this long, commands are reported as failed. Default 0.5 s.
     #[serde(rename = "link_timeout_s", with = "goalfilter_core::serde_secs")]
     pub link_timeout: Duration,
+    /// Until the first end-effector pose, commands are reported as failed only after this long
+    /// (finding the arm takes longer than losing it). Default 5 s.
+    #[serde(rename = "first_pose_timeout_s", with = "goalfilter_core::serde_secs")]
+    pub first_pose_timeout: Duration,
     /// How long a gripper goal may wait to be accepted. Default 1 s.
     #[serde(rename = "gripper_timeout_s", with = "goalfilter_core::serde_secs")]
     pub gripper_timeout: Duration,
@@ -118,6 +122,7 @@ impl Default for Ros2Section {
             domain: 0,
             pose_stop_after: Duration::from_millis(100),
             link_timeout: bridge.link_timeout,
+            first_pose_timeout: bridge.first_pose_timeout,
             gripper_timeout: bridge.gripper_timeout,
             gripper_result_timeout: bridge.gripper_result_timeout,
             grasp_tolerance_m: bridge.grasp_tolerance_m,
@@ -149,6 +154,7 @@ impl Ros2Section {
         for (key, d) in [
             ("pose_stop_after_s", self.pose_stop_after),
             ("link_timeout_s", self.link_timeout),
+            ("first_pose_timeout_s", self.first_pose_timeout),
             ("gripper_timeout_s", self.gripper_timeout),
             ("gripper_result_timeout_s", self.gripper_result_timeout),
         ] {
@@ -173,6 +179,7 @@ impl Ros2Section {
         BridgeConfig {
             topics: self.topics.clone(),
             link_timeout: self.link_timeout,
+            first_pose_timeout: self.first_pose_timeout,
             gripper_timeout: self.gripper_timeout,
             gripper_result_timeout: self.gripper_result_timeout,
             grasp_tolerance_m: self.grasp_tolerance_m,

@@ -11,8 +11,19 @@
 // second, and checks in /tf that it moved. Then it calls the gripper action's send_goal and
 // get_result services as rmw_fastrtps_cpp's clients do: the request's related sample identity
 // names the client's reply reader, and a reply is the client's when its related sample
-// identity names that reader and the request's sequence number. Payloads are plain CDR, written
-// and read by the few lines of CdrIn/CdrOut below. Exits 0 on success, 1 with the reason.
+// identity names that reader and the request's sequence number.
+//
+// Then the other way round: it is the arm (rt/tf with the hand, and the gripper action served
+// as rmw_fastrtps_cpp's servers serve it: the reply names the request's sample identity, its
+// writer replaced by the reader the request names) and `goalfilter demo --robot ros2
+// --transport dds --user udp:…` is goalfilter on it; the peer closes the gripper through the
+// demo's UDP input. The bridge asks for the goal's result only once it has matched the
+// send_goal reply, and reports a result reply it cannot match as a failed command after its
+// timeout: so a get_result request, and a summary without a failed command 3.5 s later, say
+// that goalfilter's client matched both of Fast DDS's replies.
+//
+// Payloads are plain CDR, written and read by the few lines of CdrIn/CdrOut below. Exits 0 on
+// success, 1 with the reason.
 
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
@@ -26,7 +37,10 @@
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
 #include <fastrtps/utils/IPLocator.h>
 
+#include <arpa/inet.h>
 #include <net/if.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -157,6 +171,7 @@ struct Endpoints {
     Subscriber* sub;
 
     Topic* topic(const std::string& name, const std::string& type) {
+        if (auto* known = dynamic_cast<Topic*>(dp->lookup_topicdescription(name))) return known;
         TypeSupport ts(new RawType(type));
         ts.register_type(dp);
         Topic* t = dp->create_topic(name, type, TOPIC_QOS_DEFAULT);
@@ -217,6 +232,132 @@ std::vector<uint8_t> call(Endpoints& e, const std::string& service, const std::s
     fail(service + ": no reply naming our reader and request in 10 s");
 }
 
+// A service served as rmw_fastrtps_cpp serves it.
+struct Served {
+    DataReader* requests;
+    DataWriter* replies;
+    int taken = 0;
+
+    Served(Endpoints& e, const std::string& service, const std::string& type)
+        : requests(e.reader("rq" + service + "Request", type + "_Request_")),
+          replies(e.writer("rr" + service + "Reply", type + "_Response_")) {}
+
+    // Answers every request waiting with `reply`.
+    void serve(const std::vector<uint8_t>& reply) {
+        Raw in;
+        SampleInfo info;
+        while (requests->take_next_sample(&in, &info) == ReturnCode_t::RETCODE_OK) {
+            if (!info.valid_data) continue;
+            SampleIdentity id = info.sample_identity;
+            if (info.related_sample_identity.writer_guid() != eprosima::fastrtps::rtps::GUID_t::unknown())
+                id.writer_guid() = info.related_sample_identity.writer_guid();
+            eprosima::fastrtps::rtps::WriteParams params;
+            params.related_sample_identity(id);
+            Raw out{reply};
+            if (!replies->write(&out, params)) fail("cannot reply");
+            taken++;
+        }
+    }
+};
+
+// Runs `argv` with its stdout into a pipe; the child's pid, the pipe's read end in `*out`.
+pid_t spawn(const std::vector<std::string>& args, int* out) {
+    int fds[2];
+    if (pipe(fds) != 0) fail("pipe");
+    pid_t pid = fork();
+    if (pid == 0) {
+        dup2(fds[1], 1);
+        close(fds[0]);
+        std::vector<char*> argv;
+        for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+        argv.push_back(nullptr);
+        execv(argv[0], argv.data());
+        std::perror("exec");
+        _exit(127);
+    }
+    close(fds[1]);
+    *out = fds[0];
+    return pid;
+}
+
+// goalfilter's bridge calls the gripper of an arm that is this peer.
+void goalfilter_calls_fast_dds(Endpoints& e, const std::string& binary, const std::string& config) {
+    DataWriter* tf = e.writer("rt/tf", "tf2_msgs::msg::dds_::TFMessage_");
+    const std::string action = "/gripper_controller/gripper_cmd/_action";
+    Served goals(e, action + "/send_goal", "control_msgs::action::dds_::GripperCommand_SendGoal");
+    Served results(e, action + "/get_result", "control_msgs::action::dds_::GripperCommand_GetResult");
+    CdrOut accepted;
+    accepted.put<uint8_t>(1);
+    accepted.put<int32_t>(0);
+    accepted.put<uint32_t>(0);
+    CdrOut ended;
+    ended.put<int8_t>(4);
+    for (double v : {0.0, 0.0}) ended.put<double>(v);
+    ended.put<uint8_t>(0);
+    ended.put<uint8_t>(1);
+    auto hand = [&]() {
+        CdrOut m;
+        m.put<uint32_t>(1);
+        m.put<int32_t>(0);
+        m.put<uint32_t>(0);
+        m.str("world");
+        m.str("tool0");
+        for (double v : {0.4, 0.0, 0.3, 0.0, 0.0, 0.0, 1.0}) m.put<double>(v);
+        Raw raw{m.b};
+        tf->write(&raw);
+    };
+    int sock = socket(AF_INET, SOCK_DGRAM, 0);
+    sockaddr_in to{};
+    to.sin_family = AF_INET;
+    to.sin_port = htons(9871);
+    to.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    auto say = [&](const std::string& json) {
+        sendto(sock, json.data(), json.size(), 0, reinterpret_cast<sockaddr*>(&to), sizeof(to));
+    };
+    int out = -1;
+    pid_t demo = spawn({binary, "demo", "--robot", "ros2", "--scene", "kitchen", "--config", config, "--user",
+                        "udp:127.0.0.1:9871", "--condition", "teleop", "--seconds", "30", "--json"},
+                       &out);
+    // Open for 2 s (discovery), then closed until the result was asked for and 3.5 s more.
+    auto start = std::chrono::steady_clock::now();
+    std::chrono::steady_clock::time_point asked{};
+    for (int seq = 1;; seq++) {
+        auto now = std::chrono::steady_clock::now();
+        if (now - start > std::chrono::seconds(25)) fail("goalfilter never asked for the gripper goal's result");
+        bool closed = now - start > std::chrono::seconds(2);
+        hand();
+        say("{\"seq\": " + std::to_string(seq) + ", \"linear_m_per_s\": [0, 0, 0], \"gripper\": \"" +
+            (closed ? "closed" : "open") + "\"}");
+        goals.serve(accepted.b);
+        results.serve(ended.b);
+        if (results.taken > 0 && asked == std::chrono::steady_clock::time_point{}) asked = now;
+        if (asked != std::chrono::steady_clock::time_point{} && now - asked > std::chrono::milliseconds(3500)) break;
+        sleep_ms(20);
+    }
+    for (int i = 0; i < 5; i++) {
+        say("{\"quit\": true}");
+        hand();
+        sleep_ms(20);
+    }
+    std::string summary;
+    char buf[4096];
+    ssize_t n;
+    while ((n = read(out, buf, sizeof buf)) > 0) summary.append(buf, static_cast<size_t>(n));
+    int st = 0;
+    waitpid(demo, &st, 0);
+    if (!WIFEXITED(st) || WEXITSTATUS(st) != 0) fail("demo failed: " + summary);
+    if (summary.find("device_finished") == std::string::npos) fail("demo did not end on quit: " + summary);
+    if (summary.find("gripper:") != std::string::npos)
+        fail("goalfilter did not match Fast DDS's replies: " + summary);
+    if (summary.find("\"command_failures\":0,") == std::string::npos)
+        fail("goalfilter reported failed commands: " + summary);
+    std::printf(
+        "peer_fastdds: ok: goalfilter's bridge, as the client of a gripper served as rmw_fastrtps_cpp serves it, "
+        "matched its replies (%d send_goal, %d get_result requests; no failed command 3.5 s after the result)\n",
+        goals.taken, results.taken);
+    close(sock);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -229,8 +370,8 @@ int main(int argc, char** argv) {
     }
     if_freenameindex(ifs);
     const char* config = "/tmp/peer_fastdds.toml";
-    std::ofstream(config) << "[ros2]\ntransport = \"dds\"\n[ros2.dds]\ninterfaces = [\"127.0.0.1\"]\n"
-                             "services = \"fastdds\"\n";
+    std::ofstream(config) << "[ros2]\ntransport = \"dds\"\ndomain = " << kDomain
+                          << "\n[ros2.dds]\ninterfaces = [\"127.0.0.1\"]\nservices = \"fastdds\"\n";
     g_node = fork();
     if (g_node == 0) {
         execl(argv[1], argv[1], "sim-node", "--scene", "kitchen", "--config", config, "--domain",
@@ -319,6 +460,7 @@ int main(int argc, char** argv) {
     kill(g_node, SIGTERM);
     int st = 0;
     waitpid(g_node, &st, 0);
-    DomainParticipantFactory::get_instance()->delete_participant(dp);
+    g_node = 0;
+    goalfilter_calls_fast_dds(e, argv[1], config);
     return 0;
 }
