@@ -163,10 +163,10 @@ impl Node {
                     &crate::types::dds_name(M::TYPE_NAME),
                     &dds::reliable(depth),
                 )?;
-                Outlet::Dds(DdsWriter {
+                Outlet::Dds(Box::new(DdsWriter {
                     writer,
                     topic: name,
-                })
+                }))
             }
         };
         Ok(Publisher {
@@ -208,7 +208,7 @@ impl Node {
 /// Where a publisher's bytes go.
 enum Outlet {
     Zenoh(ZenohOutlet),
-    Dds(DdsWriter),
+    Dds(Box<DdsWriter>),
 }
 
 /// Publishes `M` on one topic.

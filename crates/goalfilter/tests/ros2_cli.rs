@@ -101,6 +101,26 @@ fn push(start: bool) -> Joy {
     }
 }
 
+/// Pushes the stick for up to `limit` or until the hand has gone 5 cm forward in `/tf`; how far
+/// it went.
+fn push_for_5_cm(
+    joy: &mut goalfilter_ros2::node::Publisher<Joy>,
+    tf: &goalfilter_ros2::node::Subscription<TfMessage>,
+    limit: Duration,
+) -> f64 {
+    let first = first_x(tf);
+    let until = Instant::now() + limit;
+    let mut moved = 0.0;
+    while Instant::now() < until && moved < 0.05 {
+        joy.publish(&push(false), 0).unwrap();
+        std::thread::sleep(Duration::from_millis(20));
+        if let Some(x) = tf.latest().as_ref().and_then(ee_x) {
+            moved = x - first;
+        }
+    }
+    moved
+}
+
 /// `goalfilter` with `args` (split at spaces) and then `last`, its output piped.
 fn start(args: &str, last: &str) -> Running {
     Running(
@@ -139,17 +159,7 @@ fn a_joystick_over_ros_2_drives_the_simulated_arm_and_start_ends_the_session() {
     let markers = node
         .subscription::<MarkerArray>("/goalfilter/markers", 10)
         .unwrap();
-    let first = first_x(&tf);
-    // The stick pushed for up to 5 s or until the hand has gone 5 cm forward.
-    let until = Instant::now() + Duration::from_secs(5);
-    let mut moved = 0.0;
-    while Instant::now() < until && moved < 0.05 {
-        joy.publish(&push(false), 0).unwrap();
-        std::thread::sleep(Duration::from_millis(20));
-        if let Some(x) = tf.latest().as_ref().and_then(ee_x) {
-            moved = x - first;
-        }
-    }
+    let moved = push_for_5_cm(&mut joy, &tf, Duration::from_secs(5));
     assert!(
         moved >= 0.05,
         "the hand moved {moved:.3} m forward in 5 s of a full stick"
@@ -484,16 +494,7 @@ fn over_dds_a_joystick_drives_sim_node_and_start_ends_the_session() {
                 .node("test_joy", false);
             let tf = node.subscription::<TfMessage>("/tf", 10).unwrap();
             let mut joy = node.publisher::<Joy>("/joy", 10).unwrap();
-            let first = first_x(&tf);
-            let until = Instant::now() + Duration::from_secs(10);
-            let mut moved = 0.0;
-            while Instant::now() < until && moved < 0.05 {
-                joy.publish(&push(false), 0).unwrap();
-                std::thread::sleep(Duration::from_millis(20));
-                if let Some(x) = tf.latest().as_ref().and_then(ee_x) {
-                    moved = x - first;
-                }
-            }
+            let moved = push_for_5_cm(&mut joy, &tf, Duration::from_secs(10));
             assert!(
                 moved >= 0.05,
                 "the hand moved {moved:.3} m forward in 10 s of a full stick over DDS"

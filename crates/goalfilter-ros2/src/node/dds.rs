@@ -37,6 +37,17 @@ pub struct DdsConfig {
     pub services: ServiceMapping,
 }
 
+impl DdsConfig {
+    /// DDS on 127.0.0.1 only, with `services`: this machine's nodes, and no multicast (for
+    /// tests, benchmarks and trying things out).
+    pub fn loopback(services: ServiceMapping) -> Self {
+        Self {
+            interfaces: vec![std::net::Ipv4Addr::LOCALHOST.into()],
+            services,
+        }
+    }
+}
+
 /// How a service request and its reply are matched on DDS: the middlewares differ.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum ServiceMapping {

@@ -41,13 +41,7 @@ impl Wire {
                     ZenohConfig::peer_of(endpoint)
                 },
             ),
-            Self::Dds(services) => NodeConfig::named(
-                name,
-                DdsConfig {
-                    interfaces: vec![std::net::Ipv4Addr::LOCALHOST.into()],
-                    services: *services,
-                },
-            ),
+            Self::Dds(services) => NodeConfig::named(name, DdsConfig::loopback(*services)),
         };
         Node::open(cfg).unwrap()
     }

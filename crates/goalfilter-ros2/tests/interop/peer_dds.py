@@ -12,9 +12,19 @@ reads its rt/tf and rt/joint_states, publishes TwistStamped on rt/servo_node/del
 pushing the end effector along +x for a second, and checks in /tf that it moved. Then it
 closes the gripper through the action's send_goal and get_result services as
 rmw_cyclonedds_cpp frames them (a 16-byte header of client id and sequence number before the
-request, carried back before the reply). Exits 0 on success, 1 with the reason otherwise.
+request, carried back before the reply).
+
+Then the other way round: the peer is the arm (rt/tf with the hand, and the gripper action
+served in rmw_cyclonedds_cpp's framing, the header given back as it came), and
+`goalfilter demo --robot ros2 --transport dds --user udp:...` is goalfilter on it; the peer
+closes the gripper through the demo's UDP input. The bridge asks for the goal's result only
+once it has matched the send_goal reply, and reports a result it cannot match as a failed
+command after its 3 s timeout: so a get_result request, and a summary with no failed command
+3.5 s later, say that goalfilter's client matched both replies. Exits 0 on success, 1 with the
+reason otherwise.
 """
 
+import json
 import os
 import socket
 import subprocess
@@ -201,13 +211,86 @@ def call(dp, service, request, response_type, seq, timeout_s=5.0):
     fail(f"{service}: no answer with our header in {timeout_s} s")
 
 
+def serve(reader, writer, answer):
+    """Answers every request waiting, its header given back; how many were answered."""
+    n = 0
+    for request in reader.take(N=10):
+        writer.write(answer(request.client, request.seq))
+        n += 1
+    return n
+
+
+def goalfilter_calls_cyclone(dp, binary, config):
+    """goalfilter's bridge calls the gripper of an arm that is this peer."""
+    action = "gripper_controller/gripper_cmd/_action"
+    tf = DataWriter(dp, Topic(dp, "rt/tf", TFMessage, qos=QOS), qos=QOS)
+    goals = DataReader(dp, Topic(dp, f"rq/{action}/send_goalRequest", SendGoalRequest, qos=QOS), qos=QOS)
+    accepted = DataWriter(dp, Topic(dp, f"rr/{action}/send_goalReply", SendGoalResponse, qos=QOS), qos=QOS)
+    results = DataReader(dp, Topic(dp, f"rq/{action}/get_resultRequest", GetResultRequest, qos=QOS), qos=QOS)
+    ended = DataWriter(dp, Topic(dp, f"rr/{action}/get_resultReply", GetResultResponse, qos=QOS), qos=QOS)
+    hand = TFMessage(
+        transforms=[
+            TransformStamped(
+                header=Header(stamp=Time(0, 0), frame_id="world"),
+                child_frame_id="tool0",
+                transform=Transform(Vector3(0.4, 0.0, 0.3), Quaternion(0.0, 0.0, 0.0, 1.0)),
+            )
+        ]
+    )
+    udp = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    demo = subprocess.Popen(
+        [binary, "demo", "--robot", "ros2", "--scene", "kitchen", "--config", config, "--user", "udp:127.0.0.1:9872",
+         "--condition", "teleop", "--seconds", "30", "--json"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    start, asked, served = time.time(), None, [0, 0]
+    seq = 0
+    while asked is None or time.time() - asked < 3.5:
+        if time.time() - start > 25:
+            demo.kill()
+            fail("goalfilter never asked for the gripper goal's result")
+        seq += 1
+        closed = time.time() - start > 2
+        tf.write(hand)
+        sample = {"seq": seq, "linear_m_per_s": [0, 0, 0], "gripper": "closed" if closed else "open"}
+        udp.sendto(json.dumps(sample).encode(), ("127.0.0.1", 9872))
+        served[0] += serve(goals, accepted, lambda c, s: SendGoalResponse(c, s, True, Time(0, 0)))
+        served[1] += serve(
+            results, ended, lambda c, s: GetResultResponse(c, s, SUCCEEDED, GripperResult(0.0, 0.0, False, True))
+        )
+        if served[1] and asked is None:
+            asked = time.time()
+        time.sleep(0.02)
+    for _ in range(5):
+        udp.sendto(b'{"quit": true}', ("127.0.0.1", 9872))
+        tf.write(hand)
+        time.sleep(0.02)
+    out, err = demo.communicate(timeout=20)
+    if demo.returncode != 0:
+        fail(f"demo failed: {err}")
+    summary = json.loads(out)
+    if summary["ended"] != "device_finished" or summary["command_failures"] != 0:
+        fail(f"goalfilter did not match Cyclone DDS's replies: {summary['command_failures']} failed commands, "
+             f"the first: {summary['first_command_failure']}")
+    print(
+        f"peer_dds.py: ok: goalfilter's bridge, as the client of a gripper served in rmw_cyclonedds_cpp's framing, "
+        f"matched its replies ({served[0]} send_goal, {served[1]} get_result requests; no failed command 3.5 s after "
+        f"the result)"
+    )
+
+
 def main():
     names = sorted(name for _, name in socket.if_nameindex())
     if names != ["lo"]:
         fail(f"run me in a network namespace holding only loopback (unshare -rn); interfaces here: {names}")
     binary = sys.argv[1]
     with tempfile.NamedTemporaryFile("w", suffix=".toml", delete=False) as f:
-        f.write('[ros2]\ntransport = "dds"\n[ros2.dds]\ninterfaces = ["127.0.0.1"]\nservices = "cyclonedds"\n')
+        f.write(
+            f'[ros2]\ntransport = "dds"\ndomain = {DOMAIN}\n'
+            '[ros2.dds]\ninterfaces = ["127.0.0.1"]\nservices = "cyclonedds"\n'
+        )
         config = f.name
     node = subprocess.Popen(
         [binary, "sim-node", "--scene", "kitchen", "--config", config, "--domain", str(DOMAIN), "--seconds", "20"],
@@ -274,10 +357,14 @@ def main():
             f"moved the end effector {moved:.3f} m; the gripper's action closed it in rmw_cyclonedds_cpp's "
             f"framing (status {ended.status}, position {result.position} m, not stalled)"
         )
-    finally:
         node.terminate()
         out, _ = node.communicate(timeout=10)
         print(out.strip())
+        goalfilter_calls_cyclone(dp, binary, config)
+    finally:
+        if node.poll() is None:
+            node.terminate()
+            node.communicate(timeout=10)
         os.unlink(config)
 
 

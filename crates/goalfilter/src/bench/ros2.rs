@@ -17,7 +17,7 @@ use clap::Args;
 use goalfilter_core::Unknown;
 use goalfilter_ros2::bridge::{BridgeConfig, Ros2Workcell};
 use goalfilter_ros2::msgs::{Joy, TwistStamped};
-use goalfilter_ros2::node::{DdsConfig, Node, NodeConfig, Transport, ZenohConfig};
+use goalfilter_ros2::node::{DdsConfig, Node, NodeConfig, ServiceMapping, Transport, ZenohConfig};
 use goalfilter_ros2::sim_node::{SimNode, SimNodeConfig};
 use goalfilter_session::{Condition, SessionConfig, virtual_session_in};
 use goalfilter_sim::{SimConfig, World};
@@ -89,10 +89,7 @@ impl Wire {
 }
 
 fn loopback_dds() -> DdsConfig {
-    DdsConfig {
-        interfaces: vec![std::net::Ipv4Addr::LOCALHOST.into()],
-        ..DdsConfig::default()
-    }
+    DdsConfig::loopback(ServiceMapping::default())
 }
 
 #[derive(Debug, Serialize)]
