@@ -78,9 +78,10 @@ enum Command {
     /// under each condition; writes trials.csv, summary.json, statistics.json, report.md and
     /// plots into --out. `eval merge` combines shards.
     Eval(eval_cmd::EvalArgs),
-    /// The kinematic simulator as a ROS 2 robot over Zenoh, as ROS 2 Jazzy's Zenoh middleware
-    /// speaks it: Servo's twists and the gripper action's goals in, the transforms of the end
-    /// effector and every object and the joints out; --zenoh-router makes it the router.
+    /// The kinematic simulator as a ROS 2 robot over Zenoh (as ROS 2 Jazzy's Zenoh middleware
+    /// speaks it) or DDS (--transport dds): Servo's twists and the gripper action's goals in,
+    /// the transforms of the end effector and every object and the joints out; --zenoh-router
+    /// makes it the Zenoh router.
     SimNode(sim_node_cmd::SimNodeArgs),
 }
 
