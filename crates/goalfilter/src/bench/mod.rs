@@ -1,5 +1,6 @@
 //! `goalfilter bench …`: measurements that print figures (JSON with `--json`).
 
+mod perception;
 mod ros2;
 mod runtime;
 mod sim;
@@ -42,6 +43,10 @@ pub(crate) enum BenchCommand {
     /// bridge, to the `TwistStamped` out, against the simulator as a ROS 2 robot, all on
     /// loopback; and the control loop's deadline misses with the bridge on.
     Ros2(ros2::Ros2Args),
+    /// Time perception: AprilTag detection and each tag's pose on one core, at 640 × 480 and
+    /// 1280 × 720, on rendered frames of four tags (`fps_640x480`, `fps_1280x720`, and the
+    /// latency from a frame's pixels to its poses).
+    Perception(perception::PerceptionArgs),
 }
 
 pub(crate) fn run(cmd: &BenchCommand) -> Result<()> {
@@ -52,5 +57,6 @@ pub(crate) fn run(cmd: &BenchCommand) -> Result<()> {
         BenchCommand::Skills(args) => skills::run(args),
         BenchCommand::Ros2(a) => ros2::run(a),
         BenchCommand::Runtime(args) => runtime::run(args),
+        BenchCommand::Perception(args) => perception::run(args),
     }
 }

@@ -1,0 +1,36 @@
+//! The crate's one error type.
+
+use std::path::PathBuf;
+
+use thiserror::Error;
+
+/// Everything perception can refuse.
+#[derive(Debug, Error)]
+pub enum PerceptionError {
+    /// An image file that cannot be read or decoded.
+    #[error("{path}: {problem}")]
+    Image {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong with it.
+        problem: String,
+    },
+    /// An image whose size the detector will not take.
+    #[error("{what}: {width} × {height} pixels: expected {expected}")]
+    ImageSize {
+        /// Which image.
+        what: String,
+        /// Its width.
+        width: u32,
+        /// Its height.
+        height: u32,
+        /// What the detector takes.
+        expected: &'static str,
+    },
+    /// The detector failed.
+    #[error("the tag detector: {0}")]
+    Detector(String),
+}
+
+/// Results of this crate.
+pub type Result<T, E = PerceptionError> = std::result::Result<T, E>;

@@ -1,0 +1,18 @@
+//! goalfilter-perception: where objects are, from fiducial markers in camera images.
+//!
+//! **Main design decision:** detection is `kornia-apriltag`'s (pure Rust, AprilTag 36h11),
+//! and everything after it is ours and tested against poses we know: each tag's pose from its
+//! corners through the camera's calibrated lens ([`pose`]: a homography, both of a planar
+//! target's ambiguous poses refined by Gauss–Newton on the reprojection error, the better
+//! kept), and the images the accuracy tests check are rendered by [`synth`] from known poses,
+//! so no test depends on a photograph whose truth nobody knows.
+
+pub mod camera;
+pub mod detect;
+pub mod error;
+pub mod family;
+pub mod image;
+pub mod pose;
+pub mod synth;
+
+pub use error::{PerceptionError, Result};

@@ -1,0 +1,165 @@
+//! `goalfilter bench perception`: frames per second of tag detection and pose, on one core
+//! (a one-thread pool, in which the detector's parallel loops run), at 640 × 480 and
+//! 1280 × 720. The frames are rendered (`goalfilter_perception::synth`): four tags at
+//! 0.5–0.9 m on a textured background, with noise, blur and a lighting gradient. A frame's
+//! latency is from its grey pixels to every tag's pose.
+
+use std::time::{Duration, Instant};
+
+use anyhow::{Context, Result};
+use clap::Args;
+use goalfilter_core::Pose;
+use goalfilter_perception::camera::CameraInfo;
+use goalfilter_perception::detect::Detector;
+use goalfilter_perception::pose::tag_pose;
+use goalfilter_perception::synth::{Effects, PlacedTag, Renderer};
+use nalgebra::{UnitQuaternion, Vector3};
+use serde::Serialize;
+
+#[derive(Debug, Args)]
+pub(crate) struct PerceptionArgs {
+    /// Frames timed at each size.
+    #[arg(long, default_value_t = 60)]
+    frames: usize,
+    /// Print one JSON object instead of a table.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Debug, Serialize)]
+struct Report {
+    fps_640x480: f64,
+    fps_1280x720: f64,
+    latency_p50_ms_640x480: f64,
+    latency_p99_ms_640x480: f64,
+    latency_p50_ms_1280x720: f64,
+    latency_p99_ms_1280x720: f64,
+    /// Tags found per frame, of the 4 shown (the same at both sizes, or the bench is wrong).
+    tags_per_frame_640x480: f64,
+    tags_per_frame_1280x720: f64,
+    threads: usize,
+}
+
+/// Four tags across the view, tilted a little, at 0.5–0.9 m.
+fn tags() -> Vec<PlacedTag> {
+    let facing = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI);
+    [
+        (-0.12, -0.06, 0.5),
+        (0.1, -0.05, 0.6),
+        (-0.15, 0.12, 0.8),
+        (0.2, 0.12, 0.9),
+    ]
+    .iter()
+    .enumerate()
+    .map(|(i, &(x, y, z))| {
+        #[allow(clippy::cast_precision_loss)]
+        let tilt = UnitQuaternion::from_euler_angles(0.3 - 0.2 * i as f64, 0.25, 0.4 * i as f64);
+        PlacedTag {
+            id: u16::try_from(i * 11).unwrap_or(0),
+            size_m: 0.08,
+            camera_from_tag: Pose {
+                position_m: Vector3::new(x, y, z),
+                orientation: tilt * facing,
+            },
+        }
+    })
+    .collect()
+}
+
+/// Frames per second, latency percentiles (ms) and tags found per frame, at `width × height`.
+fn measure(width: u32, height: u32, frames: usize) -> Result<(f64, f64, f64, f64)> {
+    let f = 0.9375 * f64::from(width);
+    let camera = CameraInfo::pinhole(
+        width,
+        height,
+        [f, f, f64::from(width) / 2.0, f64::from(height) / 2.0],
+    );
+    let renderer = Renderer::new(&camera);
+    let shown = tags();
+    let pictures: Vec<_> = (0..4u64)
+        .map(|seed| {
+            renderer.render(
+                &shown,
+                &Effects {
+                    noise_sigma: 3.0,
+                    blur_radius_px: 1,
+                    gradient: 0.2,
+                    seed,
+                    ..Effects::default()
+                },
+            )
+        })
+        .collect();
+    let mut detector = Detector::new();
+    let mut latencies = Vec::with_capacity(frames);
+    let mut found = 0usize;
+    for k in 0..frames + 3 {
+        let picture = &pictures[k % pictures.len()];
+        let start = Instant::now();
+        let sightings = detector.detect(picture)?;
+        let poses = sightings
+            .iter()
+            .filter_map(|s| tag_pose(&camera, 0.08, &s.corners_px))
+            .count();
+        let took = start.elapsed();
+        // The first frames warm the detector's buffers.
+        if k >= 3 {
+            latencies.push(took);
+            found += poses;
+        }
+    }
+    let total: Duration = latencies.iter().sum();
+    latencies.sort_unstable();
+    let at = |q: f64| {
+        #[allow(
+            clippy::cast_possible_truncation,
+            clippy::cast_sign_loss,
+            clippy::cast_precision_loss
+        )]
+        let i = ((q * latencies.len() as f64).ceil() as usize).clamp(1, latencies.len()) - 1;
+        latencies[i].as_secs_f64() * 1e3
+    };
+    #[allow(clippy::cast_precision_loss)]
+    let n = latencies.len() as f64;
+    #[allow(clippy::cast_precision_loss)]
+    let per_frame = found as f64 / n;
+    Ok((n / total.as_secs_f64(), at(0.5), at(0.99), per_frame))
+}
+
+pub(crate) fn run(args: &PerceptionArgs) -> Result<()> {
+    let frames = args.frames.max(1);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .context("making a one-thread pool")?;
+    let (small, large) = pool.install(|| -> Result<_> {
+        Ok((measure(640, 480, frames)?, measure(1280, 720, frames)?))
+    })?;
+    let report = Report {
+        fps_640x480: small.0,
+        fps_1280x720: large.0,
+        latency_p50_ms_640x480: small.1,
+        latency_p99_ms_640x480: small.2,
+        latency_p50_ms_1280x720: large.1,
+        latency_p99_ms_1280x720: large.2,
+        tags_per_frame_640x480: small.3,
+        tags_per_frame_1280x720: large.3,
+        threads: 1,
+    };
+    if args.json {
+        println!("{}", serde_json::to_string(&report)?);
+    } else {
+        println!(
+            "tags to poses on one core: 640×480 {:.1} fps (p50 {:.2} ms, p99 {:.2} ms, {:.2} of 4 tags a frame); 1280×720 {:.1} fps (p50 {:.2} ms, p99 {:.2} ms, {:.2} of 4)",
+            report.fps_640x480,
+            report.latency_p50_ms_640x480,
+            report.latency_p99_ms_640x480,
+            report.tags_per_frame_640x480,
+            report.fps_1280x720,
+            report.latency_p50_ms_1280x720,
+            report.latency_p99_ms_1280x720,
+            report.tags_per_frame_1280x720,
+        );
+    }
+    Ok(())
+}
