@@ -30,6 +30,15 @@ use goalfilter_sim::{
     OperatorConfig, SimConfig, SimulatedOperator, World, builtin_scenario, builtin_scene,
 };
 
+/// These tests run in real time against processes of their own (the kitchen's task at 100 Hz
+/// among them), on a machine that may have two cores: run together they starve each other and
+/// the person's presses go late. Each holds this while it runs.
+fn one_at_a_time() -> std::sync::MutexGuard<'static, ()> {
+    static LOCK: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    LOCK.lock()
+        .unwrap_or_else(std::sync::PoisonError::into_inner)
+}
+
 /// Kills the process when the test ends, however it ends.
 struct Running(Child);
 
@@ -136,6 +145,7 @@ fn start(args: &str, last: &str) -> Running {
 
 #[test]
 fn a_joystick_over_ros_2_drives_the_simulated_arm_and_start_ends_the_session() {
+    let _one_at_a_time = one_at_a_time();
     let endpoint = free_loopback_endpoint().unwrap();
     let dashboard = format!("127.0.0.1:{}", free_port());
     let _robot = start(
@@ -311,6 +321,7 @@ fn ended(demo: &mut Running) -> (serde_json::Value, String) {
 
 #[test]
 fn joy_messages_get_the_kitchens_first_task_done_through_demo_robot_ros2() {
+    let _one_at_a_time = one_at_a_time();
     let endpoint = free_loopback_endpoint().unwrap();
     let mut robot = SimNode::new(
         World::new(builtin_scene("kitchen").unwrap(), SimConfig::default()),
@@ -399,6 +410,7 @@ fn joy_messages_get_the_kitchens_first_task_done_through_demo_robot_ros2() {
 /// sends is zero, the demo says why, and it ends cleanly on Start.
 #[test]
 fn a_killed_sim_node_gets_zero_twists_within_200_ms_and_a_clear_message() {
+    let _one_at_a_time = one_at_a_time();
     use goalfilter_ros2::msgs::TwistStamped;
     let endpoint = free_loopback_endpoint().unwrap();
     let mut router = node("test_router", ZenohConfig::router(&endpoint));
@@ -473,6 +485,7 @@ fn a_killed_sim_node_gets_zero_twists_within_200_ms_and_a_clear_message() {
 
 #[test]
 fn over_dds_a_joystick_drives_sim_node_and_start_ends_the_session() {
+    let _one_at_a_time = one_at_a_time();
     common::in_loopback_namespace(
         "over_dds_a_joystick_drives_sim_node_and_start_ends_the_session",
         || {
