@@ -410,8 +410,8 @@ fn joy_messages_get_the_kitchens_first_task_done_through_demo_robot_ros2() {
 /// sends is zero, the demo says why, and it ends cleanly on Start.
 #[test]
 fn a_killed_sim_node_gets_zero_twists_within_200_ms_and_a_clear_message() {
-    let _one_at_a_time = one_at_a_time();
     use goalfilter_ros2::msgs::TwistStamped;
+    let _one_at_a_time = one_at_a_time();
     let endpoint = free_loopback_endpoint().unwrap();
     let mut router = node("test_router", ZenohConfig::router(&endpoint));
     let tf = router.subscription::<TfMessage>("/tf", 10).unwrap();
