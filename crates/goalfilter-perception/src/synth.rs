@@ -1,5 +1,5 @@
-//! Camera images of tags at known poses, for the tests, the shipped example images and the
-//! benchmark: each pixel's ray (through the lens's distortion) meets the nearest tag's plane or
+//! Camera images of tags at known poses, for the tests and the benchmark (and, to come, the
+//! shipped example images): each pixel's ray (through the lens's distortion) meets the nearest tag's plane or
 //! else a textured background, four rays a pixel; then a lighting gradient, blur, sensor noise
 //! and occluders, all seeded. Nothing here reads the detector: the truth is the poses given.
 
