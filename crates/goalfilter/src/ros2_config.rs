@@ -216,11 +216,7 @@ impl Ros2Section {
         }
         let endpoint = self.endpoint(zenoh_flag);
         check_endpoint("--zenoh", endpoint)?;
-        Ok(Transport::Zenoh(if router {
-            ZenohConfig::router(endpoint)
-        } else {
-            ZenohConfig::peer_of(endpoint)
-        }))
+        Ok(Transport::Zenoh(ZenohConfig::at(endpoint, router)))
     }
 }
 

@@ -164,18 +164,6 @@ impl no_key::SerializerAdapter<Payload> for PassThrough {
     }
 }
 
-impl no_key::SerializerAdapter<Received> for PassThrough {
-    type Error = std::convert::Infallible;
-
-    fn output_encoding() -> RepresentationIdentifier {
-        RepresentationIdentifier::CDR_LE
-    }
-
-    fn to_bytes(value: &Received) -> std::result::Result<rustdds::bytes::Bytes, Self::Error> {
-        Ok(value.payload.0.clone())
-    }
-}
-
 impl no_key::DeserializerAdapter<Received> for PassThrough {
     type Error = std::convert::Infallible;
     type Decoded = Received;

@@ -44,6 +44,15 @@ impl ZenohConfig {
         }
     }
 
+    /// The router at `endpoint` if `router`, else a peer of it.
+    pub fn at(endpoint: &str, router: bool) -> Self {
+        if router {
+            Self::router(endpoint)
+        } else {
+            Self::peer_of(endpoint)
+        }
+    }
+
     /// A router listening on `endpoint` (what `sim-node --zenoh-router` is).
     pub fn router(endpoint: &str) -> Self {
         Self {

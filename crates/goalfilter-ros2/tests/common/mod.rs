@@ -33,14 +33,7 @@ impl Wire {
     /// A node called `name`; on Zenoh the router if `router`, else a peer of it.
     pub(crate) fn node(&self, name: &str, router: bool) -> Node {
         let cfg = match self {
-            Self::Zenoh(endpoint) => NodeConfig::named(
-                name,
-                if router {
-                    ZenohConfig::router(endpoint)
-                } else {
-                    ZenohConfig::peer_of(endpoint)
-                },
-            ),
+            Self::Zenoh(endpoint) => NodeConfig::named(name, ZenohConfig::at(endpoint, router)),
             Self::Dds(services) => NodeConfig::named(name, DdsConfig::loopback(*services)),
         };
         Node::open(cfg).unwrap()

@@ -57,14 +57,7 @@ enum Wire {
 impl Wire {
     fn node(&self, name: &str, router: bool) -> Result<Node> {
         let cfg = match self {
-            Self::Zenoh(endpoint) => NodeConfig::named(
-                name,
-                if router {
-                    ZenohConfig::router(endpoint)
-                } else {
-                    ZenohConfig::peer_of(endpoint)
-                },
-            ),
+            Self::Zenoh(endpoint) => NodeConfig::named(name, ZenohConfig::at(endpoint, router)),
             Self::Dds => NodeConfig {
                 domain: DDS_DOMAIN,
                 ..NodeConfig::named(name, loopback_dds())
