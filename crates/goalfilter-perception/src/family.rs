@@ -12,24 +12,49 @@ pub const BLACK_CELLS: usize = 8;
 /// The 36h11 family's codes and bit layout.
 #[derive(Debug, Clone)]
 pub struct Family {
-    codes: Vec<usize>,
-    bit_x: Vec<i8>,
-    bit_y: Vec<i8>,
+    codes: Vec<u64>,
+    bit_x: Vec<u32>,
+    bit_y: Vec<u32>,
 }
 
 impl Family {
     /// AprilTag 36h11 (587 codes).
     ///
     /// # Errors
-    /// Only if the detector's own table fails to build.
+    /// Only if the detector's library cannot create its table.
+    #[allow(unsafe_code)]
     pub fn tag36h11() -> Result<Self> {
-        let f = kornia_apriltag::family::TagFamily::tag36_h11()
-            .map_err(|e| PerceptionError::Detector(e.to_string()))?;
-        Ok(Self {
-            codes: f.code_data,
-            bit_x: f.bit_x,
-            bit_y: f.bit_y,
-        })
+        // SAFETY: the constructor returns an owned family or null; a non-null family's `codes`
+        // holds `ncodes` codes and `bit_x`/`bit_y` hold `nbits` cells each (the library's
+        // `tag36h11.c` fills them from static tables). They are copied before the family is
+        // destroyed, once.
+        unsafe {
+            let f = apriltag_sys::tag36h11_create();
+            let Some(family) = f.as_ref() else {
+                return Err(PerceptionError::Detector(
+                    "could not create the 36h11 family".into(),
+                ));
+            };
+            let copy = |p: *const u32, n: u32| {
+                if p.is_null() {
+                    Vec::new()
+                } else {
+                    std::slice::from_raw_parts(p, n as usize).to_vec()
+                }
+            };
+            let codes = if family.codes.is_null() {
+                Vec::new()
+            } else {
+                std::slice::from_raw_parts(family.codes, family.ncodes as usize).to_vec()
+            };
+            let out = Self {
+                codes,
+                bit_x: copy(family.bit_x, family.nbits),
+                bit_y: copy(family.bit_y, family.nbits),
+            };
+            apriltag_sys::tag36h11_destroy(f);
+            Ok(out)
+        }
     }
 
     /// How many ids the family has.
@@ -57,8 +82,8 @@ impl Family {
         let nbits = self.bit_x.len();
         for i in 0..nbits {
             if code & (1 << (nbits - i - 1)) != 0 {
-                let x = usize::try_from(self.bit_x[i]).ok()? + border;
-                let y = usize::try_from(self.bit_y[i]).ok()? + border;
+                let x = usize::try_from(*self.bit_x.get(i)?).ok()? + border;
+                let y = usize::try_from(*self.bit_y.get(i)?).ok()? + border;
                 cells[y][x] = true;
             }
         }

@@ -1,12 +1,11 @@
 //! `goalfilter bench perception`: frames per second of tag detection and pose, on one core
-//! (a one-thread pool, in which the detector's parallel loops run), at 640 × 480 and
-//! 1280 × 720. The frames are rendered (`goalfilter_perception::synth`): four tags at
+//! (the detector runs one thread, on the caller's), at 640 × 480 and 1280 × 720. The frames are rendered (`goalfilter_perception::synth`): four tags at
 //! 0.5–0.9 m on a textured background, with noise, blur and a lighting gradient. A frame's
 //! latency is from its grey pixels to every tag's pose.
 
 use std::time::{Duration, Instant};
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 use clap::Args;
 use goalfilter_core::Pose;
 use goalfilter_perception::camera::CameraInfo;
@@ -128,13 +127,7 @@ fn measure(width: u32, height: u32, frames: usize) -> Result<(f64, f64, f64, f64
 
 pub(crate) fn run(args: &PerceptionArgs) -> Result<()> {
     let frames = args.frames.max(1);
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(1)
-        .build()
-        .context("making a one-thread pool")?;
-    let (small, large) = pool.install(|| -> Result<_> {
-        Ok((measure(640, 480, frames)?, measure(1280, 720, frames)?))
-    })?;
+    let (small, large) = (measure(640, 480, frames)?, measure(1280, 720, frames)?);
     let report = Report {
         fps_640x480: small.0,
         fps_1280x720: large.0,
