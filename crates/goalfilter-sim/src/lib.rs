@@ -44,6 +44,7 @@ pub mod predicates;
 pub mod scenario;
 pub mod scene;
 pub mod scene_file;
+mod scene_markers;
 pub mod script;
 pub mod world;
 
@@ -53,7 +54,10 @@ pub use error::{Result, SimError};
 pub use operator::{OperatorConfig, SimulatedOperator};
 pub use predicates::{Truth, Verb, evaluate};
 pub use scenario::{Participant, Scenario, Task, parse_scenario, scene_name_of};
-pub use scene::{Affordances, Joint, JointKind, ObjectKind, Scene, SceneObject, Shape, Workspace};
+pub use scene::{
+    Affordances, Joint, JointKind, Marker, MarkerId, ObjectKind, Scene, SceneObject, Shape,
+    Workspace,
+};
 pub use scene_file::parse_scene;
 pub use script::{ScriptedOperator, TraceStep, Travel};
 pub use world::{Held, ObjectRuntime, SimConfig, Support, World};

@@ -56,6 +56,39 @@ impl Joint {
     }
 }
 
+/// A fiducial marker's id: an AprilTag 36h11 code, 0 to [`MarkerId::COUNT`] − 1.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct MarkerId(pub u16);
+
+impl MarkerId {
+    /// How many ids the 36h11 family has.
+    pub const COUNT: u16 = 587;
+}
+
+impl std::fmt::Display for MarkerId {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}", self.0)
+    }
+}
+
+/// A printed square marker stuck on an object, for cameras to find it by.
+///
+/// Its frame is at the centre of the tag's black square, x to the right and y up as printed,
+/// z out of the printed face (the frame `goalfilter-perception` measures tags in).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Marker {
+    /// Its id.
+    pub id: MarkerId,
+    /// The side of its black square, metres (what a printed tag's size means).
+    pub size_m: f64,
+    /// Where it is on the object, in the object's frame. For a marker on the moving part of a
+    /// door or drawer ([`Marker::moving`]), where it is with the joint at zero.
+    pub object_from_marker: Pose,
+    /// On the joint's moving part (a door's panel, a drawer's front) rather than the body: it
+    /// turns or slides with the joint, so it tells the joint's value.
+    pub moving: bool,
+}
+
 /// One perceived object.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SceneObject {
@@ -77,6 +110,8 @@ pub struct SceneObject {
     pub affordances: Affordances,
     /// Its joint, for articulated objects.
     pub joint: Option<Joint>,
+    /// The markers stuck on it, if a camera is to find it.
+    pub markers: Vec<Marker>,
 }
 
 impl SceneObject {

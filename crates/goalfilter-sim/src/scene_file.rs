@@ -6,7 +6,8 @@
 //! are empty or whose value lies outside them, kinds and flags that contradict each other,
 //! objects that overlap (on their axis-aligned bounds, by more than 1 cm, unless one holds the
 //! other as a container), and objects outside the workspace or whose handle, top or centre the
-//! hand cannot reach. Every problem of meaning is reported, not just the first.
+//! hand cannot reach; markers are checked in `scene_markers`. Every problem of
+//! meaning is reported, not just the first.
 
 use nalgebra::{Unit, Vector3};
 use serde::Deserialize;
@@ -16,8 +17,9 @@ use goalfilter_core::{ObjectId, Pose};
 
 use crate::error::{Result, SimError};
 use crate::scene::{
-    Affordances, Joint, JointKind, ObjectKind, Scene, SceneObject, Shape, Workspace,
+    Affordances, Joint, JointKind, MarkerId, ObjectKind, Scene, SceneObject, Shape, Workspace,
 };
+use crate::scene_markers::{MarkerFile, check_markers};
 
 /// Penetration below which two objects count as touching, not overlapping.
 const OVERLAP_TOLERANCE_M: f64 = 0.01;
@@ -76,6 +78,8 @@ struct ObjectFile {
     #[serde(default)]
     button: bool,
     joint: Option<JointFile>,
+    #[serde(default)]
+    markers: Vec<Spanned<MarkerFile>>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -204,9 +208,17 @@ pub fn parse_scene(file: &str, text: &str) -> Result<Scene> {
         Ok(()) => {}
     }
     let mut objects: Vec<(usize, SceneObject)> = Vec::with_capacity(raw.objects.len());
+    let mut markers = Vec::new();
     for (i, spanned) in raw.objects.into_iter().enumerate() {
         let at = spanned.span().start;
-        let Some(object) = check_object(&check, at, i, spanned.into_inner(), &mut problems) else {
+        let object = check_object(
+            &check,
+            (at, i),
+            spanned.into_inner(),
+            &mut markers,
+            &mut problems,
+        );
+        let Some(object) = object else {
             continue;
         };
         if objects.iter().any(|(_, o)| o.id == object.id) {
@@ -327,9 +339,9 @@ fn check_reach(
 
 fn check_object(
     check: &Checker<'_>,
-    at: usize,
-    i: usize,
+    (at, i): (usize, usize),
     o: ObjectFile,
+    markers_seen: &mut Vec<(MarkerId, String)>,
     problems: &mut Vec<SimError>,
 ) -> Option<SceneObject> {
     let before = problems.len();
@@ -386,6 +398,7 @@ fn check_object(
     if let Some(problem) = contradiction {
         problems.push(check.invalid(at, field("kind"), problem));
     }
+    let has_joint = o.joint.is_some();
     let joint = match o.joint.map(|j| check_joint(check, at, &field("joint"), &j)) {
         Some(Err(e)) => {
             problems.push(e);
@@ -394,6 +407,14 @@ fn check_object(
         Some(Ok(j)) => Some(j),
         None => None,
     };
+    let markers = check_markers(
+        check,
+        (i, &o.id),
+        has_joint,
+        o.markers,
+        markers_seen,
+        problems,
+    );
     if problems.len() > before {
         return None;
     }
@@ -417,6 +438,7 @@ fn check_object(
             button: o.button,
         },
         joint,
+        markers,
     })
 }
 
