@@ -27,6 +27,18 @@ pub enum PerceptionError {
         /// What the detector takes.
         expected: &'static str,
     },
+    /// A text file (the camera file) that cannot be read, parsed, or means nothing good.
+    #[error("{file}:{}{field}: {problem}", line.map_or_else(|| " ".to_owned(), |l| format!("{l}: ")))]
+    File {
+        /// The file.
+        file: String,
+        /// Its line, where known (1-based).
+        line: Option<usize>,
+        /// The field, dotted (empty for the file as a whole).
+        field: String,
+        /// What is wrong, and what was expected.
+        problem: String,
+    },
     /// The detector failed.
     #[error("the tag detector: {0}")]
     Detector(String),

@@ -9,6 +9,7 @@
 //! so no test depends on a photograph whose truth nobody knows.
 
 pub mod camera;
+pub mod camera_file;
 pub mod detect;
 pub mod error;
 pub mod family;

@@ -59,5 +59,6 @@ pub use scene::{
     Workspace,
 };
 pub use scene_file::parse_scene;
+pub use scene_markers::PoseFile;
 pub use script::{ScriptedOperator, TraceStep, Travel};
 pub use world::{Held, ObjectRuntime, SimConfig, Support, World};

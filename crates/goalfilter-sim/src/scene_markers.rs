@@ -30,20 +30,29 @@ pub(crate) struct MarkerFile {
     moving: bool,
 }
 
-/// A pose in a file: a position and at most one of roll–pitch–yaw (degrees, about the fixed x,
-/// y and z axes in that order, as URDF's `rpy`) or a quaternion in ROS's order (x, y, z, w).
-#[derive(Debug, Default, Deserialize)]
+/// A pose as files write it (the scene file's markers, the camera file's mount): a position and
+/// at most one of roll–pitch–yaw (degrees, about the fixed x, y and z axes in that order, as
+/// URDF's `rpy`) or a quaternion in ROS's order (x, y, z, w). Neither is no rotation.
+#[derive(Debug, Clone, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub(crate) struct PoseFile {
+pub struct PoseFile {
+    /// Translation, metres.
     #[serde(default)]
-    position_m: [f64; 3],
-    rpy_deg: Option<[f64; 3]>,
-    quaternion_xyzw: Option<[f64; 4]>,
+    pub position_m: [f64; 3],
+    /// Roll, pitch and yaw, degrees.
+    pub rpy_deg: Option<[f64; 3]>,
+    /// A unit quaternion, (x, y, z, w); one printed to a few digits is normalised.
+    pub quaternion_xyzw: Option<[f64; 4]>,
 }
 
 impl PoseFile {
-    /// The pose, or what is wrong with it and in which key.
-    fn to_pose(&self) -> Result<Pose, (&'static str, String)> {
+    /// The pose.
+    ///
+    /// # Errors
+    /// The key that is wrong (`position_m`, `rpy_deg` or `quaternion_xyzw`) and what is wrong
+    /// with it: a number that is not finite, both rotations given, or a quaternion whose norm
+    /// is not 1 within 10⁻³.
+    pub fn to_pose(&self) -> Result<Pose, (&'static str, String)> {
         if !self.position_m.iter().all(|v| v.is_finite()) {
             return Err((
                 "position_m",
