@@ -16,5 +16,6 @@ pub mod family;
 pub mod image;
 pub mod pose;
 pub mod synth;
+pub mod tracker;
 
 pub use error::{PerceptionError, Result};

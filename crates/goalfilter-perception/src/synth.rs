@@ -1,9 +1,10 @@
-//! Camera images of tags at known poses, for the tests and the benchmark (and, to come, the
-//! shipped example images): each pixel's ray (through the lens's distortion) meets the nearest tag's plane or
+//! Camera images of tags at known poses, for the tests, the benchmark and the shipped example
+//! images, and of a scene's markers where its objects are ([`scene_tags`]): each pixel's ray (through the lens's distortion) meets the nearest tag's plane or
 //! else a textured background, four rays a pixel; then a lighting gradient, blur, sensor noise
 //! and occluders, all seeded. Nothing here reads the detector: the truth is the poses given.
 
-use goalfilter_core::Pose;
+use goalfilter_core::{ObjectState, Pose};
+use goalfilter_sim::Scene;
 use nalgebra::{Vector2, Vector3};
 use rand::{RngExt as _, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -112,6 +113,60 @@ impl Renderer {
         }
         finish(camera, level, effects)
     }
+}
+
+/// A camera's optical frame (x right, y down, z forward) at `eye_m` looking at `target_m`, in
+/// the world (z up); `None` when it would look straight up or down (pick a target a little
+/// off the vertical).
+pub fn look_at(eye_m: &Vector3<f64>, target_m: &Vector3<f64>) -> Option<Pose> {
+    let forward = (target_m - eye_m).try_normalize(1e-9)?;
+    let right = forward.cross(&Vector3::z()).try_normalize(1e-6)?;
+    let down = forward.cross(&right);
+    let rotation = nalgebra::Rotation3::from_basis_unchecked(&[right, down, forward]);
+    Some(Pose {
+        position_m: *eye_m,
+        orientation: nalgebra::UnitQuaternion::from_rotation_matrix(&rotation),
+    })
+}
+
+/// The markers of `scene` placed as `objects` says its objects are (each object's pose and
+/// joint value; objects are matched to the scene's by id), as a camera at `world_from_camera`
+/// (its optical frame) would see them. Markers facing away from the camera are left out;
+/// objects themselves are not drawn, so nothing hides a marker.
+pub fn scene_tags(
+    scene: &Scene,
+    objects: &[ObjectState],
+    world_from_camera: &Pose,
+) -> Vec<PlacedTag> {
+    let camera_from_world = world_from_camera.inverse();
+    let mut tags = Vec::new();
+    for o in objects {
+        let Some(model) = scene.object(&o.id) else {
+            continue;
+        };
+        for m in &model.markers {
+            let object_from_marker = match (&model.joint, &o.joint, m.moving) {
+                (Some(j), Some(state), true) => {
+                    j.part_pose(state.value).compose(&m.object_from_marker)
+                }
+                _ => m.object_from_marker,
+            };
+            let camera_from_tag = camera_from_world
+                .compose(&o.world_from_object)
+                .compose(&object_from_marker);
+            // The face's normal must point back at the camera.
+            let normal = camera_from_tag.orientation * Vector3::z();
+            if normal.dot(&camera_from_tag.position_m) >= 0.0 {
+                continue;
+            }
+            tags.push(PlacedTag {
+                id: m.id.0,
+                size_m: m.size_m,
+                camera_from_tag,
+            });
+        }
+    }
+    tags
 }
 
 /// Renders `tags` as `camera` sees them, with `effects` (one picture; [`Renderer`] for many).

@@ -20,8 +20,8 @@ use std::collections::HashMap;
 use std::time::{Duration, Instant};
 
 use goalfilter_core::{
-    Gripper, JointState as PerceivedJoint, ObjectId, ObjectState, PerceivedState, Pose, Robot,
-    RobotCommand, RobotState, SceneSource,
+    Gripper, ObjectId, ObjectState, PerceivedState, Pose, Robot, RobotCommand, RobotState,
+    SceneSource,
 };
 use goalfilter_session::Workcell;
 use goalfilter_sim::Scene;
@@ -389,30 +389,8 @@ impl SceneSource for Ros2Workcell {
                     Some((p, at)) => (p, seen_at(at)),
                     None => (o.world_from_object, Duration::ZERO),
                 };
-            let joint = o.joint.as_ref().map(|j| {
-                let value = seen
-                    .joints
-                    .get(o.id.as_str())
-                    .map_or(j.initial, |(v, _)| *v);
-                PerceivedJoint {
-                    kind: j.kind,
-                    axis: j.axis.into_inner(),
-                    origin_m: j.origin_m,
-                    lower: j.lower,
-                    upper: j.upper,
-                    value,
-                    handle_m: j.handle_at(value),
-                }
-            });
-            out.objects.push(ObjectState {
-                kind: o.kind,
-                shape: o.shape,
-                size_m: o.size_m,
-                affordances: o.affordances,
-                joint,
-                seen_at: at,
-                ..ObjectState::at(o.id.clone(), world_from_object)
-            });
+            let value = seen.joints.get(o.id.as_str()).map(|(v, _)| *v);
+            out.objects.push(o.perceived(world_from_object, value, at));
         }
         out.held.clone_from(&seen.held);
         out.handle_held.clone_from(&seen.handle_held);

@@ -10,10 +10,7 @@
 use std::time::Duration;
 
 use goalfilter_core::judge::JudgeConfig;
-use goalfilter_core::{
-    FakeRobot, JointState, ObjectState, PerceivedState, Robot, RobotCommand, RobotState,
-    SceneSource,
-};
+use goalfilter_core::{FakeRobot, PerceivedState, Robot, RobotCommand, RobotState, SceneSource};
 use goalfilter_sim::{Scene, World};
 
 /// A world a session can act in.
@@ -84,24 +81,12 @@ impl SceneSource for FakeWorkcell {
         out.robot = self.robot.state();
         out.robot_seen_at = now.saturating_sub(self.late_by);
         out.objects.clear();
-        out.objects
-            .extend(self.scene.objects.iter().map(|o| ObjectState {
-                kind: o.kind,
-                shape: o.shape,
-                size_m: o.size_m,
-                affordances: o.affordances,
-                joint: o.joint.as_ref().map(|j| JointState {
-                    kind: j.kind,
-                    axis: j.axis.into_inner(),
-                    origin_m: j.origin_m,
-                    lower: j.lower,
-                    upper: j.upper,
-                    value: j.initial,
-                    handle_m: j.handle_at(j.initial),
-                }),
-                seen_at: now,
-                ..ObjectState::at(o.id.clone(), o.world_from_object)
-            }));
+        out.objects.extend(
+            self.scene
+                .objects
+                .iter()
+                .map(|o| o.perceived(o.world_from_object, None, now)),
+        );
         out.held = None;
         out.handle_held = None;
     }

@@ -6,10 +6,12 @@
 //! An object's frame sits at the centre of its box (or cylinder), turned by its yaw; joint axes,
 //! hinge origins and handles are given in that frame.
 
+use std::time::Duration;
+
 use nalgebra::{Unit, UnitQuaternion, Vector3};
 
 pub use goalfilter_core::facts::{Affordances, JointKind, ObjectKind, Shape};
-use goalfilter_core::{ObjectId, Pose};
+use goalfilter_core::{JointState, ObjectId, ObjectState, Pose};
 
 /// A door's hinge or a drawer's slide, in its object's frame.
 #[derive(Debug, Clone, PartialEq)]
@@ -39,6 +41,25 @@ impl Joint {
                 self.origin_m + turn * (self.handle_m - self.origin_m)
             }
             JointKind::Prismatic => self.handle_m + self.axis.into_inner() * value,
+        }
+    }
+
+    /// Where the moving part (a door's panel, a drawer) is at `value`, relative to where it is at
+    /// zero, in the object's frame: a marker on it at `object_from_marker` (given at zero) is at
+    /// `part_pose(value).compose(&object_from_marker)`.
+    pub fn part_pose(&self, value: f64) -> Pose {
+        match self.kind {
+            JointKind::Revolute => {
+                let turn = UnitQuaternion::from_axis_angle(&self.axis, value);
+                Pose {
+                    position_m: self.origin_m - turn * self.origin_m,
+                    orientation: turn,
+                }
+            }
+            JointKind::Prismatic => Pose {
+                position_m: self.axis.into_inner() * value,
+                orientation: UnitQuaternion::identity(),
+            },
         }
     }
 
@@ -115,6 +136,38 @@ pub struct SceneObject {
 }
 
 impl SceneObject {
+    /// What is perceived of it placed at `world_from_object` with its joint (if it has one) at
+    /// `joint_value` (rad or m; `None` for the scene's initial value), seen at `seen_at`.
+    pub fn perceived(
+        &self,
+        world_from_object: Pose,
+        joint_value: Option<f64>,
+        seen_at: Duration,
+    ) -> ObjectState {
+        let joint = self.joint.as_ref().map(|j| {
+            let value = joint_value.unwrap_or(j.initial);
+            JointState {
+                kind: j.kind,
+                axis: j.axis.into_inner(),
+                origin_m: j.origin_m,
+                lower: j.lower,
+                upper: j.upper,
+                value,
+                handle_m: j.handle_at(value),
+            }
+        });
+        ObjectState {
+            id: self.id.clone(),
+            world_from_object,
+            kind: self.kind,
+            shape: self.shape,
+            size_m: self.size_m,
+            affordances: self.affordances,
+            joint,
+            seen_at,
+        }
+    }
+
     /// Half its extents, metres.
     pub fn half_size_m(&self) -> Vector3<f64> {
         self.size_m / 2.0
@@ -207,5 +260,35 @@ impl Scene {
             .map(|o| o.id.as_str())
             .collect::<Vec<_>>()
             .join(", ")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_moving_part_carries_its_handle_as_the_handle_rule_does() {
+        for (kind, axis) in [
+            (JointKind::Revolute, Vector3::new(0.0, -1.0, 0.0)),
+            (JointKind::Prismatic, Vector3::new(-1.0, 0.0, 0.0)),
+        ] {
+            let joint = Joint {
+                kind,
+                axis: Unit::new_normalize(axis),
+                origin_m: Vector3::new(-0.15, 0.0, -0.15),
+                lower: 0.0,
+                upper: 1.2,
+                initial: 0.0,
+                handle_m: Vector3::new(-0.17, 0.02, 0.11),
+            };
+            for value in [0.0, 0.3, 1.1] {
+                let carried = joint.part_pose(value).transform_point_m(&joint.handle_m);
+                assert!(
+                    (carried - joint.handle_at(value)).norm() < 1e-12,
+                    "{kind:?} at {value}"
+                );
+            }
+        }
     }
 }

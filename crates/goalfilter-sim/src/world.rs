@@ -12,8 +12,7 @@ use std::time::Duration;
 use nalgebra::{UnitQuaternion, Vector3};
 
 use goalfilter_core::{
-    Gripper, JointState, ObjectState, PerceivedState, Pose, Robot, RobotCommand, RobotState,
-    SceneSource,
+    Gripper, PerceivedState, Pose, Robot, RobotCommand, RobotState, SceneSource,
 };
 
 use crate::effects;
@@ -314,25 +313,7 @@ impl SceneSource for World {
         out.robot_seen_at = now;
         out.objects.truncate(self.objects.len());
         for (k, (object, runtime)) in self.scene.objects.iter().zip(&self.objects).enumerate() {
-            let joint = object.joint.as_ref().map(|j| JointState {
-                kind: j.kind,
-                axis: j.axis.into_inner(),
-                origin_m: j.origin_m,
-                lower: j.lower,
-                upper: j.upper,
-                value: runtime.joint_value,
-                handle_m: j.handle_at(runtime.joint_value),
-            });
-            let state = ObjectState {
-                id: object.id.clone(),
-                world_from_object: runtime.world_from_object,
-                kind: object.kind,
-                shape: object.shape,
-                size_m: object.size_m,
-                affordances: object.affordances,
-                joint,
-                seen_at: now,
-            };
+            let state = object.perceived(runtime.world_from_object, Some(runtime.joint_value), now);
             match out.objects.get_mut(k) {
                 Some(slot) => *slot = state,
                 None => out.objects.push(state),
