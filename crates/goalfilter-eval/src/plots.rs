@@ -18,7 +18,8 @@ use crate::trial::BeliefSample;
 mod calibration;
 mod sweep;
 
-static FONT: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
+/// The font figures are drawn in (`DejaVuSans.ttf`), for the project's other drawings too.
+pub static FONT: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
 static REGISTER: Once = Once::new();
 
 type Drawn = std::result::Result<(), String>;

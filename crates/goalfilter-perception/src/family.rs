@@ -3,6 +3,7 @@
 //! its black square (the inner 8 × 8 cells); the outer ring of cells is a white margin.
 
 use crate::error::{PerceptionError, Result};
+use crate::image::GrayImage;
 
 /// Cells across a whole 36h11 tag, margin included.
 pub const TOTAL_CELLS: usize = 10;
@@ -91,6 +92,28 @@ impl Family {
     }
 }
 
+impl Family {
+    /// Tag `id` as a picture: its 10 × 10 cells, white margin included, `px_per_cell` pixels
+    /// a side each (the black square is `8 × px_per_cell` across). `None` for an id the family
+    /// does not have, or a picture larger than [`crate::image::MAX_SIDE_PX`].
+    pub fn tag_image(&self, id: u16, px_per_cell: u32) -> Option<GrayImage> {
+        let cells = self.cells(id)?;
+        let side = u32::try_from(TOTAL_CELLS).ok()?.checked_mul(px_per_cell)?;
+        if px_per_cell == 0 || side > crate::image::MAX_SIDE_PX {
+            return None;
+        }
+        let mut image = GrayImage::new(side, side);
+        let ppc = px_per_cell as usize;
+        for (i, p) in image.pixels.iter_mut().enumerate() {
+            let (x, y) = (i % (side as usize), i / (side as usize));
+            if cells[y / ppc][x / ppc] {
+                *p = 255;
+            }
+        }
+        Some(image)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -107,5 +130,17 @@ mod tests {
         assert!(black_ring);
         assert!(a[0].iter().all(|c| *c));
         assert!(f.cells(587).is_none());
+        // Drawn: 3 px a cell, the margin white, the border black, the cells as the code says.
+        let image = f.tag_image(0, 3).unwrap();
+        assert_eq!((image.width_px, image.height_px), (30, 30));
+        let at = |x: usize, y: usize| image.pixels[y * 30 + x];
+        assert_eq!((at(1, 1), at(4, 4), at(29, 15)), (255, 0, 255));
+        for (y, row) in a.iter().enumerate() {
+            for (x, white) in row.iter().enumerate() {
+                assert_eq!(at(3 * x + 1, 3 * y + 2) == 255, *white, "cell {x}, {y}");
+            }
+        }
+        assert!(f.tag_image(587, 3).is_none() && f.tag_image(0, 0).is_none());
+        assert!(f.tag_image(0, 900).is_none());
     }
 }

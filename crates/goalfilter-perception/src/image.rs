@@ -86,21 +86,64 @@ impl GrayImage {
         })
     }
 
-    /// Writes it as a PNG file.
+    /// Writes it as an 8-bit grey PNG file.
     ///
     /// # Errors
     /// [`PerceptionError::Image`] when the file cannot be written.
     pub fn write_png(&self, path: &Path) -> Result<()> {
-        image::save_buffer(
-            path,
-            &self.pixels,
-            self.width_px,
-            self.height_px,
-            image::ExtendedColorType::L8,
-        )
-        .map_err(|e| PerceptionError::Image {
+        self.write_png_at(path, None)
+    }
+
+    /// Writes it as a grey JPEG file of `quality` (1–100), as webcams send their frames.
+    ///
+    /// # Errors
+    /// [`PerceptionError::Image`] naming the file.
+    pub fn write_jpeg(&self, path: &Path, quality: u8) -> Result<()> {
+        let fail = |problem: String| PerceptionError::Image {
             path: path.to_owned(),
-            problem: e.to_string(),
-        })
+            problem,
+        };
+        let file =
+            std::fs::File::create(path).map_err(|e| fail(format!("cannot create it: {e}")))?;
+        let mut out = std::io::BufWriter::new(file);
+        image::codecs::jpeg::JpegEncoder::new_with_quality(&mut out, quality.clamp(1, 100))
+            .encode(
+                &self.pixels,
+                self.width_px,
+                self.height_px,
+                image::ExtendedColorType::L8,
+            )
+            .map_err(|e| fail(e.to_string()))?;
+        std::io::Write::flush(&mut out).map_err(|e| fail(e.to_string()))
+    }
+
+    /// Writes it as an 8-bit grey PNG that says how large its pixels are
+    /// (`pixels_per_metre`, in the PNG's `pHYs` chunk), so that it prints at its true size.
+    ///
+    /// # Errors
+    /// [`PerceptionError::Image`] naming the file.
+    pub fn write_png_at(&self, path: &Path, pixels_per_metre: Option<u32>) -> Result<()> {
+        let fail = |problem: String| PerceptionError::Image {
+            path: path.to_owned(),
+            problem,
+        };
+        let file =
+            std::fs::File::create(path).map_err(|e| fail(format!("cannot create it: {e}")))?;
+        let mut encoder =
+            png::Encoder::new(std::io::BufWriter::new(file), self.width_px, self.height_px);
+        encoder.set_color(png::ColorType::Grayscale);
+        encoder.set_depth(png::BitDepth::Eight);
+        if let Some(ppm) = pixels_per_metre {
+            encoder.set_pixel_dims(Some(png::PixelDimensions {
+                xppu: ppm,
+                yppu: ppm,
+                unit: png::Unit::Meter,
+            }));
+        }
+        let mut writer = encoder.write_header().map_err(|e| fail(e.to_string()))?;
+        writer
+            .write_image_data(&self.pixels)
+            .map_err(|e| fail(e.to_string()))?;
+        writer.finish().map_err(|e| fail(e.to_string()))
     }
 }

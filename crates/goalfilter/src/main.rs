@@ -17,6 +17,8 @@ mod joy_input;
 mod keyboard;
 mod learn_cmd;
 mod library_cmd;
+mod markers_cmd;
+mod perceive_cmd;
 mod propose_cmd;
 mod record;
 mod replay_cmd;
@@ -83,6 +85,12 @@ enum Command {
     /// the transforms of the end effector and every object and the joints out; --zenoh-router
     /// makes it the Zenoh router.
     SimNode(sim_node_cmd::SimNodeArgs),
+    /// Where a scene's objects are in each picture of a folder, from the AprilTag markers the
+    /// scene file puts on them and a calibrated camera.
+    Perceive(perceive_cmd::PerceiveArgs),
+    /// Printable PNGs of a scene's markers (AprilTag 36h11), each labelled with its id, size
+    /// and object, and sized to print true at 100 %.
+    Markers(markers_cmd::MarkersArgs),
 }
 
 /// Output into a closed pipe (`goalfilter skills history L | head -1`) ends the process quietly,
@@ -116,6 +124,8 @@ fn run(cli: &Cli) -> Result<()> {
     match &cli.command {
         Command::Demo(d) => demo_cmd::run(d),
         Command::SimNode(a) => sim_node_cmd::run(a),
+        Command::Perceive(a) => perceive_cmd::run(a),
+        Command::Markers(a) => markers_cmd::run(a),
         Command::Bench(b) => bench::run(b),
         Command::Scene(s) => scene_cmd::run(s),
         Command::Propose(p) => propose_cmd::run(p),

@@ -1,0 +1,227 @@
+//! `goalfilter perceive --scene S --camera FILE --images DIR [--json]`: where the scene's
+//! objects are in each picture of a folder, from their markers. Pictures are taken in name
+//! order, `1/--fps` seconds apart. A picture that cannot be read is reported and skipped, and
+//! the command fails at the end if any was.
+
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+use anyhow::{Context, Result, bail};
+use clap::Args;
+use goalfilter_core::Pose;
+use goalfilter_perception::camera_file::{Mount, read_camera};
+use goalfilter_perception::detect::Detector;
+use goalfilter_perception::image::GrayImage;
+use goalfilter_perception::tracker::{FrameReport, Tracker, TrackerConfig};
+use goalfilter_sim::JointKind;
+use serde::Serialize;
+
+use crate::scene_cmd::load_scene;
+
+#[derive(Debug, Args)]
+pub(crate) struct PerceiveArgs {
+    /// The scene: a built-in scene's name or a scene file, with its objects' markers.
+    #[arg(long)]
+    scene: String,
+    /// The camera file: a ROS camera calibration (YAML) with the fixed camera's pose added.
+    #[arg(long)]
+    camera: PathBuf,
+    /// A folder of PNG or JPEG pictures from that camera, taken in name order.
+    #[arg(long)]
+    images: PathBuf,
+    /// Pictures a second, for the times objects were seen.
+    #[arg(long, default_value_t = 30.0)]
+    fps: f64,
+    /// Print one JSON object a picture (JSON Lines) instead of text.
+    #[arg(long)]
+    json: bool,
+}
+
+/// One object seen in one picture.
+#[derive(Debug, Serialize)]
+struct Seen {
+    id: String,
+    position_m: [f64; 3],
+    yaw_deg: f64,
+    quaternion_xyzw: [f64; 4],
+    #[serde(skip_serializing_if = "Option::is_none")]
+    joint: Option<JointSeen>,
+    tags: Vec<u16>,
+    reprojection_error_px: f64,
+}
+
+/// A joint's value: degrees for a hinge, metres for a slide.
+#[derive(Debug, Serialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+enum JointSeen {
+    Revolute { value_deg: f64 },
+    Prismatic { value_m: f64 },
+}
+
+#[derive(Debug, Serialize)]
+struct FrameOut {
+    frame: String,
+    t_s: f64,
+    objects: Vec<Seen>,
+    unknown_tags: Vec<u16>,
+    refused_tags: Vec<u16>,
+}
+
+pub(crate) fn run(args: &PerceiveArgs) -> Result<()> {
+    if !(args.fps.is_finite() && args.fps > 0.0) {
+        bail!("--fps {}: expected a positive number", args.fps);
+    }
+    let scene = load_scene(&args.scene)?;
+    if scene.objects.iter().all(|o| o.markers.is_empty()) {
+        bail!(
+            "{}: no object has markers, so nothing can be found",
+            args.scene
+        );
+    }
+    let camera = read_camera(&args.camera)?;
+    if let Mount::Wrist { .. } = camera.mount {
+        bail!(
+            "{}: a wrist camera (ee_from_camera) needs the hand's pose at each picture, which a \
+             folder of pictures does not hold; perceive --images takes a fixed camera \
+             (world_from_camera)",
+            args.camera.display()
+        );
+    }
+    let (width, height) = (camera.info.width_px, camera.info.height_px);
+    let frames = pictures(&args.images)?;
+    let mut tracker = Tracker::new(scene, camera, TrackerConfig::default());
+    let mut detector = Detector::new();
+    let mut failed = 0usize;
+    for (n, path) in frames.iter().enumerate() {
+        #[allow(clippy::cast_precision_loss)]
+        let at = Duration::from_secs_f64(n as f64 / args.fps);
+        let image = match GrayImage::read(path) {
+            Ok(image) if (image.width_px, image.height_px) == (width, height) => image,
+            Ok(image) => {
+                eprintln!(
+                    "{}: {} × {} pixels, but the camera file is for {width} × {height}; skipped",
+                    path.display(),
+                    image.width_px,
+                    image.height_px
+                );
+                failed += 1;
+                continue;
+            }
+            Err(e) => {
+                eprintln!("{e}; skipped");
+                failed += 1;
+                continue;
+            }
+        };
+        let sightings = detector.detect(&image)?;
+        let report = tracker.update(&sightings, at, &Pose::IDENTITY);
+        let out = frame_out(&tracker, path, at, &report);
+        if args.json {
+            println!("{}", serde_json::to_string(&out)?);
+        } else {
+            print_text(&out);
+        }
+    }
+    if failed > 0 {
+        bail!("{failed} of {} pictures could not be used", frames.len());
+    }
+    Ok(())
+}
+
+/// The folder's PNG and JPEG files, by name.
+fn pictures(dir: &Path) -> Result<Vec<PathBuf>> {
+    let entries = std::fs::read_dir(dir)
+        .with_context(|| format!("cannot read the folder {}", dir.display()))?;
+    let mut frames = Vec::new();
+    for entry in entries {
+        let path = entry
+            .with_context(|| format!("reading {}", dir.display()))?
+            .path();
+        let picture = path
+            .extension()
+            .and_then(|e| e.to_str())
+            .is_some_and(|e| matches!(e.to_ascii_lowercase().as_str(), "png" | "jpg" | "jpeg"));
+        if picture && path.is_file() {
+            frames.push(path);
+        }
+    }
+    frames.sort();
+    if frames.is_empty() {
+        bail!("{}: no PNG or JPEG pictures in it", dir.display());
+    }
+    Ok(frames)
+}
+
+fn frame_out(tracker: &Tracker, path: &Path, at: Duration, report: &FrameReport) -> FrameOut {
+    let scene = tracker.scene();
+    let objects = report
+        .seen
+        .iter()
+        .filter_map(|&i| {
+            let e = tracker.estimates().get(i)?;
+            let model = scene.objects.get(i)?;
+            // Its body as last seen (this picture may have shown only a door's tag).
+            let pose = e.pose.map_or(model.world_from_object, |p| p.0);
+            let joint = e.joint.filter(|j| j.1 == at).and_then(|(value, _)| {
+                model.joint.as_ref().map(|j| match j.kind {
+                    JointKind::Revolute => JointSeen::Revolute {
+                        value_deg: value.to_degrees(),
+                    },
+                    JointKind::Prismatic => JointSeen::Prismatic { value_m: value },
+                })
+            });
+            let q = pose.orientation.quaternion();
+            let x_axis = pose.orientation * nalgebra::Vector3::x();
+            Some(Seen {
+                id: e.id.as_str().to_owned(),
+                position_m: pose.position_m.into(),
+                yaw_deg: x_axis.y.atan2(x_axis.x).to_degrees(),
+                quaternion_xyzw: [q.i, q.j, q.k, q.w],
+                joint,
+                tags: e.tags.iter().map(|t| t.0).collect(),
+                reprojection_error_px: e.rms_error_px,
+            })
+        })
+        .collect();
+    FrameOut {
+        frame: path.file_name().map_or_else(
+            || path.display().to_string(),
+            |n| n.to_string_lossy().into_owned(),
+        ),
+        t_s: at.as_secs_f64(),
+        objects,
+        unknown_tags: report.unknown_tags.clone(),
+        refused_tags: report.refused_tags.iter().map(|t| t.0).collect(),
+    }
+}
+
+fn print_text(out: &FrameOut) {
+    println!(
+        "{}  t {:.3} s  {} objects seen",
+        out.frame,
+        out.t_s,
+        out.objects.len()
+    );
+    for o in &out.objects {
+        let [x, y, z] = o.position_m;
+        let joint = match &o.joint {
+            Some(JointSeen::Revolute { value_deg }) => format!("  joint {value_deg:6.1}°"),
+            Some(JointSeen::Prismatic { value_m }) => format!("  joint {:5.1} cm", value_m * 100.0),
+            None => String::new(),
+        };
+        let tags: Vec<String> = o.tags.iter().map(u16::to_string).collect();
+        println!(
+            "  {:<12} [{x:6.3}, {y:6.3}, {z:6.3}] m  yaw {:6.1}°{joint}  tags {}  {:.2} px",
+            o.id,
+            o.yaw_deg,
+            tags.join(","),
+            o.reprojection_error_px
+        );
+    }
+    if !out.unknown_tags.is_empty() {
+        println!("  tags not in the scene: {:?}", out.unknown_tags);
+    }
+    if !out.refused_tags.is_empty() {
+        println!("  tags refused (fit too poor): {:?}", out.refused_tags);
+    }
+}
