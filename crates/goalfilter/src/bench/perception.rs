@@ -1,17 +1,23 @@
 //! `goalfilter bench perception`: frames per second of tag detection and pose, on one core
 //! (the detector runs one thread, on the caller's), at 640 × 480 and 1280 × 720. The frames are rendered (`goalfilter_perception::synth`): four tags at
-//! 0.5–0.9 m on a textured background, with noise, blur and a lighting gradient. A frame's
-//! latency is from its grey pixels to every tag's pose.
+//! 0.5–0.9 m on a textured background, with noise, blur and a lighting gradient, each the
+//! marker of an object of its own. A frame's latency is from its grey pixels to the perceived
+//! state the session reads: detection, each tag's pose, the objects' poses through the marker
+//! map, and the `PerceivedState` written.
 
 use std::time::{Duration, Instant};
 
 use anyhow::Result;
 use clap::Args;
-use goalfilter_core::Pose;
+use goalfilter_core::{ObjectId, PerceivedState, Pose};
 use goalfilter_perception::camera::CameraInfo;
+use goalfilter_perception::camera_file::{Camera, Mount};
 use goalfilter_perception::detect::Detector;
-use goalfilter_perception::pose::tag_pose;
 use goalfilter_perception::synth::{Effects, PlacedTag, Renderer};
+use goalfilter_perception::tracker::{Tracker, TrackerConfig};
+use goalfilter_sim::{
+    Affordances, Marker, MarkerId, ObjectKind, Scene, SceneObject, Shape, Workspace,
+};
 use nalgebra::{UnitQuaternion, Vector3};
 use serde::Serialize;
 
@@ -33,9 +39,10 @@ struct Report {
     latency_p99_ms_640x480: f64,
     latency_p50_ms_1280x720: f64,
     latency_p99_ms_1280x720: f64,
-    /// Tags found per frame, of the 4 shown (the same at both sizes, or the bench is wrong).
-    tags_per_frame_640x480: f64,
-    tags_per_frame_1280x720: f64,
+    /// Objects seen per frame (one tag each), of the 4 shown (the same at both sizes, or the
+    /// bench is wrong).
+    objects_per_frame_640x480: f64,
+    objects_per_frame_1280x720: f64,
     threads: usize,
 }
 
@@ -65,6 +72,42 @@ fn tags() -> Vec<PlacedTag> {
     .collect()
 }
 
+/// A scene of one object per tag, each object where its tag is (the camera at the world's
+/// origin), its marker at its centre.
+fn scene_of(tags: &[PlacedTag]) -> Scene {
+    let objects = tags
+        .iter()
+        .map(|t| SceneObject {
+            id: ObjectId::new(&format!("tagged_{}", t.id)),
+            label: format!("tagged object {}", t.id),
+            aliases: Vec::new(),
+            kind: ObjectKind::Rigid,
+            shape: Shape::Box,
+            world_from_object: t.camera_from_tag,
+            size_m: Vector3::new(0.1, 0.1, 0.01),
+            affordances: Affordances::default(),
+            joint: None,
+            markers: vec![Marker {
+                id: MarkerId(t.id),
+                size_m: t.size_m,
+                object_from_marker: Pose::IDENTITY,
+                moving: false,
+            }],
+        })
+        .collect();
+    Scene {
+        name: "bench".to_owned(),
+        description: String::new(),
+        out_of_distribution: false,
+        home: Pose::IDENTITY,
+        workspace: Workspace {
+            min_m: Vector3::from_element(-2.0),
+            max_m: Vector3::from_element(2.0),
+        },
+        objects,
+    }
+}
+
 /// Frames per second, latency percentiles (ms) and tags found per frame, at `width × height`.
 fn measure(width: u32, height: u32, frames: usize) -> Result<(f64, f64, f64, f64)> {
     let f = 0.9375 * f64::from(width);
@@ -90,21 +133,30 @@ fn measure(width: u32, height: u32, frames: usize) -> Result<(f64, f64, f64, f64
         })
         .collect();
     let mut detector = Detector::new();
+    let fixed = Camera {
+        name: "bench".to_owned(),
+        info: camera,
+        mount: Mount::World {
+            world_from_camera: Pose::IDENTITY,
+        },
+    };
+    let mut tracker = Tracker::new(scene_of(&shown), fixed, TrackerConfig::default());
+    let mut perceived = PerceivedState::default();
     let mut latencies = Vec::with_capacity(frames);
     let mut found = 0usize;
     for k in 0..frames + 3 {
         let picture = &pictures[k % pictures.len()];
+        #[allow(clippy::cast_precision_loss)]
+        let at = Duration::from_secs_f64(k as f64 / 30.0);
         let start = Instant::now();
         let sightings = detector.detect(picture)?;
-        let poses = sightings
-            .iter()
-            .filter_map(|s| tag_pose(&camera, 0.08, &s.corners_px))
-            .count();
+        let report = tracker.update(&sightings, at, &Pose::IDENTITY);
+        tracker.perceive_into(&mut perceived);
         let took = start.elapsed();
         // The first frames warm the detector's buffers.
         if k >= 3 {
             latencies.push(took);
-            found += poses;
+            found += report.seen.len();
         }
     }
     let total: Duration = latencies.iter().sum();
@@ -135,23 +187,23 @@ pub(crate) fn run(args: &PerceptionArgs) -> Result<()> {
         latency_p99_ms_640x480: small.2,
         latency_p50_ms_1280x720: large.1,
         latency_p99_ms_1280x720: large.2,
-        tags_per_frame_640x480: small.3,
-        tags_per_frame_1280x720: large.3,
+        objects_per_frame_640x480: small.3,
+        objects_per_frame_1280x720: large.3,
         threads: 1,
     };
     if args.json {
         println!("{}", serde_json::to_string(&report)?);
     } else {
         println!(
-            "tags to poses on one core: 640×480 {:.1} fps (p50 {:.2} ms, p99 {:.2} ms, {:.2} of 4 tags a frame); 1280×720 {:.1} fps (p50 {:.2} ms, p99 {:.2} ms, {:.2} of 4)",
+            "frame to perceived state on one core: 640×480 {:.1} fps (p50 {:.2} ms, p99 {:.2} ms, {:.2} of 4 objects a frame); 1280×720 {:.1} fps (p50 {:.2} ms, p99 {:.2} ms, {:.2} of 4)",
             report.fps_640x480,
             report.latency_p50_ms_640x480,
             report.latency_p99_ms_640x480,
-            report.tags_per_frame_640x480,
+            report.objects_per_frame_640x480,
             report.fps_1280x720,
             report.latency_p50_ms_1280x720,
             report.latency_p99_ms_1280x720,
-            report.tags_per_frame_1280x720,
+            report.objects_per_frame_1280x720,
         );
     }
     Ok(())
