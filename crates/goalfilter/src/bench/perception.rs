@@ -78,7 +78,7 @@ fn scene_of(tags: &[PlacedTag]) -> Scene {
     let objects = tags
         .iter()
         .map(|t| SceneObject {
-            id: ObjectId::new(&format!("tagged_{}", t.id)),
+            id: ObjectId::new(format!("tagged_{}", t.id)),
             label: format!("tagged object {}", t.id),
             aliases: Vec::new(),
             kind: ObjectKind::Rigid,
