@@ -63,6 +63,8 @@ pub struct Renderer {
     /// Four rays a pixel, row by row.
     rays: Vec<Vector3<f64>>,
     family: Option<Family>,
+    /// The background's grey levels for one seed, kept by [`Renderer::keep_background`].
+    background: Option<(u64, Vec<f64>)>,
 }
 
 /// Where in a pixel its four samples are.
@@ -86,7 +88,29 @@ impl Renderer {
             camera: camera.clone(),
             rays,
             family: Family::tag36h11().ok(),
+            background: None,
         }
+    }
+
+    /// Works out the background of `seed` once, so that pictures with that seed sample only
+    /// the pixels near their tags: many pictures of one scene (a simulated camera) then take
+    /// milliseconds each. The pictures are the same, bit for bit, as without it.
+    pub fn keep_background(&mut self, seed: u64) {
+        let texture = Texture::new(seed);
+        let w = self.camera.width_px as usize;
+        let level = (0..self.rays.len() / SAMPLES.len())
+            .map(|i| {
+                let (u, v) = (i % w, i / w);
+                let mut sum = 0.0;
+                for (du, dv) in SAMPLES {
+                    #[allow(clippy::cast_precision_loss)]
+                    let px = Vector2::new(u as f64 + du, v as f64 + dv);
+                    sum += texture.at(&px);
+                }
+                sum / 4.0
+            })
+            .collect();
+        self.background = Some((seed, level));
     }
 
     /// `tags` as the camera sees them, with `effects`.
@@ -98,9 +122,24 @@ impl Renderer {
             .collect();
         let texture = Texture::new(effects.seed);
         let (w, h) = (camera.width_px as usize, camera.height_px as usize);
+        let kept = self
+            .background
+            .as_ref()
+            .filter(|(seed, level)| *seed == effects.seed && level.len() == w * h);
+        // With the background kept, only pixels in some tag's box are sampled.
+        let boxes: Option<Vec<[usize; 4]>> =
+            kept.and_then(|_| tags.iter().map(|t| pixel_box(camera, t)).collect());
         let mut level = vec![0.0f64; w * h];
         for (i, out) in level.iter_mut().enumerate() {
             let (u, v) = (i % w, i / w);
+            if let (Some((_, background)), Some(boxes)) = (kept, &boxes)
+                && !boxes
+                    .iter()
+                    .any(|[x0, y0, x1, y1]| (*x0..=*x1).contains(&u) && (*y0..=*y1).contains(&v))
+            {
+                *out = background[i];
+                continue;
+            }
             let mut sum = 0.0;
             for (k, (du, dv)) in SAMPLES.iter().enumerate() {
                 let ray = &self.rays[i * SAMPLES.len() + k];
@@ -172,6 +211,43 @@ pub fn scene_tags(
 /// Renders `tags` as `camera` sees them, with `effects` (one picture; [`Renderer`] for many).
 pub fn render(camera: &CameraInfo, tags: &[PlacedTag], effects: &Effects) -> GrayImage {
     Renderer::new(camera).render(tags, effects)
+}
+
+/// Points along each side of a tag's outline (white margin included) that bound its picture.
+const OUTLINE_POINTS_PER_SIDE: usize = 8;
+/// Pixels added around a tag's box (the lens bends straight sides between the points).
+const BOX_PAD_PX: f64 = 3.0;
+
+/// The pixels a tag may cover, `[x0, y0, x1, y1]` inclusive, or `None` when that cannot be
+/// bounded (a part of it behind the camera) and every pixel must be sampled.
+fn pixel_box(camera: &CameraInfo, tag: &PlacedTag) -> Option<[usize; 4]> {
+    #[allow(clippy::cast_precision_loss)]
+    let half = tag.size_m * TOTAL_CELLS as f64 / BLACK_CELLS as f64 / 2.0;
+    let corners = [(-half, -half), (half, -half), (half, half), (-half, half)];
+    let (mut lo, mut hi) = (
+        Vector2::repeat(f64::INFINITY),
+        Vector2::repeat(f64::NEG_INFINITY),
+    );
+    for k in 0..4 {
+        let (a, b) = (corners[k], corners[(k + 1) % 4]);
+        for j in 0..OUTLINE_POINTS_PER_SIDE {
+            #[allow(clippy::cast_precision_loss)]
+            let t = j as f64 / OUTLINE_POINTS_PER_SIDE as f64;
+            let local = Vector3::new(a.0 + (b.0 - a.0) * t, a.1 + (b.1 - a.1) * t, 0.0);
+            let px = camera.project(&tag.camera_from_tag.transform_point_m(&local))?;
+            lo = lo.inf(&px);
+            hi = hi.sup(&px);
+        }
+    }
+    let (w, h) = (f64::from(camera.width_px), f64::from(camera.height_px));
+    let clamp = |v: f64, max: f64| v.clamp(0.0, max - 1.0);
+    #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+    Some([
+        clamp((lo.x - BOX_PAD_PX).floor(), w) as usize,
+        clamp((lo.y - BOX_PAD_PX).floor(), h) as usize,
+        clamp((hi.x + BOX_PAD_PX).ceil(), w) as usize,
+        clamp((hi.y + BOX_PAD_PX).ceil(), h) as usize,
+    ])
 }
 
 /// Blur, occluders, lighting and noise over the sampled grey levels.

@@ -188,3 +188,23 @@ fn crc32(bytes: &[u8]) -> u32 {
     }
     !crc
 }
+
+#[test]
+fn a_kept_background_changes_no_pixel() {
+    let cam = camera();
+    let mut rng = ChaCha8Rng::seed_from_u64(7);
+    let tags: Vec<PlacedTag> = (0..3)
+        .map(|i| a_tag(&mut rng, 40 + i, 0.5 + 0.2 * f64::from(i), 0.06))
+        .collect();
+    let effects = hard(5, vec![[300, 200, 40, 40]]);
+    let plain = Renderer::new(&cam).render(&tags, &effects);
+    let mut kept = Renderer::new(&cam);
+    kept.keep_background(effects.seed);
+    assert_eq!(kept.render(&tags, &effects), plain);
+    // Another seed is drawn in full, as without it.
+    let other = hard(6, Vec::new());
+    assert_eq!(
+        kept.render(&tags, &other),
+        Renderer::new(&cam).render(&tags, &other)
+    );
+}

@@ -129,6 +129,15 @@ pub(crate) struct DemoArgs {
     /// Default: the config's ros2.transport (zenoh).
     #[arg(long)]
     pub(crate) transport: Option<String>,
+    /// See the objects through a camera instead of reading them from the simulator: this
+    /// camera file (a ROS camera calibration in YAML with the camera's pose added). The
+    /// simulator draws what the camera would see of the scene's markers, and the session gets
+    /// the objects the detector and tracker find, each with the time it was seen.
+    #[arg(long, value_name = "CAMERA_FILE")]
+    pub(crate) perception: Option<PathBuf>,
+    /// With --perception: frames a second.
+    #[arg(long, default_value_t = 15.0)]
+    pub(crate) camera_fps: f64,
 }
 
 /// Where a scene file's scenario is: `NAME.scenario.toml` beside `NAME.toml`.
@@ -354,7 +363,18 @@ pub(crate) fn run(args: &DemoArgs) -> Result<()> {
         args
     };
     let outcome = if args.robot() == "ros2" {
+        if args.perception.is_some() {
+            bail!(
+                "--perception with --robot ros2: a real camera is not supported yet; the arm's \
+                 objects come from /tf"
+            );
+        }
         crate::demo_ros2::execute(args)?
+    } else if args.perception.is_some() {
+        if args.zenoh.is_some() || args.transport.is_some() {
+            bail!("--zenoh and --transport are for --robot ros2 (the arm here is the simulator)");
+        }
+        crate::demo_perception::execute(args)?
     } else {
         if args.zenoh.is_some() || args.transport.is_some() {
             bail!("--zenoh and --transport are for --robot ros2 (the arm here is the simulator)");
@@ -559,7 +579,7 @@ pub(crate) fn tidy_temporary_library(path: &str, skills_learnt: u64, say: bool) 
 
 /// Who drives: the keyboard (with the raw terminal's guard, to be kept until the end) or the
 /// simulated operator doing `goals`.
-fn device_for(
+pub(crate) fn device_for(
     args: &DemoArgs,
     goals: &[Goal],
 ) -> Result<(Box<dyn Participant<World> + Send>, Option<RawTerminal>)> {

@@ -7,9 +7,11 @@
 
 mod baseline;
 mod bench;
+mod camera_world;
 mod config;
 mod dashboard;
 mod demo_cmd;
+mod demo_perception;
 mod demo_ros2;
 mod eval_cmd;
 mod gamepad;

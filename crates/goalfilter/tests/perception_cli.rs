@@ -324,3 +324,87 @@ fn markers_are_printable_found_and_true_to_size() {
     assert_eq!(count, 10);
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn a_session_seen_through_the_camera_gets_the_first_task_done() {
+    let cam = example().join("camera.yaml");
+    let out = goalfilter(&[
+        "demo",
+        "--fast",
+        "--scene",
+        "kitchen",
+        "--perception",
+        cam.to_str().unwrap(),
+        "--tasks",
+        "1",
+        "--compare",
+        "0",
+        // A slow camera keeps the test short; the session still sees everything it needs.
+        "--camera-fps",
+        "5",
+        "--json",
+    ]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let summary: serde_json::Value = serde_json::from_str(stdout.trim()).unwrap();
+    assert_eq!(summary["ended"], "tasks_done", "{summary}");
+    assert_eq!(summary["command_failures"], 0, "{summary}");
+    assert!(
+        summary["goals_completed"].as_u64().unwrap() >= 1,
+        "{summary}"
+    );
+}
+
+#[test]
+fn a_session_through_a_camera_refuses_what_it_cannot_do() {
+    let cam = example().join("camera.yaml");
+    let cam = cam.to_str().unwrap();
+    for (args, said) in [
+        (
+            vec!["demo", "--fast", "--scene", "storage", "--perception", cam],
+            "no object of storage has markers",
+        ),
+        (
+            vec![
+                "demo",
+                "--fast",
+                "--perception",
+                cam,
+                "--record",
+                "/nonexistent/r.jsonl",
+            ],
+            "recording a session seen through a camera is not supported yet",
+        ),
+        (
+            vec![
+                "demo",
+                "--robot",
+                "ros2",
+                "--user",
+                "udp",
+                "--perception",
+                cam,
+            ],
+            "a real camera is not supported yet",
+        ),
+        (
+            vec!["demo", "--fast", "--perception", cam, "--camera-fps", "0"],
+            "--camera-fps 0: expected 1 to 120",
+        ),
+        (
+            vec!["demo", "--fast", "--perception", "/nonexistent/camera.yaml"],
+            "/nonexistent/camera.yaml",
+        ),
+    ] {
+        let out = goalfilter(&args);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            !out.status.success() && stderr.contains(said),
+            "{args:?}: {stderr}"
+        );
+    }
+}

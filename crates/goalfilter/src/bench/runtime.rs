@@ -153,6 +153,8 @@ pub(crate) fn run(args: &RuntimeArgs) -> Result<()> {
         robot: Some("sim".into()),
         zenoh: None,
         transport: None,
+        perception: None,
+        camera_fps: 15.0,
     };
     let outcome = execute(&demo)?;
     let page = match page {
