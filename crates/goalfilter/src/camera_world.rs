@@ -4,7 +4,9 @@
 //! the detector and the tracker, and the session perceives the objects where the tracker puts
 //! them, with when each was seen; an object whose tag is hidden or facing away keeps its last
 //! pose. The arm's own state and what the gripper holds are still the simulator's, as a real
-//! arm measures its joints and its gripper.
+//! arm measures its joints and its gripper. An object in the gripper moves with the hand (as
+//! MoveIt's attached objects do): its pose in the hand is fixed when it is grasped, from where
+//! the camera last saw it, and where the hand leaves it stands until the camera sees it again.
 //!
 //! In real time the camera works on its own thread, so the control loop never waits for a
 //! picture: a frame is taken only when the last one is done (else it is dropped, as a busy
@@ -26,7 +28,7 @@ use goalfilter_perception::detect::Detector;
 use goalfilter_perception::synth::{Effects, Renderer, scene_tags};
 use goalfilter_perception::tracker::{Tracker, TrackerConfig};
 use goalfilter_session::Workcell;
-use goalfilter_sim::{Scene, World};
+use goalfilter_sim::{Held, Scene, World};
 
 /// The simulated camera's picture quality: a little sensor noise and lens blur, as in the
 /// example pictures.
@@ -132,8 +134,12 @@ pub(crate) struct CameraWorld {
     period: Duration,
     next_frame: Duration,
     run: Run,
-    /// The objects as the camera last had them.
+    /// The objects as the camera last had them, or as the hand carried them.
     objects: Vec<ObjectState>,
+    /// The object in the gripper (its index) and its pose in the hand, fixed at the grasp.
+    carried: Option<(usize, Pose)>,
+    /// Where the hand carried each object, and since when: it stands until a later sighting.
+    by_hand: Vec<Option<(Pose, Duration)>>,
     stats: CameraStats,
 }
 
@@ -175,6 +181,7 @@ impl CameraWorld {
         } else {
             Run::Inline(Box::new(work))
         };
+        let by_hand = vec![None; first.objects.len()];
         Ok(Self {
             world,
             now: Duration::ZERO,
@@ -182,6 +189,8 @@ impl CameraWorld {
             next_frame: Duration::ZERO,
             run,
             objects: first.objects,
+            carried: None,
+            by_hand,
             stats: CameraStats::default(),
         })
     }
@@ -202,8 +211,39 @@ impl CameraWorld {
                 self.objects = seen.objects;
                 self.stats.frames += 1;
                 self.stats.objects_seen += seen.seen as u64;
+                // Where the hand put an object stands until the camera sees it since.
+                for (o, by_hand) in self.objects.iter_mut().zip(&mut self.by_hand) {
+                    match *by_hand {
+                        Some((_, since)) if o.seen_at > since => *by_hand = None,
+                        Some((pose, _)) => o.world_from_object = pose,
+                        None => {}
+                    }
+                }
             }
             Err(_) => self.stats.failed += 1,
+        }
+    }
+
+    /// Moves the object in the gripper with the hand.
+    fn carry(&mut self) {
+        let hand = self.world.world_from_ee();
+        let held = match self.world.held() {
+            Held::Object { index, .. } => Some(index),
+            _ => None,
+        };
+        self.carried = match (held, self.carried) {
+            (Some(index), Some((i, in_hand))) if i == index => Some((i, in_hand)),
+            (Some(index), _) => self
+                .objects
+                .get(index)
+                .map(|o| (index, hand.inverse().compose(&o.world_from_object))),
+            (None, _) => None,
+        };
+        if let Some((i, in_hand)) = self.carried
+            && let (Some(o), Some(by_hand)) = (self.objects.get_mut(i), self.by_hand.get_mut(i))
+        {
+            o.world_from_object = hand.compose(&in_hand);
+            *by_hand = Some((o.world_from_object, self.now));
         }
     }
 
@@ -270,6 +310,7 @@ impl Robot for CameraWorld {
         self.world.command(command, dt)?;
         self.now += dt;
         self.camera_step();
+        self.carry();
         Ok(())
     }
 }
@@ -384,6 +425,63 @@ mod tests {
             );
         }
         assert_eq!(seen.robot, truth.robot, "the arm is the simulator's own");
+    }
+
+    #[test]
+    fn an_object_in_the_gripper_moves_with_the_hand_between_frames() {
+        let camera = read_camera(
+            &std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("../../examples/perception/camera.yaml"),
+        )
+        .unwrap();
+        let mut world = World::new(builtin_scene("kitchen").unwrap(), SimConfig::default());
+        world.teleport_ee(Pose::from_position_m(0.50, -0.20, 0.05));
+        // One frame a second: the camera sees the mug at the start and not again for a while.
+        let mut cw = CameraWorld::new(world, camera, 1.0, false).unwrap();
+        let close = RobotCommand {
+            gripper: goalfilter_core::Gripper::Closed,
+            ..RobotCommand::default()
+        };
+        for _ in 0..10 {
+            cw.command(&close, Duration::from_millis(10)).unwrap();
+        }
+        assert!(
+            matches!(cw.world().held(), Held::Object { .. }),
+            "the mug is held"
+        );
+        let lift = RobotCommand {
+            twist: goalfilter_core::Twist::linear(0.0, 0.2, 0.1),
+            ..close
+        };
+        for _ in 0..50 {
+            cw.command(&lift, Duration::from_millis(10)).unwrap();
+        }
+        assert_eq!(cw.stats().frames, 1, "no second frame yet");
+        let (mut seen, mut truth) = (PerceivedState::default(), PerceivedState::default());
+        cw.perceive(Duration::ZERO, &mut seen);
+        cw.world().perceive(Duration::ZERO, &mut truth);
+        let mug = |p: &PerceivedState| {
+            p.objects
+                .iter()
+                .find(|o| o.id.as_str() == "mug")
+                .unwrap()
+                .world_from_object
+                .position_m
+        };
+        let off_m = (mug(&seen) - mug(&truth)).norm();
+        assert!(
+            off_m < 0.01,
+            "the carried mug is {off_m:.4} m from where it is"
+        );
+        // Let go: it stays where the hand left it until the camera sees it again.
+        let left = mug(&seen);
+        for _ in 0..10 {
+            cw.command(&RobotCommand::default(), Duration::from_millis(10))
+                .unwrap();
+        }
+        assert_eq!(cw.stats().frames, 1, "still no second frame");
+        cw.perceive(Duration::ZERO, &mut seen);
+        assert_eq!(mug(&seen), left);
     }
 
     #[test]

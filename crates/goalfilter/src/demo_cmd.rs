@@ -719,13 +719,7 @@ pub(crate) fn execute(args: &DemoArgs) -> Result<Outcome> {
         Ok((session, device, log, None))
     };
     let interrupt = crate::runtime::interrupt_flag()?;
-    let pace = Pace {
-        period: Duration::from_secs_f64(1.0 / rate_hz),
-        limit: Duration::from_secs_f64(seconds),
-        real_time: !fast,
-        status_every: Duration::from_millis(100),
-        interrupt: Some(std::sync::Arc::clone(&interrupt)),
-    };
+    let pace = Pace::demo(rate_hz, seconds, !fast, &interrupt);
     let live = !args.json;
     let (dashboard, publisher) = dashboard_for(args, &pace)?;
     let (summary, real_time_priority) = run_watched(make, pace.clone(), publisher, live)?;

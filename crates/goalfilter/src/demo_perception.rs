@@ -4,7 +4,6 @@
 //! saw. No recording and no comparison yet: both are built on the plain simulator.
 
 use std::sync::{Arc, Mutex};
-use std::time::Duration;
 
 use anyhow::{Result, bail};
 use goalfilter_perception::camera_file::read_camera;
@@ -85,13 +84,7 @@ pub(crate) fn execute(args: &DemoArgs) -> Result<Outcome> {
         ))
     };
     let interrupt = crate::runtime::interrupt_flag()?;
-    let pace = Pace {
-        period: Duration::from_secs_f64(1.0 / rate_hz),
-        limit: Duration::from_secs_f64(seconds),
-        real_time: !fast,
-        status_every: Duration::from_millis(100),
-        interrupt: Some(Arc::clone(&interrupt)),
-    };
+    let pace = Pace::demo(rate_hz, seconds, !fast, &interrupt);
     let (dashboard, publisher) = crate::demo_cmd::dashboard_for(args, &pace)?;
     let (summary, real_time_priority) = run_watched(make, pace, publisher, live)?;
     crate::demo_cmd::tidy_temporary_library(&library_path, summary.skills_learnt, live);

@@ -175,13 +175,7 @@ pub(crate) fn execute(args: &DemoArgs) -> Result<Outcome> {
         Ok((session, device, None, Some(watch)))
     };
     let interrupt = crate::runtime::interrupt_flag()?;
-    let pace = Pace {
-        period: Duration::from_secs_f64(1.0 / rate_hz),
-        limit: Duration::from_secs_f64(seconds),
-        real_time: true,
-        status_every: Duration::from_millis(100),
-        interrupt: Some(std::sync::Arc::clone(&interrupt)),
-    };
+    let pace = Pace::demo(rate_hz, seconds, true, &interrupt);
     let (dashboard, publisher) = crate::demo_cmd::dashboard_for(args, &pace)?;
     let (summary, real_time_priority) = run_watched(make, pace, publisher, !args.json)?;
     crate::demo_cmd::tidy_temporary_library(&library_path, summary.skills_learnt, !args.json);

@@ -138,6 +138,25 @@ pub(crate) struct Pace {
     pub interrupt: Option<Arc<AtomicBool>>,
 }
 
+impl Pace {
+    /// A demo's pace: `rate_hz` steps a second for `seconds`, in real or virtual time, a status
+    /// ten times a second, ended early by `interrupt`.
+    pub(crate) fn demo(
+        rate_hz: f64,
+        seconds: f64,
+        real_time: bool,
+        interrupt: &Arc<AtomicBool>,
+    ) -> Self {
+        Self {
+            period: Duration::from_secs_f64(1.0 / rate_hz),
+            limit: Duration::from_secs_f64(seconds),
+            real_time,
+            status_every: Duration::from_millis(100),
+            interrupt: Some(Arc::clone(interrupt)),
+        }
+    }
+}
+
 /// Asks the OS to run the calling thread under `SCHED_FIFO` (priority 10), so that ordinary
 /// threads — ours, the compiler, a browser — cannot preempt a step. Needs `CAP_SYS_NICE` (root,
 /// or `setcap cap_sys_nice+ep` on the binary, or an rtprio limit); without it the thread keeps

@@ -165,20 +165,27 @@ fn goalfilter(args: &[&str]) -> std::process::Output {
         .unwrap()
 }
 
-#[test]
-fn perceive_finds_the_example_objects_where_they_are() {
-    let scene = builtin_scene("kitchen").unwrap();
-    let (cam, images) = (example().join("camera.yaml"), example().join("images"));
-    let out = goalfilter(&[
+/// `goalfilter perceive` of `scene` on the pictures in `images`, through the example camera.
+fn perceive(scene: &str, images: &Path, more: &[&str]) -> std::process::Output {
+    let cam = example().join("camera.yaml");
+    let mut args = vec![
         "perceive",
         "--scene",
-        "kitchen",
+        scene,
         "--camera",
         cam.to_str().unwrap(),
         "--images",
         images.to_str().unwrap(),
-        "--json",
-    ]);
+    ];
+    args.extend_from_slice(more);
+    goalfilter(&args)
+}
+
+#[test]
+fn perceive_finds_the_example_objects_where_they_are() {
+    let scene = builtin_scene("kitchen").unwrap();
+    let images = example().join("images");
+    let out = perceive("kitchen", &images, &["--json"]);
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(
         out.status.success(),
@@ -217,19 +224,10 @@ fn perceive_finds_the_example_objects_where_they_are() {
 
 #[test]
 fn perceive_refuses_what_it_cannot_use() {
-    let cam = example().join("camera.yaml");
     let dir = std::env::temp_dir().join(format!("goalfilter-perceive-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     // A folder without pictures.
-    let out = goalfilter(&[
-        "perceive",
-        "--scene",
-        "kitchen",
-        "--camera",
-        cam.to_str().unwrap(),
-        "--images",
-        dir.to_str().unwrap(),
-    ]);
+    let out = perceive("kitchen", &dir, &[]);
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("no PNG or JPEG pictures"));
     // A broken picture and one of the wrong size are named and skipped; the run fails at the
@@ -239,15 +237,7 @@ fn perceive_refuses_what_it_cannot_use() {
     GrayImage::new(64, 48)
         .write_png(&dir.join("c.png"))
         .unwrap();
-    let out = goalfilter(&[
-        "perceive",
-        "--scene",
-        "kitchen",
-        "--camera",
-        cam.to_str().unwrap(),
-        "--images",
-        dir.to_str().unwrap(),
-    ]);
+    let out = perceive("kitchen", &dir, &[]);
     let (stdout, stderr) = (
         String::from_utf8_lossy(&out.stdout),
         String::from_utf8_lossy(&out.stderr),
@@ -266,15 +256,7 @@ fn perceive_refuses_what_it_cannot_use() {
         "{stderr}"
     );
     // A scene without markers.
-    let out = goalfilter(&[
-        "perceive",
-        "--scene",
-        "storage",
-        "--camera",
-        cam.to_str().unwrap(),
-        "--images",
-        dir.to_str().unwrap(),
-    ]);
+    let out = perceive("storage", &dir, &[]);
     assert!(String::from_utf8_lossy(&out.stderr).contains("no object has markers"));
     std::fs::remove_dir_all(&dir).unwrap();
 }
