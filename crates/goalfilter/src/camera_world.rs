@@ -262,6 +262,11 @@ impl CameraWorld {
         while self.next_frame <= self.now {
             self.next_frame += self.period;
         }
+        if let Run::Worker { waiting: true, .. } = self.run {
+            // The camera is still on the last frame: this one is lost.
+            self.stats.dropped += 1;
+            return;
+        }
         let mut truth = PerceivedState::default();
         self.world.perceive(self.now, &mut truth);
         let shot = Shot {
@@ -274,17 +279,11 @@ impl CameraWorld {
                 let seen = work.process(shot);
                 self.take(seen);
             }
-            Run::Worker { to, waiting, .. } => {
-                if *waiting {
-                    self.stats.dropped += 1;
-                    return;
-                }
-                match to.as_ref().map(|to| to.try_send(shot)) {
-                    Some(Ok(())) => *waiting = true,
-                    Some(Err(TrySendError::Full(_))) => self.stats.dropped += 1,
-                    Some(Err(TrySendError::Disconnected(_))) | None => self.stats.failed += 1,
-                }
-            }
+            Run::Worker { to, waiting, .. } => match to.as_ref().map(|to| to.try_send(shot)) {
+                Some(Ok(())) => *waiting = true,
+                Some(Err(TrySendError::Full(_))) => self.stats.dropped += 1,
+                Some(Err(TrySendError::Disconnected(_))) | None => self.stats.failed += 1,
+            },
         }
     }
 }
