@@ -56,7 +56,7 @@ pub(crate) fn execute(args: &DemoArgs) -> Result<Outcome> {
             args.camera_fps
         );
     }
-    let (fast, fps) = (args.fast, args.camera_fps);
+    let (fast, fps, latency_s) = (args.fast, args.camera_fps, spec.latency.as_secs_f64());
     let stats = Arc::new(Mutex::new(CameraStats::default()));
     let shared = Arc::clone(&stats);
     let make = move || -> Result<crate::runtime::Parts<CameraWorld>> {
@@ -99,7 +99,7 @@ pub(crate) fn execute(args: &DemoArgs) -> Result<Outcome> {
         dashboard,
         interrupt,
         latency: if fast {
-            crate::summary_text::Latency::Simulated(file.runtime.virtual_transition_latency_s)
+            crate::summary_text::Latency::Simulated(latency_s)
         } else {
             crate::summary_text::Latency::Measured
         },

@@ -13,6 +13,7 @@ mod dashboard;
 mod demo_cmd;
 mod demo_perception;
 mod demo_ros2;
+mod demo_transitions;
 mod eval_cmd;
 mod gamepad;
 mod joy_input;
