@@ -592,3 +592,74 @@ fn a_way_that_did_not_do_the_goal_is_tried_again_until_it_gives_up() {
         driving_between(15.0, 19.5)
     );
 }
+
+/// Over a link with latency (the person's input reaches the arm up to 250 ms late, as over ROS 2
+/// on a busy machine) the operator still does the kitchen's first task: having let the oven's
+/// handle go, it waits to see the gripper open before it plans its way to the bread. Until a
+/// later version it planned that way from a hand still holding the handle, found none, and
+/// gave the bread's goals up at once (from 50 ms late on).
+#[test]
+fn over_a_late_link_it_waits_for_the_gripper_before_its_next_goal() {
+    for late_steps in [0, 5, 10, 15, 20, 25] {
+        let person = kitchen_task_over_a_link(late_steps);
+        assert!(
+            person.given_up.is_empty(),
+            "{late_steps} steps late: gave up {:?}",
+            person.given_up
+        );
+        assert_eq!(
+            person.done.len(),
+            4,
+            "{late_steps} steps late: {:?}",
+            person.done
+        );
+    }
+}
+
+/// The kitchen's first task, the person's input reaching the simulator `late_steps` steps of
+/// 10 ms late; the person as it ended (within two minutes).
+fn kitchen_task_over_a_link(late_steps: usize) -> SimulatedOperator {
+    use goalfilter_core::{RobotCommand, Twist};
+    use goalfilter_sim::SimConfig;
+    let goals = builtin_scenario("kitchen").unwrap().tasks[0].goals.clone();
+    let cfg = OperatorConfig {
+        pause_rate_per_s: 0.0,
+        switch_rate_per_s: 0.0,
+        ..OperatorConfig::default()
+    };
+    let mut world = World::new(builtin_scene("kitchen").unwrap(), SimConfig::default());
+    let mut person = SimulatedOperator::new(goals, cfg);
+    let mut held = RobotCommand {
+        twist: Twist::ZERO,
+        gripper: Gripper::Open,
+    };
+    let mut in_flight = std::collections::VecDeque::from(vec![held; late_steps]);
+    let dt_s = world.config().step.as_secs_f64();
+    let mut last_ee = world.world_from_ee().position_m;
+    for _ in 0..12_000 {
+        if person.finished() {
+            break;
+        }
+        let ee = world.world_from_ee().position_m;
+        let view = DeviceView {
+            now: world.time(),
+            world: &world,
+            arm_twist: Twist {
+                linear_m_per_s: (ee - last_ee) / dt_s,
+                angular_rad_per_s: Vector3::zeros(),
+            },
+            offer: None,
+        };
+        last_ee = ee;
+        if let Some(input) = person.poll(&view) {
+            held = RobotCommand {
+                twist: input.twist,
+                gripper: input.gripper,
+            };
+        }
+        in_flight.push_back(held);
+        let command = in_flight.pop_front().unwrap();
+        world.step(&command);
+    }
+    person
+}

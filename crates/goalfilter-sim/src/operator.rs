@@ -99,12 +99,19 @@ pub struct SimulatedOperator {
     phase: ControlPhase,
     /// Its trust in the arm now, 0–1 (starts at `reliance`).
     trust: f64,
+    /// Since when it has waited to see the gripper do what it asked before its next goal.
+    gripper_wait: Option<Duration>,
 }
 
 /// How long the hand must have been seen still to be at rest, and how still: 1 mm in 0.1 s
 /// (1 cm/s, below the gentlest push the operator gives the stick).
 const REST_WINDOW: Duration = Duration::from_millis(100);
 const REST_M: f64 = 1e-3;
+
+/// The longest it waits, before starting its next goal, to see the gripper do what it last
+/// asked (the grasp or release that ended the goal before). Past this it plans from the world
+/// as it is, as before there was a wait.
+const GRIPPER_WAIT: Duration = Duration::from_secs(2);
 
 impl SimulatedOperator {
     /// An operator that will work through `goals` in order.
@@ -129,6 +136,7 @@ impl SimulatedOperator {
             given_up: Vec::new(),
             track: VecDeque::new(),
             repicked: None,
+            gripper_wait: None,
         }
     }
 
@@ -410,6 +418,20 @@ impl SimulatedOperator {
         self.attempt = Some(left);
     }
 
+    /// Whether it holds still before its next goal because the gripper has not yet done what
+    /// it asked: a person goes on to the next phase of a manipulation when they see the event
+    /// that ends this one, the release or the grasp (Johansson and Flanagan 2009). Where the
+    /// command reaches the arm a step later, as in the simulator, it never waits; over a link
+    /// with latency it would otherwise plan its next way from a hand that still holds a handle.
+    fn awaits_gripper(&mut self, world: &World, now: Duration) -> bool {
+        if world.gripper() == self.gripper || self.todo.is_empty() {
+            self.gripper_wait = None;
+            return false;
+        }
+        let since = *self.gripper_wait.get_or_insert(now);
+        now.saturating_sub(since) < GRIPPER_WAIT
+    }
+
     /// The current attempt, starting the next goal when needed.
     fn attempt(&mut self, world: &World, now: Duration) -> Option<&mut Attempt> {
         self.end_detour(world, now);
@@ -455,6 +477,9 @@ impl SimulatedOperator {
                 } else {
                     break;
                 }
+            }
+            if self.awaits_gripper(world, now) {
+                return None;
             }
             let goal = self.todo.pop_front()?;
             if self.pick_up_again(world, &goal) {

@@ -185,7 +185,8 @@ fn a_joystick_over_ros_2_drives_the_simulated_arm_and_start_ends_the_session() {
     // The live dashboard shows the arm where `/tf` says it is.
     let snapshot = first_snapshot(&dashboard);
     let shown_x = snapshot["ee_m"][0].as_f64().unwrap();
-    let tf_x = tf.latest().as_ref().and_then(ee_x).unwrap();
+    // `latest` took what had come: wait for the next `/tf`.
+    let tf_x = first_x(&tf);
     assert!((shown_x - tf_x).abs() < 0.03, "{shown_x} against {tf_x}");
     assert_eq!(
         snapshot["objects"].as_array().unwrap().len(),
