@@ -39,6 +39,22 @@ pub enum PerceptionError {
         /// What is wrong, and what was expected.
         problem: String,
     },
+    /// A camera's frame that cannot be made an image (too short, a broken JPEG).
+    #[error("{what}: {problem}")]
+    Frame {
+        /// Which frame.
+        what: String,
+        /// What is wrong with it, and what was expected.
+        problem: String,
+    },
+    /// A video device that cannot be opened, set up or read.
+    #[error("{device}: {problem}")]
+    Device {
+        /// The device file.
+        device: PathBuf,
+        /// What went wrong, and what to do.
+        problem: String,
+    },
     /// The detector failed.
     #[error("the tag detector: {0}")]
     Detector(String),

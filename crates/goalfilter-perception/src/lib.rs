@@ -11,10 +11,12 @@
 pub mod camera;
 pub mod camera_file;
 pub mod detect;
+pub mod device;
 pub mod error;
 pub mod family;
 pub mod image;
 pub mod pose;
+pub mod raw_frame;
 pub mod synth;
 pub mod tracker;
 

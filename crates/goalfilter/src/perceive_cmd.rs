@@ -1,7 +1,9 @@
-//! `goalfilter perceive --scene S --camera FILE --images DIR [--json]`: where the scene's
-//! objects are in each picture of a folder, from their markers. Pictures are taken in name
-//! order, `1/--fps` seconds apart. A picture that cannot be read is reported and skipped, and
-//! the command fails at the end if any was.
+//! `goalfilter perceive --scene S --camera FILE (--images DIR | --device /dev/videoN) [--json]`:
+//! where the scene's objects are in each picture, from their markers. A folder's pictures are
+//! taken in name order, `1/--fps` seconds apart; a picture that cannot be read is reported and
+//! skipped, and the command fails at the end if any was. A V4L2 camera's frames are timed by
+//! the clock as they come, until `--frames` or Ctrl-C; a frame that cannot be converted is
+//! reported and skipped, and a camera that stops sending ends the command with an error.
 
 use std::path::{Path, PathBuf};
 use std::time::Duration;
@@ -9,8 +11,10 @@ use std::time::Duration;
 use anyhow::{Context, Result, bail};
 use clap::Args;
 use goalfilter_core::Pose;
-use goalfilter_perception::camera_file::{Mount, read_camera};
+use goalfilter_perception::PerceptionError;
+use goalfilter_perception::camera_file::{Camera, Mount, read_camera};
 use goalfilter_perception::detect::Detector;
+use goalfilter_perception::device::VideoDevice;
 use goalfilter_perception::image::GrayImage;
 use goalfilter_perception::tracker::{FrameReport, Tracker, TrackerConfig};
 use goalfilter_sim::JointKind;
@@ -19,6 +23,7 @@ use serde::Serialize;
 use crate::scene_cmd::load_scene;
 
 #[derive(Debug, Args)]
+#[command(group(clap::ArgGroup::new("source").required(true).args(["images", "device"])))]
 pub(crate) struct PerceiveArgs {
     /// The scene: a built-in scene's name or a scene file, with its objects' markers.
     #[arg(long)]
@@ -28,8 +33,15 @@ pub(crate) struct PerceiveArgs {
     camera: PathBuf,
     /// A folder of PNG or JPEG pictures from that camera, taken in name order.
     #[arg(long)]
-    images: PathBuf,
-    /// Pictures a second, for the times objects were seen.
+    images: Option<PathBuf>,
+    /// A V4L2 camera (e.g. /dev/video0), set to the calibration's size: GREY, YUYV, UYVY,
+    /// MJPG or RGB3/BGR3 frames.
+    #[arg(long)]
+    device: Option<PathBuf>,
+    /// With --device: stop after this many frames (otherwise at Ctrl-C).
+    #[arg(long, conflicts_with = "images")]
+    frames: Option<u64>,
+    /// With --images: pictures a second, for the times objects were seen.
     #[arg(long, default_value_t = 30.0)]
     fps: f64,
     /// Print one JSON object a picture (JSON Lines) instead of text.
@@ -81,15 +93,43 @@ pub(crate) fn run(args: &PerceiveArgs) -> Result<()> {
     let camera = read_camera(&args.camera)?;
     if let Mount::Wrist { .. } = camera.mount {
         bail!(
-            "{}: a wrist camera (ee_from_camera) needs the hand's pose at each picture, which a \
-             folder of pictures does not hold; perceive --images takes a fixed camera \
-             (world_from_camera)",
+            "{}: a wrist camera (ee_from_camera) needs the hand's pose at each picture, which \
+             perceive does not have; it takes a fixed camera (world_from_camera)",
             args.camera.display()
         );
     }
-    let (width, height) = (camera.info.width_px, camera.info.height_px);
-    let frames = pictures(&args.images)?;
-    let mut tracker = Tracker::new(scene, camera, TrackerConfig::default());
+    let tracker = Tracker::new(scene, camera, TrackerConfig::default());
+    match (&args.images, &args.device) {
+        (Some(dir), _) => from_folder(args, dir, tracker),
+        (None, Some(device)) => from_device(args, device, tracker),
+        (None, None) => bail!("give --images DIR or --device /dev/videoN"),
+    }
+}
+
+/// Prints one picture's objects.
+fn report(
+    args: &PerceiveArgs,
+    tracker: &Tracker,
+    frame: &str,
+    at: Duration,
+    report: &FrameReport,
+) -> Result<()> {
+    let out = frame_out(tracker, frame, at, report);
+    if args.json {
+        println!("{}", serde_json::to_string(&out)?);
+    } else {
+        print_text(&out);
+    }
+    Ok(())
+}
+
+fn calibrated_size(camera: &Camera) -> (u32, u32) {
+    (camera.info.width_px, camera.info.height_px)
+}
+
+fn from_folder(args: &PerceiveArgs, dir: &Path, mut tracker: Tracker) -> Result<()> {
+    let (width, height) = calibrated_size(tracker.camera());
+    let frames = pictures(dir)?;
     let mut detector = Detector::new();
     let mut failed = 0usize;
     for (n, path) in frames.iter().enumerate() {
@@ -114,16 +154,58 @@ pub(crate) fn run(args: &PerceiveArgs) -> Result<()> {
             }
         };
         let sightings = detector.detect(&image)?;
-        let report = tracker.update(&sightings, at, &Pose::IDENTITY);
-        let out = frame_out(&tracker, path, at, &report);
-        if args.json {
-            println!("{}", serde_json::to_string(&out)?);
-        } else {
-            print_text(&out);
-        }
+        let seen = tracker.update(&sightings, at, &Pose::IDENTITY);
+        let name = path.file_name().map_or_else(
+            || path.display().to_string(),
+            |n| n.to_string_lossy().into_owned(),
+        );
+        report(args, &tracker, &name, at, &seen)?;
     }
     if failed > 0 {
         bail!("{failed} of {} pictures could not be used", frames.len());
+    }
+    Ok(())
+}
+
+/// How long a camera may send nothing before the command gives up on it.
+const FRAME_TIMEOUT: Duration = Duration::from_secs(3);
+
+fn from_device(args: &PerceiveArgs, path: &Path, mut tracker: Tracker) -> Result<()> {
+    let (width, height) = calibrated_size(tracker.camera());
+    let mut device = VideoDevice::open(path, width, height)?;
+    let (_, fourcc) = device.layout();
+    eprintln!(
+        "{}: {width} × {height} {} frames",
+        path.display(),
+        String::from_utf8_lossy(&fourcc)
+    );
+    let interrupt = crate::runtime::interrupt_flag()?;
+    let mut detector = Detector::new();
+    let mut image = GrayImage::new(width, height);
+    let started = std::time::Instant::now();
+    let (mut n, mut broken) = (0u64, 0u64);
+    while args.frames.is_none_or(|limit| n < limit)
+        && !interrupt.load(std::sync::atomic::Ordering::Relaxed)
+    {
+        n += 1;
+        match device.next_frame(FRAME_TIMEOUT, &mut image) {
+            Ok(()) => {}
+            // A broken frame (a JPEG cut short on the wire) is normal weather: the next one
+            // comes a frame's time later.
+            Err(e @ PerceptionError::Frame { .. }) => {
+                eprintln!("{e}; skipped");
+                broken += 1;
+                continue;
+            }
+            Err(e) => return Err(e.into()),
+        }
+        let at = started.elapsed();
+        let sightings = detector.detect(&image)?;
+        let seen = tracker.update(&sightings, at, &Pose::IDENTITY);
+        report(args, &tracker, &format!("frame {n}"), at, &seen)?;
+    }
+    if broken > 0 {
+        eprintln!("{broken} of {n} frames could not be used");
     }
     Ok(())
 }
@@ -152,7 +234,7 @@ fn pictures(dir: &Path) -> Result<Vec<PathBuf>> {
     Ok(frames)
 }
 
-fn frame_out(tracker: &Tracker, path: &Path, at: Duration, report: &FrameReport) -> FrameOut {
+fn frame_out(tracker: &Tracker, frame: &str, at: Duration, report: &FrameReport) -> FrameOut {
     let scene = tracker.scene();
     let objects = report
         .seen
@@ -184,10 +266,7 @@ fn frame_out(tracker: &Tracker, path: &Path, at: Duration, report: &FrameReport)
         })
         .collect();
     FrameOut {
-        frame: path.file_name().map_or_else(
-            || path.display().to_string(),
-            |n| n.to_string_lossy().into_owned(),
-        ),
+        frame: frame.to_owned(),
         t_s: at.as_secs_f64(),
         objects,
         unknown_tags: report.unknown_tags.clone(),

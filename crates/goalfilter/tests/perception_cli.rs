@@ -261,6 +261,47 @@ fn perceive_refuses_what_it_cannot_use() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// `perceive --device`: what is no camera is named as such; the two sources exclude each other.
+/// (No test here has a camera: the frames a camera sends are converted as
+/// `goalfilter-perception`'s `tests/raw_frame.rs` checks.)
+#[test]
+fn perceive_from_a_device_names_what_is_no_camera() {
+    let cam = example().join("camera.yaml");
+    let cam = cam.to_str().unwrap();
+    let device = |device: &str, more: &[&str]| {
+        let mut args = vec![
+            "perceive", "--scene", "kitchen", "--camera", cam, "--device", device,
+        ];
+        args.extend_from_slice(more);
+        let out = goalfilter(&args);
+        assert!(!out.status.success(), "{device} is no camera");
+        String::from_utf8_lossy(&out.stderr).into_owned()
+    };
+    let missing = device("/dev/goalfilter-no-such-camera", &[]);
+    assert!(
+        missing.contains("/dev/goalfilter-no-such-camera: cannot open it"),
+        "{missing}"
+    );
+    let null = device("/dev/null", &["--frames", "3"]);
+    assert!(
+        null.contains("/dev/null: not a V4L2 video device"),
+        "{null}"
+    );
+    let images = example().join("images");
+    let both = device("/dev/null", &["--images", images.to_str().unwrap()]);
+    assert!(both.contains("cannot be used with"), "{both}");
+    let out = perceive("kitchen", &images, &["--frames", "3"]);
+    assert!(!out.status.success());
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains("--device"), "{stderr}");
+    let out = goalfilter(&["perceive", "--scene", "kitchen", "--camera", cam]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        !out.status.success() && stderr.contains("--images") && stderr.contains("--device"),
+        "{stderr}"
+    );
+}
+
 #[test]
 fn markers_are_printable_found_and_true_to_size() {
     let dir = std::env::temp_dir().join(format!("goalfilter-markers-{}", std::process::id()));

@@ -3,7 +3,9 @@
 //! 0.5–0.9 m on a textured background, with noise, blur and a lighting gradient, each the
 //! marker of an object of its own. A frame's latency is from its grey pixels to the perceived
 //! state the session reads: detection, each tag's pose, the objects' poses through the marker
-//! map, and the `PerceivedState` written.
+//! map, and the `PerceivedState` written. Before that, a camera's frame must be made grey: the
+//! bench also times that for a 1280 × 720 frame sent as MJPEG (colour, quality 85, as webcams
+//! send it) and as YUYV.
 
 use std::time::{Duration, Instant};
 
@@ -13,6 +15,8 @@ use goalfilter_core::{ObjectId, PerceivedState, Pose};
 use goalfilter_perception::camera::CameraInfo;
 use goalfilter_perception::camera_file::{Camera, Mount};
 use goalfilter_perception::detect::Detector;
+use goalfilter_perception::image::GrayImage;
+use goalfilter_perception::raw_frame::{FrameConverter, PixelLayout, RawFrame};
 use goalfilter_perception::synth::{Effects, PlacedTag, Renderer};
 use goalfilter_perception::tracker::{Tracker, TrackerConfig};
 use goalfilter_sim::{
@@ -43,6 +47,10 @@ struct Report {
     /// bench is wrong).
     objects_per_frame_640x480: f64,
     objects_per_frame_1280x720: f64,
+    /// A camera's 1280 × 720 frame made grey, median: an MJPEG frame decoded to its luma,
+    /// and a YUYV frame's Y bytes taken.
+    mjpeg_to_grey_p50_ms_1280x720: f64,
+    yuyv_to_grey_p50_ms_1280x720: f64,
     threads: usize,
 }
 
@@ -177,9 +185,56 @@ fn measure(width: u32, height: u32, frames: usize) -> Result<(f64, f64, f64, f64
     Ok((n / total.as_secs_f64(), at(0.5), at(0.99), per_frame))
 }
 
+/// The median times (ms) to make a 1280 × 720 frame grey from MJPEG and from YUYV.
+fn conversions(frames: usize) -> Result<(f64, f64)> {
+    let (width, height) = (1280, 720);
+    let f = 0.9375 * f64::from(width);
+    let camera = CameraInfo::pinhole(width, height, [f, f, 640.0, 360.0]);
+    let picture = Renderer::new(&camera).render(
+        &tags(),
+        &Effects {
+            noise_sigma: 3.0,
+            ..Effects::default()
+        },
+    );
+    let rgb: Vec<u8> = picture.pixels.iter().flat_map(|&v| [v, v, v]).collect();
+    let mut mjpeg = Vec::new();
+    image::codecs::jpeg::JpegEncoder::new_with_quality(&mut mjpeg, 85).encode(
+        &rgb,
+        width,
+        height,
+        image::ExtendedColorType::Rgb8,
+    )?;
+    let yuyv: Vec<u8> = picture.pixels.iter().flat_map(|&v| [v, 128]).collect();
+    let mut converter = FrameConverter::new();
+    let mut out = GrayImage::new(width, height);
+    let mut median = |layout: PixelLayout, data: &[u8]| -> Result<f64> {
+        let frame = RawFrame {
+            layout,
+            width_px: width,
+            height_px: height,
+            bytes_per_line: 2 * width as usize,
+            data,
+        };
+        let mut times = Vec::with_capacity(frames);
+        for _ in 0..frames {
+            let start = Instant::now();
+            converter.to_grey("bench frame", &frame, &mut out)?;
+            times.push(start.elapsed());
+        }
+        times.sort_unstable();
+        Ok(times[times.len() / 2].as_secs_f64() * 1e3)
+    };
+    Ok((
+        median(PixelLayout::Mjpeg, &mjpeg)?,
+        median(PixelLayout::Yuyv, &yuyv)?,
+    ))
+}
+
 pub(crate) fn run(args: &PerceptionArgs) -> Result<()> {
     let frames = args.frames.max(1);
     let (small, large) = (measure(640, 480, frames)?, measure(1280, 720, frames)?);
+    let (mjpeg_ms, yuyv_ms) = conversions(frames)?;
     let report = Report {
         fps_640x480: small.0,
         fps_1280x720: large.0,
@@ -189,13 +244,15 @@ pub(crate) fn run(args: &PerceptionArgs) -> Result<()> {
         latency_p99_ms_1280x720: large.2,
         objects_per_frame_640x480: small.3,
         objects_per_frame_1280x720: large.3,
+        mjpeg_to_grey_p50_ms_1280x720: mjpeg_ms,
+        yuyv_to_grey_p50_ms_1280x720: yuyv_ms,
         threads: 1,
     };
     if args.json {
         println!("{}", serde_json::to_string(&report)?);
     } else {
         println!(
-            "frame to perceived state on one core: 640×480 {:.1} fps (p50 {:.2} ms, p99 {:.2} ms, {:.2} of 4 objects a frame); 1280×720 {:.1} fps (p50 {:.2} ms, p99 {:.2} ms, {:.2} of 4)",
+            "frame to perceived state on one core: 640×480 {:.1} fps (p50 {:.2} ms, p99 {:.2} ms, {:.2} of 4 objects a frame); 1280×720 {:.1} fps (p50 {:.2} ms, p99 {:.2} ms, {:.2} of 4); a 1280×720 frame made grey: MJPEG {:.2} ms, YUYV {:.2} ms",
             report.fps_640x480,
             report.latency_p50_ms_640x480,
             report.latency_p99_ms_640x480,
@@ -204,6 +261,8 @@ pub(crate) fn run(args: &PerceptionArgs) -> Result<()> {
             report.latency_p50_ms_1280x720,
             report.latency_p99_ms_1280x720,
             report.objects_per_frame_1280x720,
+            report.mjpeg_to_grey_p50_ms_1280x720,
+            report.yuyv_to_grey_p50_ms_1280x720,
         );
     }
     Ok(())
