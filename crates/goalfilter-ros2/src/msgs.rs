@@ -397,10 +397,12 @@ impl Message for StringMsg {
 }
 
 mod gripper;
+mod image;
 mod marker;
 
 pub use gripper::{
     GetResultRequest, GetResultResponse, GoalId, GripperCommand, GripperResult, SendGoalRequest,
     SendGoalResponse, goal_status,
 };
+pub use image::{CompressedImage, Image};
 pub use marker::{Color, Marker, MarkerArray, action, kind};

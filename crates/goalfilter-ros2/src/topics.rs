@@ -44,6 +44,10 @@ pub struct Topics {
     pub markers: String,
     /// The belief as JSON out (`std_msgs/msg/String`). Default `/goalfilter/belief`.
     pub belief: String,
+    /// Camera frames in, for `goalfilter perceive --ros2`: `sensor_msgs/msg/Image`, or
+    /// `sensor_msgs/msg/CompressedImage` (JPEG) when the name ends in `/compressed`, as
+    /// `image_transport` names it. Default `/camera/image_raw`.
+    pub image: String,
 }
 
 impl Default for Topics {
@@ -63,6 +67,7 @@ impl Default for Topics {
             joy: "/joy".into(),
             markers: "/goalfilter/markers".into(),
             belief: "/goalfilter/belief".into(),
+            image: "/camera/image_raw".into(),
         }
     }
 }
@@ -83,6 +88,7 @@ impl Topics {
             ("joy", Some(&self.joy)),
             ("markers", Some(&self.markers)),
             ("belief", Some(&self.belief)),
+            ("image", Some(&self.image)),
         ];
         for (field, name) in topics {
             if let Some(name) = name {

@@ -129,7 +129,7 @@ fn xyz(name: &str) -> TypeDef {
 
 /// The basic, geometry, tf and sensor messages.
 fn messages() -> Vec<TypeDef> {
-    use Base::{F32, F64, I32, Nested, Str, U32};
+    use Base::{F32, F64, I32, Nested, Str, U8, U32};
     let header = [one("stamp", Nested(TIME)), one("frame_id", Str)];
     vec![
         def(TIME, &[one("sec", I32), one("nanosec", U32)]),
@@ -202,6 +202,18 @@ fn messages() -> Vec<TypeDef> {
                 one("header", Nested(HEADER)),
                 seq("axes", F32),
                 seq("buttons", I32),
+            ],
+        ),
+        def(
+            "sensor_msgs/msg/Image",
+            &[
+                one("header", Nested(HEADER)),
+                one("height", U32),
+                one("width", U32),
+                one("encoding", Str),
+                one("is_bigendian", U8),
+                one("step", U32),
+                seq("data", U8),
             ],
         ),
         def(

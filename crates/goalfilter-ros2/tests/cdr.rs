@@ -4,12 +4,21 @@
 
 use goalfilter_ros2::cdr::CdrWriter;
 use goalfilter_ros2::msgs::{
-    Color, Header, JointState, Joy, Marker, MarkerArray, Message, Pose, PoseStamped, Quaternion,
-    StringMsg, TfMessage, Time, TransformStamped, TwistStamped, Vector3, kind,
+    Color, CompressedImage, Header, Image, JointState, Joy, Marker, MarkerArray, Message, Pose,
+    PoseStamped, Quaternion, StringMsg, TfMessage, Time, TransformStamped, TwistStamped, Vector3,
+    kind,
 };
 
 /// From `cdr_vectors.py` with rosbags 0.11.9 (ROS 2 Jazzy's types).
 const ROSBAGS: &[(&str, &str)] = &[
+    (
+        "sensor_msgs/msg/Image",
+        "000100000c000000404890140700000063616d657261000002000000040000000c0000007975763432325f7975793200000000000a00000014000000000102030405060708090a0b0c0d0e0f10111213",
+    ),
+    (
+        "sensor_msgs/msg/CompressedImage",
+        "000100000c000000404890140700000063616d65726100001b000000726762383b206a70656720636f6d707265737365642062677238000005000000ffd8ffe000",
+    ),
     (
         "geometry_msgs/msg/TwistStamped",
         "000100000c0000004048901406000000776f726c64000000000000009a9999999999b93f9a9999999999c9bf9a9999999999a93f00000000000000000000000000000000000000000000e03f",
@@ -135,6 +144,20 @@ fn every_message_matches_rosbags_byte_for_byte() {
         position: vec![0.75, 0.1],
         velocity: vec![],
         effort: vec![],
+    });
+    check(&Image {
+        header: header("camera"),
+        height: 2,
+        width: 4,
+        encoding: "yuv422_yuy2".into(),
+        is_bigendian: 0,
+        step: 10,
+        data: (0..20).collect(),
+    });
+    check(&CompressedImage {
+        header: header("camera"),
+        format: "rgb8; jpeg compressed bgr8".into(),
+        data: vec![0xFF, 0xD8, 0xFF, 0xE0, 0x00],
     });
     check(&StringMsg {
         data: r#"{"map": "open(oven)"}"#.into(),

@@ -1,7 +1,8 @@
 //! Every type hash the bridge sends against the value ROS 2 Jazzy prints for it. The values for
 //! `TwistStamped`, `TFMessage`, `JointState`, `String` and `PoseStamped` are what `ros2 topic
 //! info --verbose` and `rmw_zenoh`'s key expressions show on a Jazzy system; all of the messages'
-//! agree with `rosbags` 0.11 (`Typestore.hash_rihs01`, an independent implementation); the
+//! agree with `rosbags` 0.11 (`Typestore.hash_rihs01`, an independent implementation; the two
+//! image messages' are from it alone); the
 //! Fibonacci action's are those of Jazzy's installed `action_tutorials_interfaces`, which check
 //! how services and actions are hashed.
 
@@ -31,6 +32,14 @@ const JAZZY: &[(&str, &str)] = &[
     (
         "sensor_msgs/msg/Joy",
         "RIHS01_0d356c79cad3401e35ffeb75a96a96e08be3ef896b8b83841d73e890989372c5",
+    ),
+    (
+        "sensor_msgs/msg/Image",
+        "RIHS01_d31d41a9a4c4bc8eae9be757b0beed306564f7526c88ea6a4588fb9582527d47",
+    ),
+    (
+        "sensor_msgs/msg/CompressedImage",
+        "RIHS01_15640771531571185e2efc8a100baf923961a4d15d5569652e6cb6691e8e371a",
     ),
     (
         "visualization_msgs/msg/MarkerArray",

@@ -22,6 +22,7 @@ mod learn_cmd;
 mod library_cmd;
 mod markers_cmd;
 mod perceive_cmd;
+mod perceive_ros2;
 mod propose_cmd;
 mod record;
 mod replay_cmd;
@@ -88,8 +89,8 @@ enum Command {
     /// the transforms of the end effector and every object and the joints out; --zenoh-router
     /// makes it the Zenoh router.
     SimNode(sim_node_cmd::SimNodeArgs),
-    /// Where a scene's objects are in each picture of a folder, from the AprilTag markers the
-    /// scene file puts on them and a calibrated camera.
+    /// Where a scene's objects are in each picture (of a folder, a V4L2 camera or a ROS 2
+    /// topic), from the AprilTag markers the scene file puts on them and a calibrated camera.
     Perceive(perceive_cmd::PerceiveArgs),
     /// Printable PNGs of a scene's markers (AprilTag 36h11), each labelled with its id, size
     /// and object, and sized to print true at 100 %.

@@ -23,7 +23,7 @@ use serde::Serialize;
 use crate::scene_cmd::load_scene;
 
 #[derive(Debug, Args)]
-#[command(group(clap::ArgGroup::new("source").required(true).args(["images", "device"])))]
+#[command(group(clap::ArgGroup::new("source").required(true).args(["images", "device", "ros2"])))]
 pub(crate) struct PerceiveArgs {
     /// The scene: a built-in scene's name or a scene file, with its objects' markers.
     #[arg(long)]
@@ -38,7 +38,24 @@ pub(crate) struct PerceiveArgs {
     /// MJPG or RGB3/BGR3 frames.
     #[arg(long)]
     device: Option<PathBuf>,
-    /// With --device: stop after this many frames (otherwise at Ctrl-C).
+    /// Frames from a ROS 2 topic: the config's ros2 image topic (by default the camera's
+    /// image raw topic), or --image-topic; raw images, or JPEG on a topic ending in compressed.
+    #[arg(long)]
+    ros2: bool,
+    /// With --ros2: the topic.
+    #[arg(long, requires = "ros2")]
+    image_topic: Option<String>,
+    /// With --ros2: the Zenoh router to connect to, tcp/HOST:PORT (default: the config's
+    /// ros2.zenoh).
+    #[arg(long, requires = "ros2")]
+    zenoh: Option<String>,
+    /// With --ros2: the wire, zenoh or dds (default: the config's ros2.transport).
+    #[arg(long, requires = "ros2")]
+    transport: Option<String>,
+    /// A configuration file (goalfilter config default prints one), for its ros2 section.
+    #[arg(long)]
+    config: Option<PathBuf>,
+    /// With --device or --ros2: stop after this many frames (otherwise at Ctrl-C).
     #[arg(long, conflicts_with = "images")]
     frames: Option<u64>,
     /// With --images: pictures a second, for the times objects were seen.
@@ -102,7 +119,8 @@ pub(crate) fn run(args: &PerceiveArgs) -> Result<()> {
     match (&args.images, &args.device) {
         (Some(dir), _) => from_folder(args, dir, tracker),
         (None, Some(device)) => from_device(args, device, tracker),
-        (None, None) => bail!("give --images DIR or --device /dev/videoN"),
+        (None, None) if args.ros2 => from_ros2(args, tracker),
+        (None, None) => bail!("give --images DIR, --device /dev/videoN or --ros2"),
     }
 }
 
@@ -163,6 +181,48 @@ fn from_folder(args: &PerceiveArgs, dir: &Path, mut tracker: Tracker) -> Result<
     }
     if failed > 0 {
         bail!("{failed} of {} pictures could not be used", frames.len());
+    }
+    Ok(())
+}
+
+fn from_ros2(args: &PerceiveArgs, mut tracker: Tracker) -> Result<()> {
+    let size = calibrated_size(tracker.camera());
+    let file = crate::config::load_or_default(args.config.as_deref())?;
+    let ros2 = &file.ros2;
+    let transport = ros2.transport(args.transport.as_deref(), args.zenoh.as_deref(), false)?;
+    let topic = args.image_topic.as_deref().unwrap_or(&ros2.topics.image);
+    eprintln!(
+        "{topic}: frames through {}",
+        crate::ros2_config::describe(&transport, ros2.domain)
+    );
+    let mut source = crate::perceive_ros2::ImageTopic::open(transport, ros2.domain, topic)?;
+    let interrupt = crate::runtime::interrupt_flag()?;
+    let stop = || interrupt.load(std::sync::atomic::Ordering::Relaxed);
+    let mut detector = Detector::new();
+    let mut image = GrayImage::new(size.0, size.1);
+    let started = std::time::Instant::now();
+    let (mut n, mut broken) = (0u64, 0u64);
+    while args.frames.is_none_or(|limit| n < limit) {
+        let wait = crate::perceive_ros2::SILENT_FOR;
+        let Some(used) = source.next_frame(size, wait, &stop, &mut image)? else {
+            break;
+        };
+        n += 1;
+        if let Err(e) = used {
+            eprintln!("{e:#}; skipped");
+            broken += 1;
+            continue;
+        }
+        let at = started.elapsed();
+        let sightings = detector.detect(&image)?;
+        let seen = tracker.update(&sightings, at, &Pose::IDENTITY);
+        report(args, &tracker, &format!("frame {n}"), at, &seen)?;
+    }
+    if broken > 0 {
+        eprintln!(
+            "{broken} of {n} frames from {} could not be used",
+            source.topic()
+        );
     }
     Ok(())
 }

@@ -110,6 +110,22 @@ MESSAGES = {
             )
         ]
     ),
+    # A 4 × 2 YUYV camera frame (rows padded to 10 bytes), and a JPEG-compressed one's
+    # first bytes: what a camera driver and image_transport's compressed topic send.
+    "sensor_msgs/msg/Image": T["sensor_msgs/msg/Image"](
+        header=header("camera"),
+        height=2,
+        width=4,
+        encoding="yuv422_yuy2",
+        is_bigendian=0,
+        step=10,
+        data=np.arange(20, dtype=np.uint8),
+    ),
+    "sensor_msgs/msg/CompressedImage": T["sensor_msgs/msg/CompressedImage"](
+        header=header("camera"),
+        format="rgb8; jpeg compressed bgr8",
+        data=np.array([0xFF, 0xD8, 0xFF, 0xE0, 0x00], dtype=np.uint8),
+    ),
 }
 
 for name, msg in MESSAGES.items():

@@ -1,0 +1,170 @@
+//! `goalfilter perceive --ros2`: camera frames from a ROS 2 topic, as a camera driver
+//! publishes them (`sensor_msgs/msg/Image`: `mono8`, `rgb8`, `bgr8`, `rgba8`, `bgra8`,
+//! `yuv422`, `yuv422_yuy2`) or as `image_transport` compresses them
+//! (`sensor_msgs/msg/CompressedImage` in JPEG, on a topic whose name ends in `/compressed`). The newest frame is taken each time, older ones waiting
+//! are dropped, as a tracker that cannot keep up should. A frame that cannot be used (another
+//! encoding, another size than the calibration's) is reported and skipped.
+
+use std::time::{Duration, Instant};
+
+use anyhow::{Context, Result, bail};
+use goalfilter_perception::image::GrayImage;
+use goalfilter_perception::raw_frame::{FrameConverter, PixelLayout, RawFrame};
+use goalfilter_ros2::msgs::{CompressedImage, Image};
+use goalfilter_ros2::node::{Node, NodeConfig, Subscription, Transport};
+
+/// No frame for this long and the topic is given up on.
+pub(crate) const SILENT_FOR: Duration = Duration::from_secs(10);
+
+/// Where frames come from: raw or compressed.
+enum Feed {
+    Raw(Subscription<Image>),
+    Compressed(Subscription<CompressedImage>),
+}
+
+/// A ROS 2 image topic, subscribed on a node of its own.
+pub(crate) struct ImageTopic {
+    topic: String,
+    feed: Feed,
+    converter: FrameConverter,
+    received: u64,
+    _node: Node,
+}
+
+impl ImageTopic {
+    /// Subscribes to `topic` over `transport`.
+    ///
+    /// # Errors
+    /// When the node cannot be opened or the topic's name is not a ROS name.
+    pub(crate) fn open(transport: Transport, domain: u32, topic: &str) -> Result<Self> {
+        let mut node = Node::open(NodeConfig {
+            name: "goalfilter_perceive".into(),
+            namespace: "/".into(),
+            domain,
+            transport,
+        })
+        .context("opening the camera's ROS 2 node")?;
+        let subscribe = || format!("subscribing to {topic}");
+        let feed = if topic.ends_with("/compressed") {
+            Feed::Compressed(node.subscription(topic, 2).with_context(subscribe)?)
+        } else {
+            Feed::Raw(node.subscription(topic, 2).with_context(subscribe)?)
+        };
+        Ok(Self {
+            topic: topic.to_owned(),
+            feed,
+            converter: FrameConverter::new(),
+            received: 0,
+            _node: node,
+        })
+    }
+
+    /// The topic's name.
+    pub(crate) fn topic(&self) -> &str {
+        &self.topic
+    }
+
+    /// Waits (at most `timeout`, polling, or until `stop` says so) for the newest frame, and
+    /// writes it grey into `out`, checked against the calibration's `width × height`. `None`
+    /// when stopped; `Some(Err)` for a frame that cannot be used, naming it.
+    ///
+    /// # Errors
+    /// When no frame comes within `timeout`.
+    pub(crate) fn next_frame(
+        &mut self,
+        (width, height): (u32, u32),
+        timeout: Duration,
+        stop: &dyn Fn() -> bool,
+        out: &mut GrayImage,
+    ) -> Result<Option<Result<()>>> {
+        let until = Instant::now() + timeout;
+        loop {
+            if stop() {
+                return Ok(None);
+            }
+            let used = match &self.feed {
+                Feed::Raw(sub) => sub.latest().map(|image| {
+                    self.received += 1;
+                    let what = format!("{} message {}", self.topic, self.received);
+                    raw(&mut self.converter, &what, &image, (width, height), out)
+                }),
+                Feed::Compressed(sub) => sub.latest().map(|image| {
+                    self.received += 1;
+                    let what = format!("{} message {}", self.topic, self.received);
+                    compressed(&mut self.converter, &what, &image, (width, height), out)
+                }),
+            };
+            if let Some(used) = used {
+                return Ok(Some(used));
+            }
+            if Instant::now() >= until {
+                bail!(
+                    "{}: no frame in {:.0} s (is the camera's driver running, on this topic? \
+                     `ros2 topic list` shows what is published)",
+                    self.topic,
+                    timeout.as_secs_f64()
+                );
+            }
+            std::thread::sleep(Duration::from_millis(2));
+        }
+    }
+}
+
+/// A `sensor_msgs/msg/Image` made grey.
+fn raw(
+    converter: &mut FrameConverter,
+    what: &str,
+    image: &Image,
+    (width, height): (u32, u32),
+    out: &mut GrayImage,
+) -> Result<()> {
+    let Some(layout) = PixelLayout::from_ros_encoding(&image.encoding) else {
+        bail!(
+            "{what}: the encoding {:?}; expected mono8, rgb8, bgr8, rgba8, bgra8, yuv422 or \
+             yuv422_yuy2",
+            image.encoding
+        );
+    };
+    if (image.width, image.height) != (width, height) {
+        bail!(
+            "{what}: {} × {} pixels, but the camera file is for {width} × {height}",
+            image.width,
+            image.height
+        );
+    }
+    let frame = RawFrame {
+        layout,
+        width_px: image.width,
+        height_px: image.height,
+        bytes_per_line: image.step as usize,
+        data: &image.data,
+    };
+    converter.to_grey(what, &frame, out)?;
+    Ok(())
+}
+
+/// A `sensor_msgs/msg/CompressedImage` made grey (JPEG only).
+fn compressed(
+    converter: &mut FrameConverter,
+    what: &str,
+    image: &CompressedImage,
+    (width, height): (u32, u32),
+    out: &mut GrayImage,
+) -> Result<()> {
+    if !image.format.to_ascii_lowercase().contains("jpeg") {
+        bail!(
+            "{what}: the format {:?}; expected JPEG (image_transport's compressed topic with \
+             format jpeg)",
+            image.format
+        );
+    }
+    let frame = RawFrame {
+        layout: PixelLayout::Mjpeg,
+        width_px: width,
+        height_px: height,
+        bytes_per_line: 0,
+        data: &image.data,
+    };
+    converter.to_grey(what, &frame, out)?;
+    Ok(())
+}
