@@ -45,12 +45,17 @@ pub(crate) struct PerceiveArgs {
     /// With --ros2: the topic.
     #[arg(long, requires = "ros2")]
     image_topic: Option<String>,
-    /// With --ros2: the Zenoh router to connect to, tcp/HOST:PORT (default: the config's
-    /// ros2.zenoh).
-    #[arg(long, requires = "ros2")]
+    /// Publish what is found as a marker detector would, for demo with the ROS 2 robot: each
+    /// object seen as a tf frame named by its id in the base frame (the config's ros2 topics),
+    /// each joint read as a joint state named by its object's id.
+    #[arg(long)]
+    publish: bool,
+    /// With --ros2 or --publish: the Zenoh router to connect to, tcp/HOST:PORT (default: the
+    /// config's ros2.zenoh).
+    #[arg(long)]
     zenoh: Option<String>,
-    /// With --ros2: the wire, zenoh or dds (default: the config's ros2.transport).
-    #[arg(long, requires = "ros2")]
+    /// With --ros2 or --publish: the wire, zenoh or dds (default: the config's ros2.transport).
+    #[arg(long)]
     transport: Option<String>,
     /// A configuration file (goalfilter config default prints one), for its ros2 section.
     #[arg(long)]
@@ -115,37 +120,78 @@ pub(crate) fn run(args: &PerceiveArgs) -> Result<()> {
             args.camera.display()
         );
     }
+    if !(args.ros2 || args.publish) && (args.zenoh.is_some() || args.transport.is_some()) {
+        bail!("--zenoh and --transport are for --ros2 and --publish");
+    }
+    let file = crate::config::load_or_default(args.config.as_deref())?;
+    let found_out = if args.publish {
+        let ros2 = &file.ros2;
+        let transport = ros2.transport(args.transport.as_deref(), args.zenoh.as_deref(), false)?;
+        eprintln!(
+            "publishing objects on {} and joints on {} through {}",
+            ros2.topics.tf,
+            ros2.topics.joint_states,
+            crate::ros2_config::describe(&transport, ros2.domain)
+        );
+        Some(crate::perceive_ros2::FoundOut::open(
+            transport,
+            ros2.domain,
+            &ros2.topics,
+        )?)
+    } else {
+        None
+    };
+    let mut out = Output {
+        json: args.json,
+        found_out,
+    };
     let tracker = Tracker::new(scene, camera, TrackerConfig::default());
     match (&args.images, &args.device) {
-        (Some(dir), _) => from_folder(args, dir, tracker),
-        (None, Some(device)) => from_device(args, device, tracker),
-        (None, None) if args.ros2 => from_ros2(args, tracker),
+        (Some(dir), _) => from_folder(args, dir, tracker, &mut out),
+        (None, Some(device)) => from_device(args, device, tracker, &mut out),
+        (None, None) if args.ros2 => from_ros2(args, &file.ros2, tracker, &mut out),
         (None, None) => bail!("give --images DIR, --device /dev/videoN or --ros2"),
     }
 }
 
-/// Prints one picture's objects.
-fn report(
-    args: &PerceiveArgs,
-    tracker: &Tracker,
-    frame: &str,
-    at: Duration,
-    report: &FrameReport,
-) -> Result<()> {
-    let out = frame_out(tracker, frame, at, report);
-    if args.json {
-        println!("{}", serde_json::to_string(&out)?);
-    } else {
-        print_text(&out);
+/// Where each frame's objects go: stdout, and ROS 2 with `--publish`.
+struct Output {
+    json: bool,
+    found_out: Option<crate::perceive_ros2::FoundOut>,
+}
+
+impl Output {
+    /// One frame's objects.
+    fn frame(
+        &mut self,
+        tracker: &Tracker,
+        frame: &str,
+        at: Duration,
+        report: &FrameReport,
+    ) -> Result<()> {
+        let out = frame_out(tracker, frame, at, report);
+        if self.json {
+            println!("{}", serde_json::to_string(&out)?);
+        } else {
+            print_text(&out);
+        }
+        if let Some(found_out) = &mut self.found_out {
+            found_out.publish(tracker, report, at)?;
+        }
+        Ok(())
     }
-    Ok(())
 }
 
 fn calibrated_size(camera: &Camera) -> (u32, u32) {
     (camera.info.width_px, camera.info.height_px)
 }
 
-fn from_folder(args: &PerceiveArgs, dir: &Path, mut tracker: Tracker) -> Result<()> {
+fn from_folder(
+    args: &PerceiveArgs,
+    dir: &Path,
+    mut tracker: Tracker,
+    out: &mut Output,
+) -> Result<()> {
     let (width, height) = calibrated_size(tracker.camera());
     let frames = pictures(dir)?;
     let mut detector = Detector::new();
@@ -177,7 +223,7 @@ fn from_folder(args: &PerceiveArgs, dir: &Path, mut tracker: Tracker) -> Result<
             || path.display().to_string(),
             |n| n.to_string_lossy().into_owned(),
         );
-        report(args, &tracker, &name, at, &seen)?;
+        out.frame(&tracker, &name, at, &seen)?;
     }
     if failed > 0 {
         bail!("{failed} of {} pictures could not be used", frames.len());
@@ -185,10 +231,13 @@ fn from_folder(args: &PerceiveArgs, dir: &Path, mut tracker: Tracker) -> Result<
     Ok(())
 }
 
-fn from_ros2(args: &PerceiveArgs, mut tracker: Tracker) -> Result<()> {
+fn from_ros2(
+    args: &PerceiveArgs,
+    ros2: &crate::ros2_config::Ros2Section,
+    mut tracker: Tracker,
+    out: &mut Output,
+) -> Result<()> {
     let size = calibrated_size(tracker.camera());
-    let file = crate::config::load_or_default(args.config.as_deref())?;
-    let ros2 = &file.ros2;
     let transport = ros2.transport(args.transport.as_deref(), args.zenoh.as_deref(), false)?;
     let topic = args.image_topic.as_deref().unwrap_or(&ros2.topics.image);
     eprintln!(
@@ -216,7 +265,7 @@ fn from_ros2(args: &PerceiveArgs, mut tracker: Tracker) -> Result<()> {
         let at = started.elapsed();
         let sightings = detector.detect(&image)?;
         let seen = tracker.update(&sightings, at, &Pose::IDENTITY);
-        report(args, &tracker, &format!("frame {n}"), at, &seen)?;
+        out.frame(&tracker, &format!("frame {n}"), at, &seen)?;
     }
     if broken > 0 {
         eprintln!(
@@ -230,7 +279,12 @@ fn from_ros2(args: &PerceiveArgs, mut tracker: Tracker) -> Result<()> {
 /// How long a camera may send nothing before the command gives up on it.
 const FRAME_TIMEOUT: Duration = Duration::from_secs(3);
 
-fn from_device(args: &PerceiveArgs, path: &Path, mut tracker: Tracker) -> Result<()> {
+fn from_device(
+    args: &PerceiveArgs,
+    path: &Path,
+    mut tracker: Tracker,
+    out: &mut Output,
+) -> Result<()> {
     let (width, height) = calibrated_size(tracker.camera());
     let mut device = VideoDevice::open(path, width, height)?;
     let (_, fourcc) = device.layout();
@@ -262,7 +316,7 @@ fn from_device(args: &PerceiveArgs, path: &Path, mut tracker: Tracker) -> Result
         let at = started.elapsed();
         let sightings = detector.detect(&image)?;
         let seen = tracker.update(&sightings, at, &Pose::IDENTITY);
-        report(args, &tracker, &format!("frame {n}"), at, &seen)?;
+        out.frame(&tracker, &format!("frame {n}"), at, &seen)?;
     }
     if broken > 0 {
         eprintln!("{broken} of {n} frames could not be used");

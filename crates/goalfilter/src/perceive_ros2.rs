@@ -4,14 +4,21 @@
 //! (`sensor_msgs/msg/CompressedImage` in JPEG, on a topic whose name ends in `/compressed`). The newest frame is taken each time, older ones waiting
 //! are dropped, as a tracker that cannot keep up should. A frame that cannot be used (another
 //! encoding, another size than the calibration's) is reported and skipped.
+//!
+//! With `--publish`, whatever the pictures' source, the objects found go out as a marker
+//! detector's would ([`FoundOut`]).
 
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result, bail};
 use goalfilter_perception::image::GrayImage;
 use goalfilter_perception::raw_frame::{FrameConverter, PixelLayout, RawFrame};
-use goalfilter_ros2::msgs::{CompressedImage, Image};
-use goalfilter_ros2::node::{Node, NodeConfig, Subscription, Transport};
+use goalfilter_perception::tracker::{FrameReport, Tracker};
+use goalfilter_ros2::msgs::{
+    CompressedImage, Header, Image, JointState, TfMessage, Time, TransformStamped,
+};
+use goalfilter_ros2::node::{Node, NodeConfig, Publisher, Subscription, Transport};
+use goalfilter_ros2::topics::Topics;
 
 /// No frame for this long and the topic is given up on.
 pub(crate) const SILENT_FOR: Duration = Duration::from_secs(10);
@@ -167,4 +174,91 @@ fn compressed(
     };
     converter.to_grey(what, &frame, out)?;
     Ok(())
+}
+
+/// What perceive found, out to ROS 2 as a marker detector would publish it: each object seen in
+/// a frame as a `/tf` frame named by its id in the base frame, and each joint read as a
+/// `/joint_states` joint named by its object's id; what `demo --robot ros2` reads.
+pub(crate) struct FoundOut {
+    tf: Publisher<TfMessage>,
+    joints: Publisher<JointState>,
+    base_frame: String,
+    _node: Node,
+}
+
+impl FoundOut {
+    /// Publishers on `topics`' `/tf` and `/joint_states`, on a node of their own.
+    ///
+    /// # Errors
+    /// When the node or a publisher cannot be opened.
+    pub(crate) fn open(transport: Transport, domain: u32, topics: &Topics) -> Result<Self> {
+        let mut node = Node::open(NodeConfig {
+            name: "goalfilter_markers".into(),
+            namespace: "/".into(),
+            domain,
+            transport,
+        })
+        .context("opening perceive's ROS 2 node")?;
+        let tf = node
+            .publisher(&topics.tf, 10)
+            .with_context(|| format!("publishing on {}", topics.tf))?;
+        let joints = node
+            .publisher(&topics.joint_states, 10)
+            .with_context(|| format!("publishing on {}", topics.joint_states))?;
+        Ok(Self {
+            tf,
+            joints,
+            base_frame: topics.base_frame.clone(),
+            _node: node,
+        })
+    }
+
+    /// Publishes the objects seen in the frame at `at` (`report`), stamped now.
+    ///
+    /// # Errors
+    /// When a message cannot be sent.
+    pub(crate) fn publish(
+        &mut self,
+        tracker: &Tracker,
+        report: &FrameReport,
+        at: Duration,
+    ) -> Result<()> {
+        let now_ns = goalfilter_ros2::unix_ns();
+        let header = Header {
+            stamp: Time::from_unix_ns(now_ns),
+            frame_id: self.base_frame.clone(),
+        };
+        let mut tf = TfMessage::default();
+        let mut joints = JointState {
+            header: header.clone(),
+            ..JointState::default()
+        };
+        for &i in &report.seen {
+            let Some(e) = tracker.estimates().get(i) else {
+                continue;
+            };
+            if let Some((pose, seen_at)) = e.pose
+                && seen_at == at
+            {
+                tf.transforms.push(TransformStamped {
+                    header: header.clone(),
+                    child_frame_id: e.id.as_str().to_owned(),
+                    transform: goalfilter_ros2::topics::pose(&pose),
+                });
+            }
+            if let Some((value, seen_at)) = e.joint
+                && seen_at == at
+            {
+                joints.name.push(e.id.as_str().to_owned());
+                joints.position.push(value);
+            }
+        }
+        if !tf.transforms.is_empty() {
+            self.tf.publish(&tf, now_ns)?;
+        }
+        if !joints.name.is_empty() {
+            self.joints.publish(&joints, now_ns)?;
+        }
+        Ok(())
+    }
 }

@@ -8,9 +8,12 @@ use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
+use goalfilter_core::{PerceivedState, SceneSource};
 use goalfilter_perception::image::GrayImage;
+use goalfilter_ros2::bridge::{BridgeConfig, Ros2Workcell};
 use goalfilter_ros2::msgs::{CompressedImage, Header, Image, Message};
 use goalfilter_ros2::node::{Node, NodeConfig, ZenohConfig, free_loopback_endpoint};
+use goalfilter_sim::builtin_scene;
 
 fn example() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/perception")
@@ -28,8 +31,9 @@ impl Drop for Running {
     }
 }
 
-/// `goalfilter perceive --ros2` on `topic` through the router at `endpoint`, for `frames`.
-fn perceive(endpoint: &str, topic: &str, frames: u32) -> Running {
+/// `goalfilter perceive --ros2` on `topic` through the router at `endpoint`, for `frames`,
+/// with `more` arguments.
+fn perceive(endpoint: &str, topic: &str, frames: u32, more: &[&str]) -> Running {
     let camera = example().join("camera.yaml");
     Running(Some(
         Command::new(env!("CARGO_BIN_EXE_goalfilter"))
@@ -44,6 +48,7 @@ fn perceive(endpoint: &str, topic: &str, frames: u32) -> Running {
                 "--json",
             ])
             .args(["--frames", &frames.to_string()])
+            .args(more)
             .stdout(Stdio::piped())
             .stderr(Stdio::piped())
             .spawn()
@@ -51,31 +56,50 @@ fn perceive(endpoint: &str, topic: &str, frames: u32) -> Running {
     ))
 }
 
-/// Publishes `messages` in turn, every 100 ms, until `perceive` ends (at most 60 s); its JSON
-/// lines and its stderr.
+/// Publishes `messages` in turn, every 100 ms, until `perceive` ends (at most 60 s), calling
+/// `each` after each; its JSON lines and its stderr.
 fn publish_until_done<M: Message + Send + 'static>(
     node: &mut Node,
     topic: &str,
     messages: &[M],
     mut perceive: Running,
+    mut each: impl FnMut(),
 ) -> (Vec<serde_json::Value>, String) {
     let mut publisher = node.publisher::<M>(topic, 2).unwrap();
     let started = Instant::now();
     let child = perceive.0.as_mut().unwrap();
+    // Read as it comes: a pipe left unread fills (64 KiB) and stops perceive mid-line.
+    let reader = |mut pipe: Box<dyn std::io::Read + Send>| {
+        std::thread::spawn(move || {
+            let mut text = String::new();
+            let _ = pipe.read_to_string(&mut text);
+            text
+        })
+    };
+    let stdout = reader(Box::new(child.stdout.take().unwrap()));
+    let stderr = reader(Box::new(child.stderr.take().unwrap()));
     let mut k = 0;
-    while child.try_wait().unwrap().is_none() {
-        assert!(
-            started.elapsed() < Duration::from_mins(1),
-            "perceive did not end in 60 s"
-        );
+    let status = loop {
+        if let Some(status) = child.try_wait().unwrap() {
+            break status;
+        }
+        if started.elapsed() > Duration::from_mins(1) {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!(
+                "perceive did not end in 60 s; it wrote {} lines and:\n{}",
+                stdout.join().unwrap().lines().count(),
+                stderr.join().unwrap()
+            );
+        }
         publisher.publish(&messages[k % messages.len()], 0).unwrap();
         k += 1;
         std::thread::sleep(Duration::from_millis(100));
-    }
-    let out = perceive.0.take().unwrap().wait_with_output().unwrap();
-    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
-    assert!(out.status.success(), "{stderr}");
-    let lines = String::from_utf8_lossy(&out.stdout)
+        each();
+    };
+    let (stdout, stderr) = (stdout.join().unwrap(), stderr.join().unwrap());
+    assert!(status.success(), "{stderr}");
+    let lines = stdout
         .lines()
         .map(|l| serde_json::from_str(l).unwrap())
         .collect();
@@ -140,8 +164,13 @@ fn frames_from_a_ros_2_image_topic_are_perceived_in_each_encoding() {
     ))
     .unwrap();
     let topic = "/camera/image_raw";
-    let (lines, stderr) =
-        publish_until_done(&mut node, topic, &messages, perceive(&endpoint, topic, 8));
+    let (lines, stderr) = publish_until_done(
+        &mut node,
+        topic,
+        &messages,
+        perceive(&endpoint, topic, 8, &[]),
+        || {},
+    );
     assert!(lines.len() >= 4, "{} frames used:\n{stderr}", lines.len());
     check_objects(&lines, &stderr);
     assert!(
@@ -165,8 +194,69 @@ fn jpeg_frames_from_a_compressed_topic_are_perceived() {
     ))
     .unwrap();
     let topic = "/camera/image_raw/compressed";
-    let (lines, stderr) =
-        publish_until_done(&mut node, topic, &[message], perceive(&endpoint, topic, 2));
+    let (lines, stderr) = publish_until_done(
+        &mut node,
+        topic,
+        &[message],
+        perceive(&endpoint, topic, 2, &[]),
+        || {},
+    );
     assert_eq!(lines.len(), 2, "{stderr}");
     check_objects(&lines, &stderr);
+}
+
+/// `--publish`: what perceive finds goes out as a marker detector's `/tf` frames and
+/// `/joint_states`, and the bridge `demo --robot ros2` drives through reads it: the mug where
+/// the picture has it, the microwave's door open 60°.
+#[test]
+fn published_objects_reach_the_bridge_as_a_marker_detectors_would() {
+    let picture = GrayImage::read(&example().join("images/frame_01.jpg")).unwrap();
+    let message = Image {
+        header: header(),
+        height: picture.height_px,
+        width: picture.width_px,
+        encoding: "mono8".into(),
+        is_bigendian: 0,
+        step: picture.width_px,
+        data: picture.pixels,
+    };
+    let endpoint = free_loopback_endpoint().unwrap();
+    let mut node = Node::open(NodeConfig::named(
+        "test_camera",
+        ZenohConfig::router(&endpoint),
+    ))
+    .unwrap();
+    let bridge = Ros2Workcell::new(
+        builtin_scene("kitchen").unwrap(),
+        Node::open(NodeConfig::named(
+            "test_arm",
+            ZenohConfig::peer_of(&endpoint),
+        ))
+        .unwrap(),
+        BridgeConfig::default(),
+    )
+    .unwrap();
+    let topic = "/camera/image_raw";
+    let mut seen = PerceivedState::default();
+    let (lines, stderr) = publish_until_done(
+        &mut node,
+        topic,
+        &[message],
+        perceive(&endpoint, topic, 20, &["--publish"]),
+        || bridge.perceive(Duration::from_secs(100), &mut seen),
+    );
+    assert_eq!(lines.len(), 20, "{stderr}");
+    let object = |id: &str| seen.objects.iter().find(|o| o.id.as_str() == id).unwrap();
+    let mug = object("mug");
+    let at = mug.world_from_object.position_m;
+    assert!(
+        (at.x - 0.55).hypot(at.y + 0.05) < 0.01,
+        "the mug at {at:?}, from /tf\n{stderr}"
+    );
+    assert!(mug.seen_at > Duration::ZERO, "the mug was seen over /tf");
+    let door = object("microwave").joint.unwrap().value.to_degrees();
+    assert!(
+        (door - 60.0).abs() < 3.0,
+        "the microwave's door at {door:.1}° from /joint_states"
+    );
 }
