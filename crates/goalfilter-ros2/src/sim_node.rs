@@ -1,7 +1,9 @@
 //! The kinematic simulator as a ROS 2 robot (`goalfilter sim-node`): it takes MoveIt Servo's
 //! twist commands and the gripper's action goals, steps the [`World`], and publishes `/tf` for
 //! the end effector and every object and `/joint_states` for the articulated ones, as an arm's
-//! drivers and a marker detector would. A lab can drive it with goalfilter or its own nodes.
+//! drivers and a marker detector would (or, with [`SimNodeConfig::publish_objects`] off, the
+//! end effector only, leaving the objects to a camera). A lab can drive it with goalfilter or
+//! its own nodes.
 //!
 //! A twist older than [`SimNodeConfig::command_timeout`] is taken as zero, as MoveIt Servo
 //! halts on stale commands (`incoming_command_timeout`, 0.1 s by default). The gripper moves at
@@ -29,6 +31,10 @@ pub struct SimNodeConfig {
     pub topics: Topics,
     /// A twist older than this is taken as zero. Default 0.1 s (MoveIt Servo's).
     pub command_timeout: Duration,
+    /// Publish the objects' poses on `/tf` and their joints on `/joint_states`, as a marker
+    /// detector would. Off, only the end effector goes out, as from a real arm's driver, and
+    /// the objects are for a camera to find. Default on.
+    pub publish_objects: bool,
 }
 
 impl Default for SimNodeConfig {
@@ -36,6 +42,7 @@ impl Default for SimNodeConfig {
         Self {
             topics: Topics::default(),
             command_timeout: Duration::from_millis(100),
+            publish_objects: true,
         }
     }
 }
@@ -241,12 +248,17 @@ impl SimNode {
             stamp: Time::from_unix_ns(now_unix_ns),
             frame_id: t.base_frame.clone(),
         };
+        let objects = if self.cfg.publish_objects {
+            self.world.objects()
+        } else {
+            &[]
+        };
         let frames = std::iter::once((t.ee_frame.as_str(), self.world.world_from_ee())).chain(
             self.world
                 .scene()
                 .objects
                 .iter()
-                .zip(self.world.objects())
+                .zip(objects)
                 .map(|(o, r)| (o.id.as_str(), r.world_from_object)),
         );
         self.tf_msg.transforms.clear();
@@ -258,6 +270,9 @@ impl SimNode {
             });
         }
         self.tf.publish(&self.tf_msg, now_unix_ns)?;
+        if !self.cfg.publish_objects {
+            return Ok(());
+        }
         self.joint_msg.header = header;
         self.joint_msg.name.clear();
         self.joint_msg.position.clear();

@@ -32,7 +32,7 @@ use goalfilter_sim::{Held, Scene, World};
 
 /// The simulated camera's picture quality: a little sensor noise and lens blur, as in the
 /// example pictures.
-fn effects() -> Effects {
+pub(crate) fn effects() -> Effects {
     Effects {
         noise_sigma: 2.0,
         blur_radius_px: 1,

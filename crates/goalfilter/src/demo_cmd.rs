@@ -129,10 +129,12 @@ pub(crate) struct DemoArgs {
     /// See the objects through a camera instead of reading them from the simulator: this
     /// camera file (a ROS camera calibration in YAML with the camera's pose added). The
     /// simulator draws what the camera would see of the scene's markers, and the session gets
-    /// the objects the detector and tracker find, each with the time it was seen.
+    /// the objects the detector and tracker find, each with the time it was seen. With --robot
+    /// ros2 the frames come from the config's ros2 image topic, and the objects found go out
+    /// on the tf topic for the bridge, as a marker detector's would.
     #[arg(long, value_name = "CAMERA_FILE")]
     pub(crate) perception: Option<PathBuf>,
-    /// With --perception: frames a second.
+    /// With --perception on the simulator: frames a second.
     #[arg(long, default_value_t = 15.0)]
     pub(crate) camera_fps: f64,
 }
@@ -287,12 +289,6 @@ pub(crate) fn run(args: &DemoArgs) -> Result<()> {
         args
     };
     let outcome = if args.robot() == "ros2" {
-        if args.perception.is_some() {
-            bail!(
-                "--perception with --robot ros2: a real camera is not supported yet; the arm's \
-                 objects come from /tf"
-            );
-        }
         crate::demo_ros2::execute(args)?
     } else if args.perception.is_some() {
         if args.zenoh.is_some() || args.transport.is_some() {

@@ -99,6 +99,47 @@ fn shown_in_ros(mut viz: Viz) -> crate::runtime::Watch<Ros2Workcell> {
     })
 }
 
+/// With `--perception CAMERA_FILE`: the camera's thread, its objects out on `/tf` and
+/// `/joint_states` for the bridge to read.
+fn camera_node(
+    args: &DemoArgs,
+    scene: &Scene,
+    (transport, domain): (&Transport, u32),
+    topics: &goalfilter_ros2::topics::Topics,
+) -> Result<Option<crate::perceive_ros2::CameraNode>> {
+    let Some(path) = &args.perception else {
+        return Ok(None);
+    };
+    let camera = goalfilter_perception::camera_file::read_camera(path)?;
+    if let goalfilter_perception::camera_file::Mount::Wrist { .. } = camera.mount {
+        anyhow::bail!(
+            "{}: a wrist camera on a ROS 2 arm is not supported yet (the camera's thread does \
+             not have the hand's pose); give a fixed camera (world_from_camera)",
+            path.display()
+        );
+    }
+    if scene.objects.iter().all(|o| o.markers.is_empty()) {
+        anyhow::bail!(
+            "--perception: no object of the scene {} has markers, so the camera would find \
+             nothing",
+            scene.name
+        );
+    }
+    if !args.json {
+        eprintln!(
+            "objects from the camera: frames on {}, through the tracker, out on {} and {}",
+            topics.image, topics.tf, topics.joint_states
+        );
+    }
+    let tracker = goalfilter_perception::tracker::Tracker::new(
+        scene.clone(),
+        camera,
+        goalfilter_perception::tracker::TrackerConfig::default(),
+    );
+    crate::perceive_ros2::CameraNode::start(tracker, (transport.clone(), domain), topics.clone())
+        .map(Some)
+}
+
 /// How often the markers and the belief go out.
 const SHOW_EVERY: Duration = Duration::from_millis(100);
 
@@ -154,6 +195,7 @@ pub(crate) fn execute(args: &DemoArgs) -> Result<Outcome> {
             None => eprintln!("no task (the scene has no scenario): the run ends on quit"),
         }
     }
+    let camera = camera_node(args, &scene, (&transport, ros2.domain), &bridge.topics)?;
     let make = move || -> Result<crate::runtime::Parts<Ros2Workcell>> {
         let node = Node::open(NodeConfig {
             name: "goalfilter".into(),
@@ -178,6 +220,13 @@ pub(crate) fn execute(args: &DemoArgs) -> Result<Outcome> {
     let pace = Pace::demo(rate_hz, seconds, true, &interrupt);
     let (dashboard, publisher) = crate::demo_cmd::dashboard_for(args, &pace)?;
     let (summary, real_time_priority) = run_watched(make, pace, publisher, !args.json)?;
+    if let Some(camera) = camera {
+        let stats = camera.finish()?;
+        eprintln!(
+            "the camera: {} frames through the tracker, {} unusable",
+            stats.frames, stats.broken
+        );
+    }
     crate::demo_cmd::tidy_temporary_library(&library_path, summary.skills_learnt, !args.json);
     Ok(Outcome {
         condition,

@@ -29,6 +29,7 @@ mod replay_cmd;
 mod ros2_config;
 mod runtime;
 mod scene_cmd;
+mod sim_camera;
 mod sim_node_cmd;
 mod skills_cmd;
 mod summary_text;

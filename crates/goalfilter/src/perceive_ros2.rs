@@ -262,3 +262,110 @@ impl FoundOut {
         Ok(())
     }
 }
+
+/// How the camera's thread did.
+#[derive(Debug, Clone, Copy, Default)]
+pub(crate) struct CameraNodeStats {
+    /// Frames processed.
+    pub frames: u64,
+    /// Frames that could not be used.
+    pub broken: u64,
+}
+
+/// `demo --robot ros2 --perception`: the camera topic through the detector and the tracker on
+/// a thread of its own, the objects found published as [`FoundOut`] does, for the bridge to
+/// read like any marker detector's. A silent camera is waited for (the objects keep their
+/// last poses and grow old); it is said once.
+pub(crate) struct CameraNode {
+    stop: std::sync::Arc<std::sync::atomic::AtomicBool>,
+    thread: Option<std::thread::JoinHandle<Result<CameraNodeStats>>>,
+}
+
+impl CameraNode {
+    /// Starts the thread: frames from `topics.image`, objects out on `topics.tf` and
+    /// `topics.joint_states`.
+    ///
+    /// # Errors
+    /// When the thread cannot be started; what fails on it is [`CameraNode::finish`]'s.
+    pub(crate) fn start(
+        tracker: Tracker,
+        (transport, domain): (Transport, u32),
+        topics: Topics,
+    ) -> Result<Self> {
+        let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+        let stopped = std::sync::Arc::clone(&stop);
+        let thread = std::thread::Builder::new()
+            .name("goalfilter-camera".into())
+            .spawn(move || camera_loop(tracker, (transport, domain), &topics, &stopped))
+            .context("starting the camera's thread")?;
+        Ok(Self {
+            stop,
+            thread: Some(thread),
+        })
+    }
+
+    /// Stops the thread: how it did.
+    ///
+    /// # Errors
+    /// What ended it early.
+    pub(crate) fn finish(mut self) -> Result<CameraNodeStats> {
+        self.stop.store(true, std::sync::atomic::Ordering::Relaxed);
+        match self.thread.take().map(std::thread::JoinHandle::join) {
+            Some(Ok(stats)) => stats,
+            Some(Err(_)) => bail!("the camera's thread panicked"),
+            None => Ok(CameraNodeStats::default()),
+        }
+    }
+}
+
+impl Drop for CameraNode {
+    fn drop(&mut self) {
+        self.stop.store(true, std::sync::atomic::Ordering::Relaxed);
+    }
+}
+
+fn camera_loop(
+    mut tracker: Tracker,
+    (transport, domain): (Transport, u32),
+    topics: &Topics,
+    stop: &std::sync::atomic::AtomicBool,
+) -> Result<CameraNodeStats> {
+    let size = (
+        tracker.camera().info.width_px,
+        tracker.camera().info.height_px,
+    );
+    let mut source = ImageTopic::open(transport.clone(), domain, &topics.image)?;
+    let mut out = FoundOut::open(transport, domain, topics)?;
+    let mut detector = goalfilter_perception::detect::Detector::new();
+    let mut image = GrayImage::new(size.0, size.1);
+    let started = Instant::now();
+    let mut stats = CameraNodeStats::default();
+    let mut told_silent = false;
+    let stopped = || stop.load(std::sync::atomic::Ordering::Relaxed);
+    while !stopped() {
+        let used = match source.next_frame(size, SILENT_FOR, &stopped, &mut image) {
+            Ok(Some(used)) => used,
+            Ok(None) => break,
+            Err(e) => {
+                if !told_silent {
+                    eprintln!("{e:#}; the objects keep their last poses meanwhile");
+                    told_silent = true;
+                }
+                continue;
+            }
+        };
+        if let Err(e) = used {
+            if stats.broken == 0 {
+                eprintln!("{e:#}; skipped (said for the first only)");
+            }
+            stats.broken += 1;
+            continue;
+        }
+        let at = started.elapsed();
+        let sightings = detector.detect(&image)?;
+        let report = tracker.update(&sightings, at, &goalfilter_core::Pose::IDENTITY);
+        out.publish(&tracker, &report, at)?;
+        stats.frames += 1;
+    }
+    Ok(stats)
+}

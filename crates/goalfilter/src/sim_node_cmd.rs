@@ -1,6 +1,8 @@
 //! `goalfilter sim-node`: the kinematic simulator as a ROS 2 robot, over `rmw_zenoh`'s wire or
 //! DDS's, at a fixed rate until Ctrl-C (or `--seconds`). With `--zenoh-router` it is the Zenoh
 //! router itself (as `rmw_zenohd` is), so nothing else needs to run; DDS needs no router.
+//! With `--camera` the objects are not published: a simulated camera publishes pictures of
+//! their markers instead ([`crate::sim_camera`]), for a marker detector to find them.
 
 use std::time::{Duration, Instant};
 
@@ -41,6 +43,14 @@ pub(crate) struct SimNodeArgs {
     /// Stop after this many seconds (default: run until Ctrl-C).
     #[arg(long)]
     seconds: Option<f64>,
+    /// Publish camera pictures of the objects' markers instead of the objects themselves: this
+    /// camera file (a ROS camera calibration with the camera's pose added), on the config's
+    /// ros2 image topic.
+    #[arg(long, value_name = "CAMERA_FILE")]
+    camera: Option<std::path::PathBuf>,
+    /// With --camera: frames a second.
+    #[arg(long, default_value_t = 15.0)]
+    camera_fps: f64,
 }
 
 pub(crate) fn run(args: &SimNodeArgs) -> Result<()> {
@@ -53,6 +63,10 @@ pub(crate) fn run(args: &SimNodeArgs) -> Result<()> {
     )?;
     let domain = args.domain.unwrap_or(ros2.domain);
     let at = crate::ros2_config::describe(&transport, domain);
+    let camera = camera_of(args, &scene)?;
+    // The camera's own node: a peer of the router this one may be.
+    let camera_transport =
+        ros2.transport(args.transport.as_deref(), args.zenoh.as_deref(), false)?;
     let node = Node::open(NodeConfig {
         name: "goalfilter_sim".into(),
         namespace: "/".into(),
@@ -64,6 +78,7 @@ pub(crate) fn run(args: &SimNodeArgs) -> Result<()> {
     let period = world.config().step;
     let cfg = SimNodeConfig {
         topics: ros2.topics.clone(),
+        publish_objects: camera.is_none(),
         ..SimNodeConfig::default()
     };
     let t = &cfg.topics;
@@ -84,6 +99,22 @@ pub(crate) fn run(args: &SimNodeArgs) -> Result<()> {
         t.base_frame,
         t.joint_states,
     );
+    let mut camera = match camera {
+        Some(camera) => {
+            println!(
+                "  objects not published: a camera ({} × {}, {} fps) publishes them on {}",
+                camera.info.width_px, camera.info.height_px, args.camera_fps, t.image
+            );
+            Some(crate::sim_camera::SimCamera::start(
+                scene.clone(),
+                camera,
+                args.camera_fps,
+                (camera_transport, domain),
+                t.image.clone(),
+            )?)
+        }
+        None => None,
+    };
     let mut robot = SimNode::new(world, node, cfg).context("declaring the simulator's topics")?;
     let stop = crate::runtime::interrupt_flag()?;
     let limit = args.seconds.map(Duration::from_secs_f64);
@@ -95,10 +126,18 @@ pub(crate) fn run(args: &SimNodeArgs) -> Result<()> {
         robot
             .step(goalfilter_ros2::unix_ns())
             .context("stepping the simulator")?;
+        if let Some(camera) = &mut camera {
+            camera.step(robot.world());
+        }
         steps += 1;
         if let Some(left) = (period * steps).checked_sub(start.elapsed()) {
             std::thread::sleep(left);
         }
+    }
+    if let Some(camera) = camera {
+        let dropped = camera.dropped;
+        let frames = camera.finish()?;
+        println!("sim-node: the camera published {frames} frames ({dropped} dropped while busy)");
     }
     let s = robot.stats;
     if s.steps == 0 {
@@ -109,4 +148,27 @@ pub(crate) fn run(args: &SimNodeArgs) -> Result<()> {
         s.steps, s.twists, s.bad_twists, s.gripper_goals, s.stale_steps
     );
     Ok(())
+}
+
+/// The camera file of `--camera`, checked against the scene.
+fn camera_of(
+    args: &SimNodeArgs,
+    scene: &goalfilter_sim::Scene,
+) -> Result<Option<goalfilter_perception::camera_file::Camera>> {
+    let Some(path) = &args.camera else {
+        return Ok(None);
+    };
+    if !(args.camera_fps.is_finite() && args.camera_fps > 0.0) {
+        bail!(
+            "--camera-fps {}: expected a positive number",
+            args.camera_fps
+        );
+    }
+    if scene.objects.iter().all(|o| o.markers.is_empty()) {
+        bail!(
+            "--camera: no object of the scene {} has markers, so a camera would see nothing",
+            scene.name
+        );
+    }
+    Ok(Some(goalfilter_perception::camera_file::read_camera(path)?))
 }

@@ -260,3 +260,135 @@ fn published_objects_reach_the_bridge_as_a_marker_detectors_would() {
         "the microwave's door at {door:.1}° from /joint_states"
     );
 }
+
+/// The snapshots the dashboard at `addr` sends over its WebSocket, until one satisfies
+/// `wanted` (it is returned) or `limit` passes (`None`).
+fn snapshot_until(
+    addr: &str,
+    limit: Duration,
+    wanted: impl Fn(&serde_json::Value) -> bool,
+) -> Option<serde_json::Value> {
+    let until = Instant::now() + limit;
+    let stream = loop {
+        match std::net::TcpStream::connect(addr) {
+            Ok(stream) => break stream,
+            Err(_) if Instant::now() < until => std::thread::sleep(Duration::from_millis(100)),
+            Err(e) => panic!("no dashboard at {addr}: {e}"),
+        }
+    };
+    stream
+        .set_read_timeout(Some(Duration::from_millis(200)))
+        .unwrap();
+    let (mut ws, _) = tungstenite::client(format!("ws://{addr}/ws"), stream).unwrap();
+    while Instant::now() < until {
+        if let Ok(tungstenite::Message::Text(text)) = ws.read() {
+            let snapshot: serde_json::Value = serde_json::from_str(text.as_str()).unwrap();
+            if wanted(&snapshot) {
+                return Some(snapshot);
+            }
+        }
+    }
+    None
+}
+
+/// The whole path in two processes, as on a real arm: `sim-node --camera` publishes the arm on
+/// `/tf` and pictures of the objects' markers (not the objects), and `demo --robot ros2
+/// --perception` finds the objects in them. The simulator's scene has the mug moved 12 cm from
+/// where the demo's scene file has it: the demo's dashboard shows it where the camera sees it.
+#[test]
+fn a_ros_2_session_takes_its_objects_from_the_camera() {
+    let kitchen = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/kitchen.toml"),
+    )
+    .unwrap();
+    let mug_at = "position_m = [0.50, -0.20, 0.05]";
+    assert_eq!(kitchen.matches(mug_at).count(), 1, "the mug's line");
+    let dir = std::env::temp_dir().join(format!("goalfilter-camera-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let moved = dir.join("kitchen.toml");
+    std::fs::write(
+        &moved,
+        kitchen.replace(mug_at, "position_m = [0.62, -0.18, 0.05]"),
+    )
+    .unwrap();
+    let endpoint = free_loopback_endpoint().unwrap();
+    let camera = example().join("camera.yaml");
+    let goalfilter = || Command::new(env!("CARGO_BIN_EXE_goalfilter"));
+    let mut robot = Running(Some(
+        goalfilter()
+            .args([
+                "sim-node",
+                "--zenoh-router",
+                "--seconds",
+                "60",
+                "--zenoh",
+                &endpoint,
+            ])
+            .arg("--scene")
+            .arg(&moved)
+            .arg("--camera")
+            .arg(&camera)
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap(),
+    ));
+    std::thread::sleep(Duration::from_millis(500));
+    let dashboard = {
+        let port = std::net::TcpListener::bind("127.0.0.1:0")
+            .unwrap()
+            .local_addr()
+            .unwrap()
+            .port();
+        format!("127.0.0.1:{port}")
+    };
+    let mut demo = Running(Some(
+        goalfilter()
+            .args([
+                "demo", "--robot", "ros2", "--scene", "kitchen", "--user", "ros2-joy",
+            ])
+            .args(["--condition", "teleop", "--seconds", "30", "--json"])
+            .args(["--dashboard", &dashboard, "--zenoh", &endpoint])
+            .arg("--perception")
+            .arg(&camera)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap(),
+    ));
+    let mug_moved = |s: &serde_json::Value| {
+        s["objects"].as_array().is_some_and(|objects| {
+            objects.iter().any(|o| {
+                o["id"] == "mug"
+                    && o["position_m"][0]
+                        .as_f64()
+                        .is_some_and(|x| (x - 0.62).abs() < 0.01)
+                    && o["position_m"][1]
+                        .as_f64()
+                        .is_some_and(|y| (y + 0.18).abs() < 0.01)
+            })
+        })
+    };
+    let seen = snapshot_until(&dashboard, Duration::from_secs(30), mug_moved);
+    // The first signal ends the session, the second the dashboard's replay after it.
+    let child = demo.0.as_mut().unwrap();
+    for _ in 0..2 {
+        let _ = Command::new("kill")
+            .args(["-TERM", &child.id().to_string()])
+            .status();
+        std::thread::sleep(Duration::from_millis(500));
+    }
+    let out = demo.0.take().unwrap().wait_with_output().unwrap();
+    let _ = std::fs::remove_dir_all(&dir);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    if seen.is_none() {
+        let sim = robot.0.take().unwrap();
+        let _ = Command::new("kill").arg(sim.id().to_string()).status();
+        let sim = sim.wait_with_output().unwrap();
+        panic!(
+            "the dashboard never showed the mug where the camera sees it\n{stderr}\nsim-node: {}",
+            String::from_utf8_lossy(&sim.stderr)
+        );
+    }
+    assert!(stderr.contains("the camera: "), "{stderr}");
+}
