@@ -1,9 +1,11 @@
-//! `goalfilter perceive --scene S --camera FILE (--images DIR | --device /dev/videoN) [--json]`:
-//! where the scene's objects are in each picture, from their markers. A folder's pictures are
-//! taken in name order, `1/--fps` seconds apart; a picture that cannot be read is reported and
-//! skipped, and the command fails at the end if any was. A V4L2 camera's frames are timed by
-//! the clock as they come, until `--frames` or Ctrl-C; a frame that cannot be converted is
-//! reported and skipped, and a camera that stops sending ends the command with an error.
+//! `goalfilter perceive --scene S --camera FILE (--images DIR | --device /dev/videoN | --ros2)
+//! [--publish] [--json]`: where the scene's objects are in each picture, from their markers. A
+//! folder's pictures are taken in name order, `1/--fps` seconds apart; a picture that cannot be
+//! read is reported and skipped, and the command fails at the end if any was. A V4L2 camera's
+//! frames, and a ROS 2 topic's ([`crate::perceive_ros2`]), are timed by the clock as they come,
+//! until `--frames` or Ctrl-C; a frame that cannot be converted is reported and skipped, and a
+//! source that stops sending ends the command with an error. `--publish` sends what is found
+//! out on `/tf` and `/joint_states` as a marker detector would.
 
 use std::path::{Path, PathBuf};
 use std::time::Duration;
