@@ -82,23 +82,7 @@ pub(crate) fn run(args: &SimNodeArgs) -> Result<()> {
         ..SimNodeConfig::default()
     };
     let t = &cfg.topics;
-    println!(
-        "sim-node: scene {} ({} objects) at {:.0} Hz, {} {}\n  twists in on {}, gripper goals on {}, /tf out ({} and every object in {}), joints on {}",
-        scene.name,
-        scene.objects.len(),
-        1.0 / period.as_secs_f64(),
-        if args.zenoh_router {
-            "routing on"
-        } else {
-            "on"
-        },
-        at,
-        t.twist,
-        t.gripper_action,
-        t.ee_frame,
-        t.base_frame,
-        t.joint_states,
-    );
+    println!("{}", banner(args, &scene, period, &at, t, camera.is_some()));
     let mut camera = match camera {
         Some(camera) => {
             println!(
@@ -171,4 +155,38 @@ fn camera_of(
         );
     }
     Ok(Some(goalfilter_perception::camera_file::read_camera(path)?))
+}
+
+/// What the node says it does, as it starts.
+fn banner(
+    args: &SimNodeArgs,
+    scene: &goalfilter_sim::Scene,
+    period: Duration,
+    at: &str,
+    t: &goalfilter_ros2::topics::Topics,
+    with_camera: bool,
+) -> String {
+    format!(
+        "sim-node: scene {} ({} objects) at {:.0} Hz, {} {}\n  twists in on {}, gripper goals on {}, {} out ({}{} in {}){}",
+        scene.name,
+        scene.objects.len(),
+        1.0 / period.as_secs_f64(),
+        if args.zenoh_router {
+            "routing on"
+        } else {
+            "on"
+        },
+        at,
+        t.twist,
+        t.gripper_action,
+        t.tf,
+        t.ee_frame,
+        if with_camera { "" } else { " and every object" },
+        t.base_frame,
+        if with_camera {
+            String::new()
+        } else {
+            format!(", joints on {}", t.joint_states)
+        },
+    )
 }
