@@ -220,12 +220,14 @@ pub(crate) fn execute(args: &DemoArgs) -> Result<Outcome> {
     let pace = Pace::demo(rate_hz, seconds, true, &interrupt);
     let (dashboard, publisher) = crate::demo_cmd::dashboard_for(args, &pace)?;
     let (summary, real_time_priority) = run_watched(make, pace, publisher, !args.json)?;
-    if let Some(camera) = camera {
-        let stats = camera.finish()?;
-        eprintln!(
+    // The session's summary is printed whatever became of the camera.
+    match camera.map(crate::perceive_ros2::CameraNode::finish) {
+        Some(Ok(stats)) => eprintln!(
             "the camera: {} frames through the tracker, {} unusable",
             stats.frames, stats.broken
-        );
+        ),
+        Some(Err(e)) => eprintln!("the camera's thread ended early: {e:#}"),
+        None => {}
     }
     crate::demo_cmd::tidy_temporary_library(&library_path, summary.skills_learnt, !args.json);
     Ok(Outcome {

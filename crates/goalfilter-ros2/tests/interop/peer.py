@@ -152,8 +152,10 @@ def main():
 
         session.declare_subscriber(key("/tf", "tf2_msgs/msg/TFMessage"), on_tf)
         session.declare_subscriber(key("/joint_states", "sensor_msgs/msg/JointState"), on_joints)
+        # /tf and /joint_states go out in the same step, /tf first: wait for both (the first
+        # /tf alone can come before its step's joints).
         deadline = time.time() + 5
-        while not ee and time.time() < deadline:
+        while not (ee and joints) and time.time() < deadline:
             time.sleep(0.01)
         if not ee:
             fail("no /tf with world→tool0 arrived in 5 s")
