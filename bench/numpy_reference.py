@@ -1,67 +1,168 @@
-"""A straightforward numpy implementation of one goalfilter tick, as the baseline that
-`goalfilter bench tick` is compared with (issue 2): smoothing over a 1 s window, the straight-line
-assistive action for every goal, cosine alignment, w ∝ w·exp(β·dt·(cos+1)), floor, cap at 0.95,
-MAP, the paper's arbitration and the blend. Plans are left out (the Rust tick tracks them too), so
-this baseline does less work than the tick it is compared with.
+"""The tick `goalfilter bench tick --no-plans` times, written in numpy: the baseline it is compared with
+(issues 2 and 20).
 
-Run: python3 bench/numpy_reference.py [particles] [ticks]   (prints one JSON object)
-Needs numpy; nothing in the project's build or tests uses this file.
+It does the same work as the Rust tick with the default configuration on the same synthetic workload
+(`goalfilter_core::workload`): N goals on a circle, a simulated human driving toward goal 0 with a
+wobble, pausing and pulling up. Each tick: the input's mean over a 1 s window (a running sum, O(1), as
+the Rust window keeps); the straight-line assistive action for every goal (gain 4 /s, at most
+0.15 m/s); its exponential average (time constant 0.5 s); the cosine of the smoothed input with the
+action (from the way to the goal: the speed limit leaves the direction) and with its average; the
+no-match gate; the update w ∝ w·exp(β·dt·(cos − 1)) with β = 5 /s, the open world's share outside the
+set, the floor 1e-9 and the cap 0.95; goal switching at 0.1 /s; the rest evidence while the human is
+idle (10 /s within 3 cm); the MAP goal held within a margin of 2; the paper's arbitration (α = 0.1
+above 0.8) and the blend. What the Rust tick checks that this workload cannot trigger (feasibility,
+NaN inputs) is left out.
+
+It prints the final weights too, so `goalfilter bench tick` can check that the two computed the same
+belief (to rounding: the window's sum is kept in another order).
+
+Run: python3 bench/numpy_reference.py [particles] [ticks] [warmup]   (prints one JSON object)
+Needs numpy; nothing in the project's build or tests needs this file.
 """
 
 import json
+import math
 import sys
 import time
 
 import numpy as np
 
+DT_S = 0.001
+WINDOW = 1000  # 1 s at 1 kHz
+CYCLE_TICKS = 4000
+START_M = (0.5, 0.0, 0.4)
+GAIN_PER_S, MAX_SPEED = 4.0, 0.15
+BETA_PER_S, FLOOR, CAP = 5.0, 1e-9, 0.95
+SWITCH_RATE_PER_S = 0.1
+REST_PER_S, REST_RADIUS_M = 10.0, 0.03
+MAP_MARGIN = 2.0
+ALPHA, CONFIDENCE = 0.1, 0.8
+IDLE_M_PER_S = 1e-3
+MIN_NORM = 1e-12
+
+
+def workload_input(k: int, ee: np.ndarray, goal0: np.ndarray) -> np.ndarray:
+    """The simulated human's input at tick k (`Workload::input`): not timed."""
+    phase = k % CYCLE_TICKS
+    if phase >= 3400:
+        return np.array([0.0, 0.0, 0.1])
+    if phase >= 3000:
+        return np.zeros(3)
+    toward = goal0 - ee
+    norm = math.sqrt(toward @ toward)
+    toward = toward / norm if norm > 1e-9 else np.array([1.0, 0.0, 0.0])
+    wobble = k * 0.01
+    return (toward + np.array([math.sin(wobble), math.cos(wobble), 0.0]) * 0.3) * 0.1
+
+
+def reweigh(w, outside, factors, neutral):
+    """w·factors, the floor, the cap: `Belief::update`'s arithmetic. Returns w, outside, the MAP index."""
+    w = w * factors
+    outside *= neutral
+    total = w.sum() + outside
+    w /= total
+    outside /= total
+    if (w < FLOOR).any():
+        w = np.maximum(w, FLOOR)
+        total = w.sum() + outside
+        w /= total
+        outside /= total
+    m = int(np.argmax(w))
+    if w[m] > CAP:
+        rest = w.sum() - w[m] + outside
+        scale = (1.0 - CAP) / rest
+        w *= scale
+        outside *= scale
+        w[m] = CAP
+    return w, outside, m
+
 
 def main() -> None:
     n = int(sys.argv[1]) if len(sys.argv) > 1 else 32
     ticks = int(sys.argv[2]) if len(sys.argv) > 2 else 20000
-    dt = 0.001
-    window = 1000  # 1 s at 1 kHz
+    warmup = int(sys.argv[3]) if len(sys.argv) > 3 else 2000
     angles = 2 * np.pi * np.arange(n) / n
     objects = np.stack([0.5 + 0.4 * np.cos(angles), 0.4 * np.sin(angles), np.full(n, 0.05)], axis=1)
     weights = np.full(n, 1.0 / n)
-    ring = np.zeros((window, 3))
-    ee = np.array([0.5, 0.0, 0.4])
-    beta, cap, floor, gain, vmax = 10.0, 0.95, 1e-9, 2.0, 0.15
+    outside = 0.0
+    mean = np.zeros((n, 3))
+    ring = np.zeros((WINDOW, 3))
+    window_sum = np.zeros(3)
+    ee = np.array(START_M)
+    held = -1
+    aligned = None  # None: unknown; True: some cos ≥ 0; False: none aligned
+    assisted_last = False
+    # Per tick's dt: the first tick has none (dt = 0), as in the Rust controller.
+    steps = [
+        (-math.expm1(-dt / 0.5), BETA_PER_S * dt, REST_PER_S * dt, -math.expm1(-SWITCH_RATE_PER_S * dt))
+        for dt in (0.0, DT_S)
+    ]
     samples = np.empty(ticks, dtype=np.int64)
-    for k in range(ticks):
-        w = k * 0.01
-        toward = objects[0] - ee
-        toward /= np.linalg.norm(toward)
-        a_h = 0.1 * (toward + 0.3 * np.array([np.sin(w), np.cos(w), 0.0]))
+    for k in range(warmup + ticks):
+        a_h = workload_input(k, ee, objects[0])
+        step, beta, rest_beta, share = steps[min(k, 1)]
         start = time.perf_counter_ns()
         # --- the tick ---
-        ring[k % window] = a_h
-        smoothed = ring[: min(k + 1, window)].mean(axis=0)
-        a_r = gain * (objects - ee)
-        norms = np.linalg.norm(a_r, axis=1, keepdims=True)
-        a_r = np.where(norms > vmax, a_r * (vmax / np.maximum(norms, 1e-300)), a_r)
-        cos = (a_r @ smoothed) / (np.linalg.norm(a_r, axis=1) * np.linalg.norm(smoothed) + 1e-300)
-        weights = weights * np.exp(beta * dt * (cos + 1.0))
-        weights /= weights.sum()
-        weights = np.maximum(weights, floor)
-        weights /= weights.sum()
-        m = int(np.argmax(weights))
-        if weights[m] > cap:
-            others = weights.sum() - weights[m]
-            weights *= (1.0 - cap) / others
-            weights[m] = cap
-        alpha = 0.1 if (weights[m] > 0.8 and (cos >= 0).any()) else 0.0
-        command = alpha * a_r[m] + (1.0 - alpha) * a_h
+        slot = k % WINDOW
+        if k >= WINDOW:
+            window_sum -= ring[slot]
+        ring[slot] = a_h
+        window_sum += a_h
+        smoothed = window_sum / min(k + 1, WINDOW)
+        active = a_h @ a_h >= IDLE_M_PER_S**2
+        s2 = smoothed @ smoothed
+        unit = smoothed / math.sqrt(s2) if s2 >= 1e-24 else None
+        error = objects - ee
+        dist = np.sqrt(np.einsum("ij,ij->i", error, error))
+        speed = np.minimum(GAIN_PER_S * dist, MAX_SPEED)
+        moving = dist > MIN_NORM
+        a_r = np.where(moving[:, None], error * (speed / np.where(moving, dist, 1.0))[:, None], 0.0)
+        fresh = ~mean.any(axis=1)
+        mean = np.where(fresh[:, None], a_r, mean * (1.0 - step) + a_r * step)
+        if active and unit is not None:
+            cos = np.where(moving, np.clip(error @ unit / np.where(moving, dist, 1.0), -1, 1), np.nan)
+            m2 = np.einsum("ij,ij->i", mean, mean)
+            defined = m2 >= 1e-24
+            evidence = np.where(defined, np.clip(mean @ unit / np.sqrt(np.where(defined, m2, 1.0)), -1, 1), 0.0)
+            aligned = bool((cos >= 0).any())
+            weights, outside, top = reweigh(weights, outside, np.exp(beta * (evidence - 1.0)), math.exp(-beta))
+            weights = (1.0 - share) * weights + share * (1.0 - outside) / n
+            top = int(np.argmax(weights))
+        elif active:
+            aligned = False
+            top = int(np.argmax(weights))
+        else:
+            top = int(np.argmax(weights))
+            if not assisted_last:
+                off = objects - ee
+                at = np.einsum("ij,ij->i", off, off) <= REST_RADIUS_M**2
+                if at.any():
+                    weights, outside, top = reweigh(weights, outside, np.exp(rest_beta * (at - 1.0)), math.exp(-rest_beta))
+        if held >= 0 and held != top and weights[top] <= (1.0 + MAP_MARGIN) * weights[held]:
+            top = held
+        held = top
+        if aligned and weights[top] > CONFIDENCE:
+            command = ALPHA * a_r[top] + (1.0 - ALPHA) * a_h
+            assisted_last = True
+        else:
+            command = a_h
+            assisted_last = False
         # ---
-        samples[k] = time.perf_counter_ns() - start
-        ee = ee + command * dt
+        if k >= warmup:
+            samples[k - warmup] = time.perf_counter_ns() - start
+        ee = ee + command * DT_S
+        if (k + 1) % CYCLE_TICKS == 0:
+            ee = np.array(START_M)
     samples.sort()
     print(json.dumps({
         "bench": "tick-numpy",
         "particles": n,
         "ticks": ticks,
+        "warmup": warmup,
         "numpy": np.__version__,
-        "p50_ns": int(samples[len(samples) // 2]),
-        "p99_ns": int(samples[int(len(samples) * 0.99)]),
+        "p50_ns": int(samples[(len(samples) - 1) // 2]),
+        "p99_ns": int(samples[(len(samples) - 1) * 99 // 100]),
+        "weights": weights.tolist(),
     }))
 
 

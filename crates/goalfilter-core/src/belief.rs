@@ -26,35 +26,58 @@ pub struct Belief {
 /// Largest exponent step one update may take; keeps `exp` far inside f64's range.
 const MAX_BETA_PER_UPDATE: f64 = 300.0;
 
-/// `w_i *= exp(β·(cos_i − 1))` for every weight (undefined or missing alignments count as 0);
-/// returns the new sum. Generic over `exp` so that each variant is compiled with it inlined.
+/// `w_i *= exp(β·(cos_i − 1))` for every weight (undefined — NaN or ±∞ — or missing alignments
+/// count as 0); returns the new sum. Generic over `exp` so that each variant is compiled with it
+/// inlined.
 #[inline]
 fn multiply_by_likelihoods(
     weights: &mut [f64],
-    cos: &[Option<f64>],
+    cos: &[f64],
     beta: f64,
     exp: impl Fn(f64) -> f64,
 ) -> f64 {
-    let factor = |c: &Option<f64>| {
-        let c = match c {
-            Some(c) if c.is_finite() => c.clamp(-1.0, 1.0),
-            _ => 0.0,
+    let factor = |c: f64| {
+        let c = if c.is_finite() {
+            c.clamp(-1.0, 1.0)
+        } else {
+            0.0
         };
         exp(beta * (c - 1.0))
     };
     let scored_len = cos.len().min(weights.len());
     let (scored, unscored) = weights.split_at_mut(scored_len);
-    let mut total = 0.0;
-    for (w, c) in scored.iter_mut().zip(cos) {
+    for (w, &c) in scored.iter_mut().zip(&cos[..scored_len]) {
         *w *= factor(c);
-        total += *w;
     }
-    let undefined = factor(&None);
+    let undefined = factor(f64::NAN);
     for w in unscored {
         *w *= undefined;
-        total += *w;
     }
-    total
+    sum(weights)
+}
+
+/// The sum of `xs` in four running sums (the loop vectorises; the order, and so the result,
+/// is the same on every machine).
+#[inline]
+fn sum(xs: &[f64]) -> f64 {
+    let mut acc = [0.0; 4];
+    let chunks = xs.chunks_exact(4);
+    let rest = chunks.remainder();
+    for c in chunks {
+        for (a, x) in acc.iter_mut().zip(c) {
+            *a += x;
+        }
+    }
+    rest.iter()
+        .fold((acc[0] + acc[1]) + (acc[2] + acc[3]), |t, x| t + x)
+}
+
+/// The first largest of `xs` and where it is (`None` when empty; NaN is never largest).
+#[inline]
+fn argmax(xs: &[f64]) -> Option<(ParticleIndex, f64)> {
+    let largest = xs.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let i = xs.iter().position(|&x| x == largest)?;
+    Some((ParticleIndex(i), largest))
 }
 
 /// `1/k!` for k = 0..=13.
@@ -201,20 +224,14 @@ impl Belief {
 
     /// The maximum a-posteriori particle and its weight (the first of equals).
     pub fn map(&self) -> Option<(ParticleIndex, f64)> {
-        let mut best: Option<(ParticleIndex, f64)> = None;
-        for (i, &w) in self.weights.iter().enumerate() {
-            if best.is_none_or(|(_, b)| w > b) {
-                best = Some((ParticleIndex(i), w));
-            }
-        }
-        best
+        argmax(&self.weights)
     }
 
     /// The paper's update, `w_i ∝ w_i·exp(β·(cos_i + 1))`, then a floor and the cap.
     ///
-    /// `cos[i]` is particle `i`'s cosine alignment, or `None` when it is undefined (a zero or
-    /// broken assistive action); an undefined alignment counts as 0, neither for nor against, and
-    /// values are clamped to [-1, 1]. Each factor is computed as `exp(β·(cos_i − 1))`, which
+    /// `cos[i]` is particle `i`'s cosine alignment, NaN when it is undefined (a zero or broken
+    /// assistive action); an undefined alignment (NaN or ±∞) counts as 0, neither for nor
+    /// against, and values are clamped to [-1, 1]. Each factor is computed as `exp(β·(cos_i − 1))`, which
     /// differs from the paper's by the constant `exp(2β)` (gone after normalisation) and cannot
     /// overflow; β above 300 per update is treated as 300 so it cannot underflow either. `floor`
     /// (≥ 0) keeps every weight at least that large so a goal can recover; `cap` (in [0.5, 1]) is
@@ -223,7 +240,7 @@ impl Belief {
     /// MAP particle afterwards, as [`Belief::map`] would. Allocates nothing.
     pub fn update(
         &mut self,
-        cos: &[Option<f64>],
+        cos: &[f64],
         beta: f64,
         floor: f64,
         cap: f64,
@@ -325,11 +342,7 @@ impl Belief {
             return map;
         }
         // Summed, not `1 − w_max`: near the cap that subtraction would cancel catastrophically.
-        let rest: f64 = (self.weights.iter().enumerate())
-            .filter(|&(i, _)| i != m)
-            .map(|(_, w)| w)
-            .sum::<f64>()
-            + self.outside;
+        let rest = sum(&self.weights[..m]) + sum(&self.weights[m + 1..]) + self.outside;
         let others_total = 1.0 - cap;
         if rest > 0.0 {
             let scale = others_total / rest;
@@ -360,21 +373,17 @@ impl Belief {
         }
         let inverse = 1.0 / total;
         self.outside *= inverse;
-        let mut floored_total = self.outside;
-        let mut raised = false;
-        let mut best: Option<(ParticleIndex, f64)> = None;
-        for (i, w) in self.weights.iter_mut().enumerate() {
+        let mut raised = 0_usize;
+        for w in &mut self.weights {
             let scaled = *w * inverse;
-            raised |= scaled < floor;
+            raised += usize::from(scaled < floor);
             *w = scaled.max(floor);
-            floored_total += *w;
-            if best.is_none_or(|(_, b)| *w > b) {
-                best = Some((ParticleIndex(i), *w));
-            }
         }
-        if !raised {
+        let best = argmax(&self.weights);
+        if raised == 0 {
             return best;
         }
+        let floored_total = sum(&self.weights) + self.outside;
         // Scaling by a positive number keeps the MAP where it is.
         let inverse = 1.0 / floored_total;
         for w in &mut self.weights {
@@ -443,7 +452,7 @@ mod tests {
         // cos = (1, 0, −1), β = 0.5: factors e⁰, e^−0.5, e^−1 and, for the outside, e^−0.5.
         // 0.45, 0.163763, 0.066218, 0.060653; sum 0.740635 → (0.607587, 0.221112, 0.089407,
         // 0.081893).
-        b.update(&[Some(1.0), Some(0.0), Some(-1.0)], 0.5, 0.0, 1.0);
+        b.update(&[1.0, 0.0, -1.0], 0.5, 0.0, 1.0);
         assert_close(&weights(&b), &[0.607_587, 0.221_112, 0.089_407], 2e-6);
         assert!((b.outside() - 0.081_893).abs() < 2e-6, "{b:?}");
         // Forgetting mixes the goals toward uniform and leaves the outside alone.
@@ -472,7 +481,7 @@ mod tests {
         d.suppress(&[false, false], 0.0, 0.95, true);
         assert_eq!((weights(&d), d.outside()), (vec![0.0, 0.0], 1.0));
         let mut e = Belief::uniform(goals(&["a", "b"])).unwrap();
-        e.update(&[Some(1.0), Some(-1.0)], 1.0, 0.0, 1.0);
+        e.update(&[1.0, -1.0], 1.0, 0.0, 1.0);
         e.suppress(&[true, false], 0.0, 0.95, true);
         assert!(
             e.outside() > 0.0,
@@ -520,7 +529,7 @@ mod tests {
     fn two_goals_by_hand() {
         // Uniform prior, cos = (1, 0), β = 1: w ∝ (0.5·e², 0.5·e¹) → (e/(e+1), 1/(e+1)).
         let mut b = Belief::uniform(goals(&["a", "b"])).unwrap();
-        b.update(&[Some(1.0), Some(0.0)], 1.0, 0.0, 1.0);
+        b.update(&[1.0, 0.0], 1.0, 0.0, 1.0);
         assert_close(&weights(&b), &[0.731_058_578_6, 0.268_941_421_4], 1e-9);
     }
 
@@ -531,12 +540,12 @@ mod tests {
         // sum 2.053757295 → (0.661783, 0.240835, 0.097382).
         let mut b =
             Belief::from_weights(goals(&["a", "b", "c"]).into_iter().zip([5.0, 3.0, 2.0])).unwrap();
-        b.update(&[Some(1.0), Some(0.0), Some(-1.0)], 0.5, 0.0, 1.0);
+        b.update(&[1.0, 0.0, -1.0], 0.5, 0.0, 1.0);
         assert_close(&weights(&b), &[0.661_783, 0.240_835, 0.097_382], 1e-6);
         // An undefined alignment counts as cos = 0: the same update with b undefined.
         let mut c =
             Belief::from_weights(goals(&["a", "b", "c"]).into_iter().zip([5.0, 3.0, 2.0])).unwrap();
-        c.update(&[Some(1.0), None, Some(-1.0)], 0.5, 0.0, 1.0);
+        c.update(&[1.0, f64::NAN, -1.0], 0.5, 0.0, 1.0);
         assert_close(&weights(&c), &weights(&b), 1e-12);
     }
 
@@ -550,7 +559,7 @@ mod tests {
         assert_close(&weights(&b), &[0.95, 0.05 * 2.0 / 3.0, 0.05 / 3.0], 1e-12);
         // Repeated strong evidence never pushes the leader past the cap.
         for _ in 0..1000 {
-            b.update(&[Some(1.0), Some(-1.0), Some(-1.0)], 5.0, 0.0, 0.95);
+            b.update(&[1.0, -1.0, -1.0], 5.0, 0.0, 0.95);
         }
         let w = weights(&b);
         assert!((w[0] - 0.95).abs() < 1e-12, "{w:?}");
@@ -569,13 +578,13 @@ mod tests {
     fn the_floor_keeps_a_losing_goal_recoverable() {
         let mut b = Belief::uniform(goals(&["a", "b"])).unwrap();
         for _ in 0..10_000 {
-            b.update(&[Some(1.0), Some(-1.0)], 2.0, 1e-6, 1.0);
+            b.update(&[1.0, -1.0], 2.0, 1e-6, 1.0);
         }
         assert!(weights(&b)[1] >= 0.999e-6);
         // Without a floor it underflows to zero and can never come back.
         let mut c = Belief::uniform(goals(&["a", "b"])).unwrap();
         for _ in 0..10_000 {
-            c.update(&[Some(1.0), Some(-1.0)], 2.0, 0.0, 1.0);
+            c.update(&[1.0, -1.0], 2.0, 0.0, 1.0);
         }
         assert_eq!(weights(&c)[1], 0.0);
     }
@@ -596,10 +605,7 @@ mod tests {
     fn update_returns_the_map_it_leaves() {
         let mut b =
             Belief::from_weights(goals(&["a", "b", "c"]).into_iter().zip([1.0, 3.0, 2.0])).unwrap();
-        for cos in [
-            [Some(1.0), None, Some(-1.0)],
-            [Some(-1.0), Some(1.0), Some(0.5)],
-        ] {
+        for cos in [[1.0, f64::NAN, -1.0], [-1.0, 1.0, 0.5]] {
             for _ in 0..40 {
                 let returned = b.update(&cos, 0.3, 1e-9, 0.95);
                 assert_eq!(returned, b.map());

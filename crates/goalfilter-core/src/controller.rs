@@ -16,9 +16,16 @@ use crate::error::{Error, Result};
 use crate::geometry::Twist;
 use crate::goal::Goal;
 use crate::input::{Gripper, HumanInput, InputWindow};
+use crate::lanes::{Lanes, Scoring, SteerInput};
 use crate::observation::{Alignment, InputDirection};
 use crate::plan::{Plan, PlanTracker};
 use crate::state::PerceivedState;
+
+/// An alignment lane's value as an `Option` (NaN: undefined).
+#[inline]
+fn defined(c: f64) -> Option<f64> {
+    (!c.is_nan()).then_some(c)
+}
 
 /// A problem with this tick's numbers.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -60,25 +67,24 @@ pub struct Controller {
     belief: Belief,
     trackers: Vec<PlanTracker>,
     window: InputWindow,
-    a_r: Vec<Twist>,
-    /// Per particle: `a_R` averaged as the input is (`observation.average_assistance`); the
-    /// belief's update counts its cosine with the smoothed input (`evidence_cos`).
-    a_r_mean: Vec<Twist>,
-    /// Per particle: the cosine between the smoothed input and the averaged `a_R`, which the
-    /// belief's update counts (the gate and the arbitration judge `cos`, the `a_R` of now).
-    evidence_cos: Vec<Option<f64>>,
-    cos: Vec<Option<f64>>,
+    /// Per particle, in structure-of-arrays form: `a_R`; `a_R` averaged as the input is
+    /// (`observation.average_assistance`); the cosine between the smoothed input and the
+    /// averaged `a_R`, which the belief's update counts; the cosine with the `a_R` of now,
+    /// which the gate and the arbitration judge.
+    lanes: Lanes,
     /// Per particle: the cosine between the smoothed input and the way to its anchor (the
-    /// progress likelihood's, when `progress_per_m` > 0).
-    anchor_cos: Vec<Option<f64>>,
+    /// progress likelihood's, when `progress_per_m` > 0; NaN: undefined).
+    anchor_cos: Vec<f64>,
     /// Per particle, for the rest evidence: 1 when the hand rests within the rest radius of
-    /// where the goal needs it ([`PlanTracker::rest_distance_m`]), else 0 (undefined when
-    /// that is not known).
-    rest_at: Vec<Option<f64>>,
+    /// where the goal needs it ([`PlanTracker::rest_distance_m`]), else 0 (NaN when that is
+    /// not known).
+    rest_at: Vec<f64>,
     /// The last tick blended assistance in (the arm may be moving on its own).
     assisted_last: bool,
     /// Per particle: can it be pursued from the state now (see [`Controller::set_possible`])?
     possible: Vec<bool>,
+    /// How many particles cannot.
+    impossible: usize,
     alignment: Alignment,
     committed: Commitment,
     /// Assistance held back (α = 0) by the caller, e.g. while a new goal set is inferred.
@@ -105,14 +111,12 @@ impl Controller {
             belief: Belief::default(),
             trackers: Vec::new(),
             window,
-            a_r: Vec::new(),
-            a_r_mean: Vec::new(),
-            evidence_cos: Vec::new(),
-            cos: Vec::new(),
+            lanes: Lanes::default(),
             anchor_cos: Vec::new(),
             rest_at: Vec::new(),
             assisted_last: false,
             possible: Vec::new(),
+            impossible: 0,
             alignment: Alignment::Unknown,
             committed: Commitment::Free,
             suspended: false,
@@ -162,22 +166,29 @@ impl Controller {
         }
     }
 
-    /// The last tick's `a_R`, one per particle.
-    pub fn assistive_actions(&self) -> &[Twist] {
-        &self.a_r
+    /// The last tick's `a_R` of a particle.
+    pub fn assistive_action(&self, i: ParticleIndex) -> Option<Twist> {
+        (i.0 < self.lanes.len()).then(|| self.lanes.a_r(i.0))
     }
 
-    /// The last active tick's alignments with the `a_R` of the moment, one per particle
-    /// (`None`: undefined): what the gate and the arbitration judge.
-    pub fn cosines(&self) -> &[Option<f64>] {
-        &self.cos
+    /// True when a particle's last `a_R` held the hand in place: it is at a waypoint, within
+    /// its position tolerance, while its orientation or gripper is still to come
+    /// ([`PlanTracker::holds_position`]).
+    pub fn holds_position(&self, i: ParticleIndex) -> bool {
+        self.lanes.holds.get(i.0).copied().unwrap_or(false)
     }
 
-    /// The last active tick's alignments with the averaged `a_R`
+    /// A particle's alignment at the last active tick with the `a_R` of the moment (`None`:
+    /// undefined): what the gate and the arbitration judge.
+    pub fn cosine(&self, i: ParticleIndex) -> Option<f64> {
+        self.lanes.cos.get(i.0).copied().and_then(defined)
+    }
+
+    /// A particle's alignment at the last active tick with the averaged `a_R`
     /// (`observation.average_assistance`; the `a_R` of the moment when it is off): what the
     /// belief's update counts.
-    pub fn evidence_cosines(&self) -> &[Option<f64>] {
-        &self.evidence_cos
+    pub fn evidence_cosine(&self, i: ParticleIndex) -> Option<f64> {
+        self.lanes.evidence_cos.get(i.0).copied().and_then(defined)
     }
 
     /// What arbitration sees of this tick: the selected particle and its weight, its alignment
@@ -194,7 +205,7 @@ impl Controller {
         ArbitrationInput {
             selected: selected.map(|(i, _)| i),
             selected_weight: selected.map_or(0.0, |(_, w)| w),
-            selected_cos: selected.and_then(|(i, _)| self.cos.get(i.0).copied().flatten()),
+            selected_cos: selected.and_then(|(i, _)| self.cosine(i)),
             human_active: active,
             input_axis_share: if active && raw_speed > 0.0 {
                 raw_m_per_s.amax() / raw_speed
@@ -204,7 +215,7 @@ impl Controller {
             selected_planned_raw_cos: selected
                 .filter(|(i, _)| self.trackers.get(i.0).is_some_and(|t| t.plan().is_some()))
                 .and_then(|(i, _)| {
-                    let a_r = self.a_r.get(i.0)?.linear_m_per_s;
+                    let a_r = self.assistive_action(i)?.linear_m_per_s;
                     let norms = raw_speed * a_r.norm();
                     (norms > 0.0 && norms.is_finite()).then(|| raw_m_per_s.dot(&a_r) / norms)
                 }),
@@ -248,23 +259,22 @@ impl Controller {
             })
             .collect();
         // A goal that persists keeps its averaged assistance, as it keeps its tracker.
-        self.a_r_mean = merged
-            .goals()
-            .iter()
-            .map(|goal| {
-                self.belief
-                    .position(goal)
-                    .and_then(|i| self.a_r_mean.get(i.0).copied())
-                    .unwrap_or(Twist::ZERO)
-            })
-            .collect();
+        let mut lanes = Lanes::new(merged.len());
+        for (k, goal) in merged.goals().iter().enumerate() {
+            if let Some(i) = self
+                .belief
+                .position(goal)
+                .filter(|i| i.0 < self.lanes.len())
+            {
+                lanes.set_mean(k, &self.lanes.mean(i.0));
+            }
+        }
+        self.lanes = lanes;
         self.trackers = trackers;
-        self.a_r = vec![Twist::ZERO; merged.len()];
-        self.cos = vec![None; merged.len()];
-        self.evidence_cos = vec![None; merged.len()];
-        self.anchor_cos = vec![None; merged.len()];
-        self.rest_at = vec![None; merged.len()];
+        self.anchor_cos = vec![f64::NAN; merged.len()];
+        self.rest_at = vec![f64::NAN; merged.len()];
         self.possible = vec![true; merged.len()];
+        self.impossible = 0;
         // A MAP goal that persists stays held.
         self.map_held = self
             .map_held
@@ -309,13 +319,15 @@ impl Controller {
         let outside = self.belief.outside();
         let belief = Belief::from_weights(goals).ok()?.with_outside(outside);
         self.trackers = from.iter().map(|&i| self.trackers[i].clone()).collect();
-        self.a_r_mean = from.iter().map(|&i| self.a_r_mean[i]).collect();
+        let mut lanes = Lanes::new(belief.len());
+        for (k, &i) in from.iter().enumerate() {
+            lanes.set_mean(k, &self.lanes.mean(i));
+        }
+        self.lanes = lanes;
         self.possible = from.iter().map(|&i| self.possible[i]).collect();
-        self.a_r = vec![Twist::ZERO; belief.len()];
-        self.cos = vec![None; belief.len()];
-        self.evidence_cos = vec![None; belief.len()];
-        self.anchor_cos = vec![None; belief.len()];
-        self.rest_at = vec![None; belief.len()];
+        self.impossible = self.possible.iter().filter(|p| !**p).count();
+        self.anchor_cos = vec![f64::NAN; belief.len()];
+        self.rest_at = vec![f64::NAN; belief.len()];
         self.map_held = self.map_held.map(|h| ParticleIndex(to[h.0]));
         if let Commitment::To(p) = self.committed {
             self.committed = Commitment::To(ParticleIndex(to[p.0]));
@@ -342,6 +354,7 @@ impl Controller {
         for (p, goal) in self.possible.iter_mut().zip(self.belief.goals()) {
             *p = possible(goal);
         }
+        self.impossible = self.possible.iter().filter(|p| !**p).count();
         let obs = &self.cfg.observation;
         self.belief.suppress(
             &self.possible,
@@ -377,9 +390,12 @@ impl Controller {
     fn update_belief(&mut self, dt: Duration) -> Option<(ParticleIndex, f64)> {
         let obs = &self.cfg.observation;
         let beta = obs.beta_per_s * dt.as_secs_f64();
-        let mut map =
-            self.belief
-                .update(&self.evidence_cos, beta, obs.weight_floor, obs.weight_cap);
+        let mut map = self.belief.update(
+            &self.lanes.evidence_cos,
+            beta,
+            obs.weight_floor,
+            obs.weight_cap,
+        );
         if obs.progress_per_m > 0.0 {
             // exp(k·|v|·dt·cos) toward each anchor: the distance gained, times k (the constant
             // the update adds to every exponent cancels in the normalisation).
@@ -404,7 +420,7 @@ impl Controller {
         map: Option<(ParticleIndex, f64)>,
     ) -> Option<(ParticleIndex, f64)> {
         let obs = &self.cfg.observation;
-        if obs.feasibility && self.possible.iter().any(|p| !p) {
+        if obs.feasibility && self.impossible > 0 {
             self.belief.suppress(
                 &self.possible,
                 obs.weight_floor,
@@ -444,10 +460,10 @@ impl Controller {
             *at = tracker
                 .rest_distance_m(state, goal.destination(), &ee_m, goal.target.is_some())
                 .filter(|d| d.is_finite())
-                .map(|d| if d <= radius_m { 1.0 } else { 0.0 });
+                .map_or(f64::NAN, |d| if d <= radius_m { 1.0 } else { 0.0 });
         }
         // Near no goal, the rest is a pause: every weight would be multiplied alike.
-        if !self.rest_at.contains(&Some(1.0)) {
+        if !self.rest_at.contains(&1.0) {
             return None;
         }
         let map = self
@@ -468,50 +484,52 @@ impl Controller {
             .zip(&mut self.trackers)
             .zip(self.belief.goals())
         {
-            *c = tracker.anchor_m(state, goal.destination()).and_then(|at| {
-                let way = at - ee_m;
-                let size = way.norm() * v.norm();
-                (size > 1e-12 && size.is_finite()).then(|| (way.dot(&v) / size).clamp(-1.0, 1.0))
-            });
+            *c = tracker
+                .anchor_m(state, goal.destination())
+                .and_then(|at| {
+                    let way = at - ee_m;
+                    let size = way.norm() * v.norm();
+                    (size > 1e-12 && size.is_finite())
+                        .then(|| (way.dot(&v) / size).clamp(-1.0, 1.0))
+                })
+                .unwrap_or(f64::NAN);
         }
     }
 
-    /// Every particle's `a_R` for `state` and its average over `dt` more of them; a `Fault`
-    /// when an object's state gave a number that is not finite (that `a_R` is then zero).
-    fn compute_assistive_actions(&mut self, state: &PerceivedState, dt: Duration) -> Option<Fault> {
-        let mut fault = None;
-        let step = self.cfg.observation.assistance_step(dt);
-        for (((tracker, goal), a_r), mean) in self
+    /// Every particle's `a_R` for `state`, its average over `dt` more of them and, when
+    /// scoring, both alignments; a `Fault` when an object's state gave a number that is not
+    /// finite (that `a_R` is then zero). Says whether some alignment with the `a_R` of now is
+    /// ≥ 0. Allocates nothing.
+    fn compute_assistive_actions(
+        &mut self,
+        state: &PerceivedState,
+        dt: Duration,
+        scoring: Scoring<'_>,
+    ) -> (Option<Fault>, bool) {
+        let ee_m = state.robot.world_from_ee.position_m;
+        for (k, (tracker, goal)) in self
             .trackers
             .iter_mut()
             .zip(self.belief.goals())
-            .zip(self.a_r.iter_mut())
-            .zip(self.a_r_mean.iter_mut())
+            .enumerate()
         {
-            *a_r = tracker.assistive_action(state, goal.destination(), &self.cfg.tracker);
-            // One test for six numbers: NaN and ±∞ survive into the sum of squares.
-            let size = a_r.linear_m_per_s.norm_squared() + a_r.angular_rad_per_s.norm_squared();
-            if !size.is_finite() {
-                *a_r = Twist::ZERO;
-                fault = Some(Fault::ObjectStateNotFinite);
-            }
-            // Held in place, the action's linear part is no direction to judge the human by.
-            let evidence = if tracker.holds_position() {
-                Twist {
-                    linear_m_per_s: nalgebra::Vector3::zeros(),
-                    ..*a_r
-                }
-            } else {
-                *a_r
-            };
-            // An average that has nothing yet starts at the first sample, as the window does.
-            *mean = if step >= 1.0 || *mean == Twist::ZERO {
-                evidence
-            } else {
-                mean.scaled(1.0 - step).plus(&evidence.scaled(step))
-            };
+            let aim = tracker.aim(state, goal.destination(), &self.cfg.tracker);
+            self.lanes.set_aim(k, &aim, &ee_m);
         }
-        fault
+        let input = SteerInput {
+            ee_m,
+            tracker: &self.cfg.tracker,
+            step: self.cfg.observation.assistance_step(dt),
+            scoring,
+        };
+        let fast = self.lanes.steer(&input);
+        let slow = self
+            .lanes
+            .recompute(&mut self.trackers, self.belief.goals(), state, &input);
+        let fault = (fast || slow).then_some(Fault::ObjectStateNotFinite);
+        let any_aligned =
+            matches!(scoring, Scoring::Toward(_)) && self.lanes.cos.iter().any(|&c| c >= 0.0);
+        (fault, any_aligned)
     }
 
     /// One control step. Never allocates, never panics, never blocks.
@@ -542,17 +560,13 @@ impl Controller {
         let obs = &self.cfg.observation;
         let active = !obs.is_idle(&input.twist);
         let direction = InputDirection::new(&self.smoothed, obs.subspace);
-        let fault = self.compute_assistive_actions(state, dt);
+        let scoring = match (&direction, active) {
+            (_, false) => Scoring::Idle,
+            (Some(d), true) => Scoring::Toward(d),
+            (None, true) => Scoring::Undirected,
+        };
+        let (fault, any_aligned) = self.compute_assistive_actions(state, dt, scoring);
         if active {
-            // A loop of its own, so the square roots and divisions of different particles overlap.
-            let mut any_aligned = false;
-            for (cos, a_r) in self.cos.iter_mut().zip(&self.a_r) {
-                *cos = direction.as_ref().and_then(|d| d.cosine(a_r));
-                any_aligned |= cos.is_some_and(|c| c >= 0.0);
-            }
-            for (cos, a_r) in self.evidence_cos.iter_mut().zip(&self.a_r_mean) {
-                *cos = direction.as_ref().and_then(|d| d.cosine(a_r));
-            }
             if self.cfg.observation.progress_per_m > 0.0 {
                 self.anchor_cosines(state);
             }
@@ -587,18 +601,18 @@ impl Controller {
             _ => None,
         };
         let arbitration_input = self.arbitration_input(selected, &input.twist, active);
-        let cos = &self.cos;
+        let cos = &self.lanes.cos;
         let Blend { assisted, alpha } = if self.suspended {
             Blend::default()
         } else {
             self.cfg
                 .arbitration
                 .decide(&arbitration_input, &mut self.committed, |k| {
-                    cos.get(k.0).copied().flatten()
+                    cos.get(k.0).copied().and_then(defined)
                 })
         };
-        let twist = match assisted.and_then(|k| self.a_r.get(k.0)) {
-            Some(a_r) => blend(alpha, a_r, &input.twist),
+        let twist = match assisted.and_then(|k| self.assistive_action(k)) {
+            Some(a_r) => blend(alpha, &a_r, &input.twist),
             None => input.twist,
         };
         if !twist.is_finite() {

@@ -72,6 +72,7 @@ pub mod goal;
 pub mod history;
 pub mod input;
 pub mod judge;
+mod lanes;
 pub mod observation;
 pub mod plan;
 pub mod proposer;

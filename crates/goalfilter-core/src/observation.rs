@@ -365,6 +365,36 @@ pub struct InputDirection {
 }
 
 impl InputDirection {
+    /// No direction at all: every cosine with it is 0 (a placeholder where none is scored).
+    pub(crate) const NONE: Self = Self {
+        linear_unit: Vector3::new(0.0, 0.0, 0.0),
+        angular_unit: Vector3::new(0.0, 0.0, 0.0),
+        length_scale_m: 0.0,
+    };
+
+    /// The linear part of the unit direction (on the linear and angular sub-space, a 6-vector's).
+    #[inline]
+    pub(crate) fn linear_unit(&self) -> (f64, f64, f64) {
+        (self.linear_unit.x, self.linear_unit.y, self.linear_unit.z)
+    }
+
+    /// The angular part of the unit direction, in m/s per the length scale (zero on the linear
+    /// sub-space).
+    #[inline]
+    pub(crate) fn angular_unit(&self) -> (f64, f64, f64) {
+        (
+            self.angular_unit.x,
+            self.angular_unit.y,
+            self.angular_unit.z,
+        )
+    }
+
+    /// Metres per radian at which rotations count (0: the linear sub-space).
+    #[inline]
+    pub(crate) fn angular_scale_m(&self) -> f64 {
+        self.length_scale_m
+    }
+
     /// The direction of `a_h`, or `None` when it has none (zero or not finite).
     pub fn new(a_h: &Twist, subspace: CosineSubspace) -> Option<Self> {
         let length_scale_m = match subspace {

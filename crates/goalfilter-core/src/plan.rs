@@ -14,6 +14,9 @@ use crate::goal::ObjectId;
 use crate::input::Gripper;
 use crate::state::PerceivedState;
 
+mod aim;
+pub(crate) use aim::{Aim, SteerAim};
+
 /// The frame a waypoint is written in.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub enum Frame {
@@ -274,6 +277,8 @@ pub struct PlanTracker {
     /// The last action steered toward a waypoint the hand is already at, within its position
     /// tolerance, while its orientation or gripper is still to come.
     holds_position: bool,
+    /// The last [`Aim`] of a plan's waypoint, with what it was computed from.
+    aim_cache: Option<aim::AimCache>,
 }
 
 /// Where `wp` asks the hand at `ee_m` to be in the world now ([`Waypoint::nearest_m`]), or
@@ -311,6 +316,7 @@ impl PlanTracker {
         self.frame_cache = None;
         self.next_frame_cache = None;
         self.previous_m = None;
+        self.aim_cache = None;
     }
 
     /// The plan being followed.

@@ -230,7 +230,7 @@ fn bad_numbers_give_zero_and_a_fault_never_a_panic() {
     state.objects[1].world_from_object.position_m.y = f64::NAN;
     let cmd = c.tick(&input(20, 0.1, 0.0), &state);
     assert_eq!(cmd.fault, Some(Fault::ObjectStateNotFinite));
-    assert_eq!(c.assistive_actions()[1], Twist::ZERO);
+    assert_eq!(c.assistive_action(ParticleIndex(1)).unwrap(), Twist::ZERO);
     assert!(cmd.twist.is_finite());
     // The NaN sample never entered the smoothing window.
     assert!(c.smoothed_input().is_finite());
@@ -261,8 +261,20 @@ fn a_new_goal_set_keeps_the_plans_of_goals_that_persist() {
     assert!(err.contains("open(oven) is not in the goal set"), "{err}");
     // The plan steers: up toward (0, 0, 1) rather than along the straight line.
     c.tick(&input(0, 0.0, 0.0), &state);
-    assert!(c.assistive_actions()[1].linear_m_per_s.z > 0.0);
-    assert_eq!(c.assistive_actions()[1].linear_m_per_s.x, 0.0);
+    assert!(
+        c.assistive_action(ParticleIndex(1))
+            .unwrap()
+            .linear_m_per_s
+            .z
+            > 0.0
+    );
+    assert_eq!(
+        c.assistive_action(ParticleIndex(1))
+            .unwrap()
+            .linear_m_per_s
+            .x,
+        0.0
+    );
 }
 
 #[test]
@@ -331,7 +343,7 @@ fn full_autonomy_drives_alone_while_the_human_lets_go_until_overridden() {
     for j in 1..=50 {
         let cmd = c.tick(&input(10 * (k + j), 0.0, 0.0), &state);
         assert_eq!(cmd.alpha, 1.0);
-        assert_eq!(cmd.twist, c.assistive_actions()[0]);
+        assert_eq!(cmd.twist, c.assistive_action(ParticleIndex(0)).unwrap());
     }
     // The human pushes the other way long enough for the smoothed input to turn: control returns.
     let mut released = false;
@@ -393,7 +405,7 @@ fn without_a_plan_a_goal_with_a_target_heads_for_the_target() {
     let place = Goal::with_target("place", "behind", "ahead");
     c.set_goal_set(&Belief::uniform([place, Goal::new("reach", "side")]).unwrap());
     c.tick(&input(0, 0.1, 0.0), &scene());
-    let a_r = c.assistive_actions()[0].linear_m_per_s;
+    let a_r = c.assistive_action(ParticleIndex(0)).unwrap().linear_m_per_s;
     assert!(
         a_r.x > 0.0 && a_r.y.abs() < 1e-12 && a_r.z.abs() < 1e-12,
         "{a_r:?}"
@@ -477,8 +489,8 @@ fn the_assistance_is_averaged_as_the_input_is_so_passing_a_goal_does_not_turn_it
             c.tick(&input(u64::from(k) * 10, 0.1, 0.0), &state);
         }
         // The gate and the arbitration still judge the a_R of the moment.
-        assert!((c.cosines()[0].unwrap() + 1.0).abs() < 1e-9);
-        c.evidence_cosines()[0].unwrap()
+        assert!((c.cosine(ParticleIndex(0)).unwrap() + 1.0).abs() < 1e-9);
+        c.evidence_cosine(ParticleIndex(0)).unwrap()
     };
     assert!((cosine_at_1200_ms(false) + 1.0).abs() < 1e-9);
     assert!((cosine_at_1200_ms(true) - 1.0).abs() < 1e-9);
@@ -625,12 +637,16 @@ fn a_plan_holding_the_hand_at_a_waypoint_gives_no_linear_evidence() {
     for k in 0..50 {
         c.tick(&input(10 * k, -0.005, 0.0), &state);
     }
-    assert!(c.tracker(ParticleIndex(0)).unwrap().holds_position());
+    assert!(c.holds_position(ParticleIndex(0)));
     assert!(
-        c.assistive_actions()[0].linear_m_per_s.x > 0.0,
+        c.assistive_action(ParticleIndex(0))
+            .unwrap()
+            .linear_m_per_s
+            .x
+            > 0.0,
         "it still steers"
     );
-    assert_eq!(c.evidence_cosines()[0], None);
+    assert_eq!(c.evidence_cosine(ParticleIndex(0)), None);
     let w = weights(&c);
     // "side" is orthogonal to the drift (cosine 0): the two stay as they were.
     assert!((w[0] - w[1]).abs() < 1e-9, "{w:?}");

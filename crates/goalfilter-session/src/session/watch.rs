@@ -114,7 +114,7 @@ impl<W: crate::workcell::Workcell> Session<W> {
     ) {
         let against = map.and_then(|(goal, w)| {
             let i = self.controller.belief().position(goal)?.0;
-            let cos = self.controller.cosines().get(i).copied().flatten()?;
+            let cos = self.controller.cosine(goalfilter_core::ParticleIndex(i))?;
             (*w > self.cfg.confident_weight && active && cos < 0.0).then_some(goal)
         });
         let Some(goal) = against else {

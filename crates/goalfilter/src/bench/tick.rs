@@ -1,4 +1,5 @@
-//! `goalfilter bench tick`: the control tick's latency and allocations.
+//! `goalfilter bench tick`: the control tick's latency and allocations at several goal-set
+//! sizes, with and without skill plans, against the numpy baseline in the same run.
 
 use std::time::{Duration, Instant};
 
@@ -9,12 +10,14 @@ use goalfilter_core::workload::Workload;
 use goalfilter_core::{Alignment, Config};
 use serde::Serialize;
 
+mod numpy;
+
 #[derive(Debug, Args)]
 pub(crate) struct TickArgs {
-    /// Number of particles (goals) in the belief.
-    #[arg(long, default_value_t = 32)]
-    particles: usize,
-    /// Ticks to time, after warm-up.
+    /// Numbers of particles (goals) in the belief, comma-separated.
+    #[arg(long, value_delimiter = ',', default_values_t = [4, 32, 256])]
+    particles: Vec<usize>,
+    /// Ticks to time per run, after warm-up.
     #[arg(long, default_value_t = 100_000)]
     ticks: usize,
     /// Ticks to run before timing (fills the smoothing window, settles caches).
@@ -23,32 +26,63 @@ pub(crate) struct TickArgs {
     /// Control rate the workload's timestamps assume, Hz.
     #[arg(long, default_value_t = 1000.0)]
     rate_hz: f64,
-    /// Give every goal the straight-line action (no plans), as the numpy baseline does.
+    /// Only the straight-line action (no plans), the work the numpy baseline does; without
+    /// it, every size runs both ways.
     #[arg(long)]
     no_plans: bool,
+    /// Ticks the numpy baseline times per size, after the same warm-up (0: leave it out).
+    #[arg(long, default_value_t = 20_000)]
+    numpy_ticks: usize,
+    /// The Python with numpy that runs the baseline.
+    #[arg(long, default_value = "python3")]
+    python: String,
+    /// The baseline's script; by default the one in the bench folder here, else the source tree's.
+    #[arg(long)]
+    numpy_script: Option<std::path::PathBuf>,
     /// Print one JSON object instead of a table.
     #[arg(long)]
     json: bool,
 }
 
+/// One timed run: one size, with or without plans.
 #[derive(Debug, Serialize)]
-struct TickReport {
-    bench: &'static str,
+struct TickRun {
     particles: usize,
-    ticks: usize,
-    rate_hz: f64,
     plans: bool,
     p50_ns: u64,
     p90_ns: u64,
     p99_ns: u64,
     max_ns: u64,
     mean_ns: f64,
+    /// The median per particle: flat when the cost is linear in N.
+    p50_ns_per_particle: f64,
     allocs_per_tick: f64,
-    /// Median cost of the two clock reads around each tick, included in every sample above.
-    timer_overhead_ns: u64,
     ticks_aligned: usize,
     ticks_none_aligned: usize,
     ticks_assisted: usize,
+}
+
+/// Per size: the numpy baseline's and the plans' cost against the straight-line tick's.
+#[derive(Debug, Serialize)]
+struct Ratio {
+    particles: usize,
+    /// numpy's p50 over the straight-line tick's (the aim: ≥ 100).
+    numpy_over_straight_p50: Option<f64>,
+    /// The tick with plans over the straight-line tick, p50 (the aim: ≤ 1.5).
+    plans_over_straight_p50: Option<f64>,
+}
+
+#[derive(Debug, Serialize)]
+struct TickReport {
+    bench: &'static str,
+    ticks: usize,
+    warmup: usize,
+    rate_hz: f64,
+    /// Median cost of the two clock reads around each tick, included in every sample.
+    timer_overhead_ns: u64,
+    runs: Vec<TickRun>,
+    numpy: numpy::NumpyReport,
+    ratios: Vec<Ratio>,
 }
 
 pub(crate) fn run(args: &TickArgs) -> Result<()> {
@@ -63,8 +97,8 @@ pub(crate) fn run(args: &TickArgs) -> Result<()> {
 
 fn bench_tick(args: &TickArgs) -> Result<TickReport> {
     ensure!(
-        args.particles >= 1,
-        "--particles must be at least 1, got {}",
+        !args.particles.is_empty() && args.particles.iter().all(|&n| n >= 1),
+        "--particles must list sizes of at least 1, got {:?}",
         args.particles
     );
     ensure!(
@@ -78,15 +112,64 @@ fn bench_tick(args: &TickArgs) -> Result<TickReport> {
         args.rate_hz
     );
     let dt = Duration::from_secs_f64(1.0 / args.rate_hz);
-    let mut w = Workload::ring(args.particles, dt, Config::default())
-        .context("building the synthetic workload")?;
-    if args.no_plans {
+    let mut samples_ns: Vec<u64> = Vec::with_capacity(args.ticks);
+    let mut runs = Vec::new();
+    for &n in &args.particles {
+        for plans in [false, true] {
+            if plans && args.no_plans {
+                continue;
+            }
+            runs.push(time_run(n, plans, dt, args, &mut samples_ns)?);
+        }
+    }
+    let timer_overhead_ns = timer_overhead_ns(&mut samples_ns);
+    let numpy = numpy::run(args, dt)?;
+    let ratios = args
+        .particles
+        .iter()
+        .map(|&n| {
+            let p50 = |plans: bool| {
+                runs.iter()
+                    .find(|r| r.particles == n && r.plans == plans)
+                    .map(|r| r.p50_ns as f64)
+            };
+            let numpy_p50 = numpy.p50_ns(n);
+            Ratio {
+                particles: n,
+                numpy_over_straight_p50: numpy_p50.zip(p50(false)).map(|(a, b)| a / b),
+                plans_over_straight_p50: p50(true).zip(p50(false)).map(|(a, b)| a / b),
+            }
+        })
+        .collect();
+    Ok(TickReport {
+        bench: "tick",
+        ticks: args.ticks,
+        warmup: args.warmup,
+        rate_hz: args.rate_hz,
+        timer_overhead_ns,
+        runs,
+        numpy,
+        ratios,
+    })
+}
+
+/// Times `args.ticks` ticks of the workload with `n` goals, into `samples_ns` (reused).
+fn time_run(
+    n: usize,
+    plans: bool,
+    dt: Duration,
+    args: &TickArgs,
+    samples_ns: &mut Vec<u64>,
+) -> Result<TickRun> {
+    let mut w =
+        Workload::ring(n, dt, Config::default()).context("building the synthetic workload")?;
+    if !plans {
         w = w.without_plans();
     }
     for _ in 0..args.warmup {
         w.step();
     }
-    let mut samples_ns: Vec<u64> = Vec::with_capacity(args.ticks);
+    samples_ns.clear();
     let (mut aligned, mut none_aligned, mut assisted) = (0, 0, 0);
     let allocations_before = allocations_on_this_thread();
     for _ in 0..args.ticks {
@@ -104,24 +187,20 @@ fn bench_tick(args: &TickArgs) -> Result<TickReport> {
         w.advance(&command);
     }
     let allocations = allocations_on_this_thread() - allocations_before;
-    let timer_overhead_ns = timer_overhead_ns(&mut samples_ns.clone());
     let mean_ns = samples_ns.iter().map(|&v| v as f64).sum::<f64>() / samples_ns.len() as f64;
     samples_ns.sort_unstable();
     // Nearest-rank percentile, in thousandths.
     let pct = |per_mille: usize| samples_ns[(samples_ns.len() - 1) * per_mille / 1000];
-    Ok(TickReport {
-        bench: "tick",
-        particles: args.particles,
-        ticks: args.ticks,
-        rate_hz: args.rate_hz,
-        plans: !args.no_plans,
+    Ok(TickRun {
+        particles: n,
+        plans,
         p50_ns: pct(500),
         p90_ns: pct(900),
         p99_ns: pct(990),
         max_ns: pct(1000),
         mean_ns,
+        p50_ns_per_particle: pct(500) as f64 / n as f64,
         allocs_per_tick: allocations as f64 / args.ticks as f64,
-        timer_overhead_ns,
         ticks_aligned: aligned,
         ticks_none_aligned: none_aligned,
         ticks_assisted: assisted,
@@ -136,78 +215,84 @@ fn timer_overhead_ns(buffer: &mut [u64]) -> u64 {
         *slot = u64::try_from(elapsed.as_nanos()).unwrap_or(u64::MAX);
     }
     buffer.sort_unstable();
-    buffer[buffer.len() / 2]
+    buffer.get(buffer.len() / 2).copied().unwrap_or(0)
 }
 
 fn print_table(r: &TickReport) {
     println!(
-        "tick with {} particles ({}), {} ticks at {} Hz",
-        r.particles,
-        if r.plans {
-            "half with plans"
-        } else {
-            "no plans"
-        },
-        r.ticks,
-        r.rate_hz
+        "the tick, {} ticks at {} Hz after {} of warm-up (timer overhead {} ns, included)",
+        r.ticks, r.rate_hz, r.warmup, r.timer_overhead_ns
     );
-    println!("  p50  {:>9} ns", r.p50_ns);
-    println!("  p90  {:>9} ns", r.p90_ns);
-    println!("  p99  {:>9} ns", r.p99_ns);
-    println!("  max  {:>9} ns", r.max_ns);
-    println!("  mean {:>9.0} ns", r.mean_ns);
-    println!("  allocations per tick: {}", r.allocs_per_tick);
-    println!(
-        "  timer overhead (included above): {} ns",
-        r.timer_overhead_ns
-    );
-    println!(
-        "  ticks aligned / none aligned / assisted: {} / {} / {}",
-        r.ticks_aligned, r.ticks_none_aligned, r.ticks_assisted
-    );
+    println!("      N  plans     p50 ns   p99 ns   max ns  ns/particle  allocs/tick");
+    for run in &r.runs {
+        println!(
+            "  {:>5}  {:<5} {:>9} {:>8} {:>8} {:>12.1} {:>12}",
+            run.particles,
+            if run.plans { "half" } else { "none" },
+            run.p50_ns,
+            run.p99_ns,
+            run.max_ns,
+            run.p50_ns_per_particle,
+            run.allocs_per_tick
+        );
+    }
+    numpy::print_table(&r.numpy);
+    for ratio in &r.ratios {
+        let show = |v: Option<f64>| v.map_or_else(|| "–".to_owned(), |v| format!("{v:.2}"));
+        println!(
+            "  N = {:>3}: numpy p50 / straight-line p50 = {}; with plans / straight-line = {}",
+            ratio.particles,
+            show(ratio.numpy_over_straight_p50),
+            show(ratio.plans_over_straight_p50)
+        );
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    fn args(particles: usize) -> TickArgs {
+    fn args(particles: Vec<usize>) -> TickArgs {
         TickArgs {
             particles,
             ticks: 5_000,
             warmup: 1_000,
             rate_hz: 1000.0,
             no_plans: false,
+            numpy_ticks: 0,
+            python: "python3".to_owned(),
+            numpy_script: None,
             json: true,
         }
     }
 
     #[test]
     fn the_report_is_ordered_and_counts_no_allocations() {
-        let r = bench_tick(&args(8)).unwrap();
-        assert!(r.p50_ns <= r.p90_ns && r.p90_ns <= r.p99_ns && r.p99_ns <= r.max_ns);
-        assert_eq!(r.allocs_per_tick, 0.0);
-        assert_eq!(r.ticks_aligned + r.ticks_none_aligned, r.ticks);
-        let json: serde_json::Value = serde_json::to_value(&r).unwrap();
-        for key in [
-            "particles",
-            "ticks",
-            "p50_ns",
-            "p99_ns",
-            "max_ns",
-            "allocs_per_tick",
-        ] {
-            assert!(json.get(key).is_some(), "missing {key}");
+        let r = bench_tick(&args(vec![2, 8])).unwrap();
+        assert_eq!(r.runs.len(), 4);
+        for run in &r.runs {
+            assert!(run.p50_ns <= run.p90_ns && run.p90_ns <= run.p99_ns);
+            assert!(run.p99_ns <= run.max_ns);
+            assert_eq!(run.allocs_per_tick, 0.0);
+            assert_eq!(run.ticks_aligned + run.ticks_none_aligned, 5_000);
         }
+        assert_eq!(r.ratios.len(), 2);
+        assert!(r.ratios.iter().all(|q| q.plans_over_straight_p50.is_some()));
+        assert!(r.ratios.iter().all(|q| q.numpy_over_straight_p50.is_none()));
+        let json: serde_json::Value = serde_json::to_value(&r).unwrap();
+        for key in ["p50_ns", "p99_ns", "max_ns", "allocs_per_tick", "plans"] {
+            assert!(json["runs"][0].get(key).is_some(), "missing {key}");
+        }
+        assert!(json["numpy"].get("skipped").is_some(), "{json}");
     }
 
     #[test]
     fn bad_arguments_are_named() {
-        let msg = bench_tick(&args(0)).unwrap_err().to_string();
+        let msg = bench_tick(&args(vec![0])).unwrap_err().to_string();
         assert!(msg.contains("--particles"), "{msg}");
         let msg = bench_tick(&TickArgs {
             rate_hz: f64::NAN,
-            ..args(4)
+            ..args(vec![4])
         })
         .unwrap_err()
         .to_string();

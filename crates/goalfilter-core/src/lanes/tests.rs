@@ -1,0 +1,212 @@
+//! The loop over lanes against the reference tracker: the same actions, waypoints, averages
+//! and alignments, particle by particle, on moving objects, a gripper that opens and closes,
+//! a hand that lands on waypoints, and plans the loop cannot take (orientations, boxes).
+
+use nalgebra::{UnitQuaternion, Vector3};
+
+use super::*;
+use crate::geometry::Pose;
+use crate::goal::ObjectId;
+use crate::input::Gripper;
+use crate::plan::{Frame, Plan, Waypoint};
+use crate::state::ObjectState;
+use crate::{CosineSubspace, Goal};
+
+/// A small deterministic generator (xorshift64*), so the test needs no seed file.
+struct Rng(u64);
+
+impl Rng {
+    fn next(&mut self) -> f64 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        (self.0.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    fn range(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * self.next()
+    }
+}
+
+fn objects(rng: &mut Rng) -> Vec<ObjectState> {
+    (0..4)
+        .map(|i| {
+            ObjectState::at(
+                ObjectId::new(format!("o{i}")),
+                Pose::from_position_yaw(
+                    Vector3::new(rng.range(0.2, 0.8), rng.range(-0.4, 0.4), 0.05),
+                    rng.range(-3.0, 3.0),
+                ),
+            )
+        })
+        .collect()
+}
+
+/// Twelve particles: straight lines, point plans in object and world frames with grasps, a
+/// plan with an orientation and one with a box (both the slow path), a goal not perceived.
+fn trackers(objects: &[ObjectState]) -> (Vec<PlanTracker>, Vec<Goal>) {
+    let mut trackers = Vec::new();
+    let mut goals = Vec::new();
+    for i in 0..12 {
+        let object = &objects[i % objects.len()];
+        let in_frame = |x, y, z| Waypoint {
+            frame: Frame::Object(object.id.clone()),
+            tolerance_m: 0.02,
+            ..Waypoint::world(x, y, z)
+        };
+        let plan = match i % 6 {
+            0 => None,
+            1 | 2 => Some(vec![
+                in_frame(0.0, 0.0, 0.1),
+                Waypoint {
+                    gripper: Some(Gripper::Closed),
+                    ..in_frame(0.0, 0.0, 0.0)
+                },
+                Waypoint::world(0.5, 0.0, 0.3),
+                Waypoint::world(0.5, 0.1, 0.3),
+            ]),
+            3 => Some(vec![
+                Waypoint {
+                    orientation: Some(UnitQuaternion::from_euler_angles(0.3, 0.0, 0.0)),
+                    ..in_frame(0.0, 0.0, 0.1)
+                },
+                Waypoint::world(0.5, 0.0, 0.3),
+            ]),
+            4 => Some(vec![
+                in_frame(0.05, 0.0, 0.05),
+                Waypoint {
+                    extent_m: Vector3::new(0.1, 0.05, 0.0),
+                    ..Waypoint::world(0.5, 0.0, 0.02)
+                },
+            ]),
+            _ => Some(vec![in_frame(0.0, 0.0, 0.08)]),
+        };
+        let mut tracker = PlanTracker::new();
+        tracker.set_plan(plan.map(|w| Plan::new(w).unwrap()));
+        trackers.push(tracker);
+        let name = if i == 11 { "ghost" } else { object.id.as_str() };
+        goals.push(Goal::new("pick", name));
+    }
+    (trackers, goals)
+}
+
+/// The hand wanders and now and then jumps onto a particle's target; the gripper opens and
+/// closes; the objects creep.
+fn wander(
+    rng: &mut Rng,
+    tick: usize,
+    state: &mut PerceivedState,
+    fast: &mut [PlanTracker],
+    goals: &[Goal],
+) {
+    // The hand wanders; now and then it jumps onto a particle's target.
+    let ee = &mut state.robot.world_from_ee.position_m;
+    *ee += Vector3::new(
+        rng.range(-1.0, 1.0),
+        rng.range(-1.0, 1.0),
+        rng.range(-1.0, 1.0),
+    ) * 0.004;
+    *ee = ee.map(|v| v.clamp(-0.2, 1.0));
+    if tick.is_multiple_of(7) {
+        let k = tick % goals.len();
+        let aim = fast[k].aim(state, goals[k].destination(), &TrackerConfig::default());
+        if let Aim::Waypoint { aim, .. } = aim {
+            state.robot.world_from_ee.position_m = aim.target_m;
+        }
+    }
+    if tick.is_multiple_of(211) {
+        state.robot.gripper = match state.robot.gripper {
+            Gripper::Open => Gripper::Closed,
+            Gripper::Closed => Gripper::Open,
+        };
+    }
+    if tick.is_multiple_of(5) {
+        let o = &mut state.objects[tick % 4];
+        o.world_from_object.position_m.x += rng.range(-0.01, 0.01);
+    }
+}
+
+#[test]
+fn the_loop_gives_the_reference_trackers_numbers() {
+    let mut rng = Rng(0x9e37_79b9_7f4a_7c15);
+    let mut state = PerceivedState {
+        objects: objects(&mut rng),
+        ..PerceivedState::default()
+    };
+    let (mut fast, goals) = trackers(&state.objects);
+    let mut reference = fast.clone();
+    let cfg = TrackerConfig::default();
+    let mut lanes = Lanes::new(goals.len());
+    let mut means = vec![Twist::ZERO; goals.len()];
+    let (mut recomputed, mut held, mut advanced) = (0, 0, 0);
+    for tick in 0..3000 {
+        wander(&mut rng, tick, &mut state, &mut fast, &goals);
+        if tick.is_multiple_of(150) {
+            // New plans from their first waypoints (a new goal set's skills).
+            let (again, _) = trackers(&state.objects);
+            fast.clone_from(&again);
+            reference = again;
+        }
+        let input = Twist::linear(rng.range(-1.0, 1.0), rng.range(-1.0, 1.0), 0.1);
+        let direction = InputDirection::new(&input, CosineSubspace::Linear).unwrap();
+        let step = if tick.is_multiple_of(500) { 1.0 } else { 0.002 };
+        let steer = SteerInput {
+            ee_m: state.robot.world_from_ee.position_m,
+            tracker: &cfg,
+            step,
+            scoring: Scoring::Toward(&direction),
+        };
+        for (k, (tracker, goal)) in fast.iter_mut().zip(&goals).enumerate() {
+            let aim = tracker.aim(&state, goal.destination(), &cfg);
+            lanes.set_aim(k, &aim, &steer.ee_m);
+        }
+        lanes.steer(&steer);
+        recomputed += lanes.recompute.iter().filter(|r| **r).count();
+        lanes.recompute(&mut fast, &goals, &state, &steer);
+        for k in 0..goals.len() {
+            let before = reference[k].current_waypoint();
+            let a_r = reference[k].assistive_action(&state, goals[k].destination(), &cfg);
+            advanced += usize::from(reference[k].current_waypoint() != before);
+            let holds = reference[k].holds_position();
+            held += usize::from(holds);
+            let evidence = if holds {
+                Twist {
+                    linear_m_per_s: Vector3::zeros(),
+                    ..a_r
+                }
+            } else {
+                a_r
+            };
+            means[k] = if step >= 1.0 || means[k] == Twist::ZERO {
+                evidence
+            } else {
+                means[k].scaled(1.0 - step).plus(&evidence.scaled(step))
+            };
+            let at = format!("tick {tick}, particle {k}");
+            assert_eq!(lanes.a_r(k), a_r, "{at}");
+            assert_eq!(lanes.holds[k], holds, "{at}");
+            assert_eq!(
+                fast[k].current_waypoint(),
+                reference[k].current_waypoint(),
+                "{at}"
+            );
+            assert_eq!(lanes.mean(k), means[k], "{at}");
+            let close = |a: f64, b: Option<f64>| match b {
+                Some(b) => (a - b).abs() <= 1e-12,
+                None => a.is_nan(),
+            };
+            let cos = direction.cosine(&a_r);
+            assert!(close(lanes.cos[k], cos), "{at}: {} {cos:?}", lanes.cos[k]);
+            let evidence_cos = direction.cosine(&means[k]);
+            assert!(
+                close(lanes.evidence_cos[k], evidence_cos),
+                "{at}: {} {evidence_cos:?}",
+                lanes.evidence_cos[k]
+            );
+        }
+    }
+    // The run went where it had to: waypoints reached and passed, hands held, slow paths.
+    assert!(advanced > 200, "{advanced} waypoints advanced");
+    assert!(held > 200, "{held} ticks holding position");
+    assert!(recomputed > 3000, "{recomputed} particles recomputed");
+}
