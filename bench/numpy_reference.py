@@ -16,7 +16,10 @@ NaN inputs) is left out.
 It prints the final weights too, so `goalfilter bench tick` can check that the two computed the same
 belief (to rounding: the window's sum is kept in another order).
 
-Run: python3 bench/numpy_reference.py [particles] [ticks] [warmup]   (prints one JSON object)
+Run: python3 bench/numpy_reference.py [particles] [ticks] [warmup]   (prints one JSON object), or
+`python3 bench/numpy_reference.py serve PARTICLES WARMUP`, which runs blocks of ticks on request (`run K`
+on stdin prints their times, `weights` the belief), so that `goalfilter bench tick` can interleave them
+with its own and both meet the same state of a shared machine.
 Needs numpy; nothing in the project's build or tests needs this file.
 """
 
@@ -77,30 +80,36 @@ def reweigh(w, outside, factors, neutral):
     return w, outside, m
 
 
-def main() -> None:
-    n = int(sys.argv[1]) if len(sys.argv) > 1 else 32
-    ticks = int(sys.argv[2]) if len(sys.argv) > 2 else 20000
-    warmup = int(sys.argv[3]) if len(sys.argv) > 3 else 2000
-    angles = 2 * np.pi * np.arange(n) / n
-    objects = np.stack([0.5 + 0.4 * np.cos(angles), 0.4 * np.sin(angles), np.full(n, 0.05)], axis=1)
-    weights = np.full(n, 1.0 / n)
-    outside = 0.0
-    mean = np.zeros((n, 3))
-    ring = np.zeros((WINDOW, 3))
-    window_sum = np.zeros(3)
-    ee = np.array(START_M)
-    held = -1
-    aligned = None  # None: unknown; True: some cos ≥ 0; False: none aligned
-    assisted_last = False
-    # Per tick's dt: the first tick has none (dt = 0), as in the Rust controller.
-    steps = [
-        (-math.expm1(-dt / 0.5), BETA_PER_S * dt, REST_PER_S * dt, -math.expm1(-SWITCH_RATE_PER_S * dt))
-        for dt in (0.0, DT_S)
-    ]
-    samples = np.empty(ticks, dtype=np.int64)
-    for k in range(warmup + ticks):
+class Reference:
+    """The workload and the tick's state, stepped one tick at a time."""
+
+    def __init__(self, n: int) -> None:
+        self.n = n
+        angles = 2 * np.pi * np.arange(n) / n
+        self.objects = np.stack([0.5 + 0.4 * np.cos(angles), 0.4 * np.sin(angles), np.full(n, 0.05)], axis=1)
+        self.weights = np.full(n, 1.0 / n)
+        self.outside = 0.0
+        self.mean = np.zeros((n, 3))
+        self.ring = np.zeros((WINDOW, 3))
+        self.window_sum = np.zeros(3)
+        self.ee = np.array(START_M)
+        self.held = -1
+        self.aligned = None  # None: unknown; True: some cos ≥ 0; False: none aligned
+        self.assisted_last = False
+        self.k = 0
+        # Per tick's dt: the first tick has none (dt = 0), as in the Rust controller.
+        self.steps = [
+            (-math.expm1(-dt / 0.5), BETA_PER_S * dt, REST_PER_S * dt, -math.expm1(-SWITCH_RATE_PER_S * dt))
+            for dt in (0.0, DT_S)
+        ]
+
+    def step(self) -> int:
+        """One tick of the workload; returns the nanoseconds the tick itself took."""
+        k, n, objects, ee = self.k, self.n, self.objects, self.ee
         a_h = workload_input(k, ee, objects[0])
-        step, beta, rest_beta, share = steps[min(k, 1)]
+        step, beta, rest_beta, share = self.steps[min(k, 1)]
+        weights, outside, mean, window_sum = self.weights, self.outside, self.mean, self.window_sum
+        held, aligned, assisted_last, ring = self.held, self.aligned, self.assisted_last, self.ring
         start = time.perf_counter_ns()
         # --- the tick ---
         slot = k % WINDOW
@@ -148,11 +157,43 @@ def main() -> None:
             command = a_h
             assisted_last = False
         # ---
-        if k >= warmup:
-            samples[k - warmup] = time.perf_counter_ns() - start
+        elapsed = time.perf_counter_ns() - start
+        self.weights, self.outside, self.mean, self.aligned = weights, outside, mean, aligned
+        self.held, self.assisted_last = held, assisted_last
         ee = ee + command * DT_S
-        if (k + 1) % CYCLE_TICKS == 0:
+        self.k += 1
+        if self.k % CYCLE_TICKS == 0:
             ee = np.array(START_M)
+        self.ee = ee
+        return elapsed
+
+
+def serve(n: int, warmup: int) -> None:
+    """Runs blocks of ticks on request, so a caller can interleave them with its own: reads
+    `run K` (prints the K ticks' nanoseconds) or `weights` (prints the belief) per line."""
+    reference = Reference(n)
+    for _ in range(warmup):
+        reference.step()
+    for line in sys.stdin:
+        words = line.split()
+        if words[:1] == ["run"]:
+            samples = [reference.step() for _ in range(int(words[1]))]
+            print(json.dumps({"samples_ns": samples}), flush=True)
+        elif words[:1] == ["weights"]:
+            print(json.dumps({"numpy": np.__version__, "ticks": reference.k, "weights": reference.weights.tolist()}), flush=True)
+
+
+def main() -> None:
+    if sys.argv[1:2] == ["serve"]:
+        serve(int(sys.argv[2]), int(sys.argv[3]))
+        return
+    n = int(sys.argv[1]) if len(sys.argv) > 1 else 32
+    ticks = int(sys.argv[2]) if len(sys.argv) > 2 else 20000
+    warmup = int(sys.argv[3]) if len(sys.argv) > 3 else 2000
+    reference = Reference(n)
+    for _ in range(warmup):
+        reference.step()
+    samples = np.array([reference.step() for _ in range(ticks)])
     samples.sort()
     print(json.dumps({
         "bench": "tick-numpy",
@@ -162,7 +203,7 @@ def main() -> None:
         "numpy": np.__version__,
         "p50_ns": int(samples[(len(samples) - 1) // 2]),
         "p99_ns": int(samples[(len(samples) - 1) * 99 // 100]),
-        "weights": weights.tolist(),
+        "weights": reference.weights.tolist(),
     }))
 
 

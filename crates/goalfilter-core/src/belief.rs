@@ -2,6 +2,7 @@
 
 use crate::error::{Error, Result};
 use crate::goal::Goal;
+use crate::simd::dispatched;
 
 /// Index of a particle in the current [`Belief`]. Valid until the goal set is replaced.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -78,6 +79,17 @@ fn argmax(xs: &[f64]) -> Option<(ParticleIndex, f64)> {
     let largest = xs.iter().copied().fold(f64::NEG_INFINITY, f64::max);
     let i = xs.iter().position(|&x| x == largest)?;
     Some((ParticleIndex(i), largest))
+}
+
+dispatched! {
+/// [`multiply_by_likelihoods`] with the degree-7 series, the update's loop at control rates,
+/// built for AVX2 where the CPU has it. (`_UNUSED` only gives it the dispatcher's shape.)
+fn taylor7_likelihoods<const _UNUSED: bool>(weights: &mut [f64], cos: &[f64], beta: f64) -> () {
+    for (w, &c) in weights.iter_mut().zip(cos) {
+        let c = if c.is_finite() { c.clamp(-1.0, 1.0) } else { 0.0 };
+        *w *= exp_taylor::<7>(beta * (c - 1.0));
+    }
+}
 }
 
 /// `1/k!` for k = 0..=13.
@@ -254,8 +266,14 @@ impl Belief {
         // call, is inlined into the loop.
         let weights = &mut self.weights;
         let (mut total, neutral) = if 2.0 * beta <= 1.0 / 32.0 {
-            let total = multiply_by_likelihoods(weights, cos, beta, exp_taylor::<7>);
-            (total, exp_taylor::<7>(-beta))
+            let scored_len = cos.len().min(weights.len());
+            let (scored, unscored) = weights.split_at_mut(scored_len);
+            taylor7_likelihoods::<true>(scored, &cos[..scored_len], beta);
+            let undefined = exp_taylor::<7>(-beta);
+            for w in unscored {
+                *w *= undefined;
+            }
+            (sum(weights), undefined)
         } else if 2.0 * beta <= 0.25 {
             let total = multiply_by_likelihoods(weights, cos, beta, exp_taylor::<13>);
             (total, exp_taylor::<13>(-beta))

@@ -20,7 +20,7 @@ use crate::plan::{Aim, PlanTracker, SteerAim, TrackerConfig};
 use crate::state::PerceivedState;
 
 mod kernels;
-use kernels::{ActionConstants, AverageConstants, action_kernel, average_kernel, marks_kernel};
+use kernels::{SteerConstants, marks_kernel, steer_kernel};
 
 /// Vectors shorter than this have no direction (as [`InputDirection::cosine`] judges).
 const MIN_NORM_M: f64 = 1e-12;
@@ -106,9 +106,8 @@ pub(crate) struct Lanes {
     pub(crate) cos: Vec<f64>,
     /// Alignment of the smoothed input with the averaged `a_R` (NaN: undefined).
     pub(crate) evidence_cos: Vec<f64>,
-    /// Scratch: the squared distance to the target, and the squared size of `a_R`.
+    /// Scratch: the squared distance to the target.
     d2: Vec<f64>,
-    size: Vec<f64>,
     /// Where the hand is this tick (set with the aims).
     ee_m: Vector3<f64>,
     /// How many particles follow a waypoint or are slow (the others cannot hold or advance).
@@ -137,7 +136,6 @@ impl Lanes {
             &mut lanes.tolerance_m2,
             &mut lanes.next_gap_m2,
             &mut lanes.d2,
-            &mut lanes.size,
         ] {
             v.resize(n, 0.0);
         }
@@ -209,8 +207,10 @@ impl Lanes {
     }
 
     /// Records what particle `k`'s aim lanes hold; one that follows no waypoint any more
-    /// neither holds nor advances.
+    /// neither holds nor advances, and only the reference tracker gives an angular action
+    /// (the loop writes the linear part alone).
     fn set_kind(&mut self, k: usize, kind: AimKind) {
+        self.a_angular.set(k, &Vector3::zeros());
         let follows = |kind| matches!(kind, AimKind::Waypoint | AimKind::Slow);
         match (follows(self.kind[k]), follows(kind)) {
             (false, true) => self.following += 1,
@@ -266,41 +266,23 @@ impl Lanes {
             Scoring::Toward(d) => Some(d),
             Scoring::Idle | Scoring::Undirected => None,
         };
-        let mut not_finite = self.actions(input, d);
-        if not_finite {
-            not_finite = self.zero_broken_actions();
-        }
-        self.advance_marks();
-        match d {
-            Some(d) if d.angular_scale_m() > 0.0 => self.average::<true, true>(input.step, d),
-            Some(d) => self.average::<true, false>(input.step, d),
-            None => self.average::<false, false>(input.step, &InputDirection::NONE),
-        }
-        if matches!(input.scoring, Scoring::Undirected) {
-            self.cos.fill(f64::NAN);
-            self.evidence_cos.fill(f64::NAN);
-        }
-        not_finite
-    }
-
-    /// `steer_through` for every particle: toward its target, as fast as the distance left
-    /// allows; and, with a direction `d`, the alignment of each with it, taken from the way to
-    /// the target (the speed limit scales `a_R`, its direction stays). Says whether some
-    /// action's sum of squares is not finite (NaN and ±∞ survive into it).
-    #[inline(never)]
-    fn actions(&mut self, input: &SteerInput<'_>, d: Option<&InputDirection>) -> bool {
-        let n = self.len();
-        let k = ActionConstants {
+        let none = InputDirection::NONE;
+        let dir = d.unwrap_or(&none);
+        let k = SteerConstants {
             ee_m: (input.ee_m.x, input.ee_m.y, input.ee_m.z),
             gain_per_s: input.tracker.gain_per_s,
             max_speed_m_per_s: input.tracker.max_speed_m_per_s,
-            unit: d.map_or((0.0, 0.0, 0.0), InputDirection::linear_unit),
+            step: input.step,
+            unit: dir.linear_unit(),
+            angular_unit: dir.angular_unit(),
+            angular_scale_m: dir.angular_scale_m(),
         };
-        let kernel = if d.is_some() {
-            action_kernel::<true>
-        } else {
-            action_kernel::<false>
+        let kernel = match d {
+            Some(d) if d.angular_scale_m() > 0.0 => steer_kernel::<true, true>,
+            Some(_) => steer_kernel::<true, false>,
+            None => steer_kernel::<false, false>,
         };
+        let n = self.len();
         let broken = kernel(
             &k,
             [
@@ -308,30 +290,33 @@ impl Lanes {
                 &self.target_m.y[..n],
                 &self.target_m.z[..n],
                 &self.beyond_m[..n],
+                &self.tolerance_m2[..n],
+                &self.mean_linear_before.x[..n],
+                &self.mean_linear_before.y[..n],
+                &self.mean_linear_before.z[..n],
+                &self.mean_angular_before.x[..n],
+                &self.mean_angular_before.y[..n],
+                &self.mean_angular_before.z[..n],
             ],
             &mut self.a_linear.x[..n],
             &mut self.a_linear.y[..n],
             &mut self.a_linear.z[..n],
             &mut self.d2[..n],
-            &mut self.size[..n],
             &mut self.cos[..n],
+            &mut self.mean_linear.x[..n],
+            &mut self.mean_linear.y[..n],
+            &mut self.mean_linear.z[..n],
+            &mut self.mean_angular.x[..n],
+            &mut self.mean_angular.y[..n],
+            &mut self.mean_angular.z[..n],
+            &mut self.evidence_cos[..n],
         );
-        broken > 0
-    }
-
-    /// Zeroes every action whose sum of squares is not finite, and its alignment; says
-    /// whether there was one.
-    #[cold]
-    fn zero_broken_actions(&mut self) -> bool {
-        let mut found = false;
-        for k in 0..self.len() {
-            if !self.size[k].is_finite() {
-                found = true;
-                self.a_linear.set(k, &Vector3::zeros());
-                self.cos[k] = f64::NAN;
-            }
+        self.advance_marks();
+        if matches!(input.scoring, Scoring::Undirected) {
+            self.cos.fill(f64::NAN);
+            self.evidence_cos.fill(f64::NAN);
         }
-        found
+        broken > 0
     }
 
     /// The tracker's tests for every particle that follows a waypoint: the hand within the
@@ -365,43 +350,6 @@ impl Lanes {
             &mut self.recompute[..n],
         );
     }
-
-    /// The average of every `a_R` (held in place, its linear part counts as zero) and, when
-    /// `SCORE`, its alignment with `d`, the angular part counted when `ANGULAR` (the
-    /// linear-and-angular sub-space).
-    #[inline(never)]
-    fn average<const SCORE: bool, const ANGULAR: bool>(&mut self, step: f64, d: &InputDirection) {
-        let n = self.len();
-        let k = AverageConstants {
-            step,
-            unit: d.linear_unit(),
-            angular_unit: d.angular_unit(),
-            angular_scale_m: d.angular_scale_m(),
-        };
-        average_kernel::<SCORE, ANGULAR>(
-            &k,
-            [
-                &self.a_linear.x[..n],
-                &self.a_linear.y[..n],
-                &self.a_linear.z[..n],
-                &self.d2[..n],
-                &self.tolerance_m2[..n],
-                &self.mean_linear_before.x[..n],
-                &self.mean_linear_before.y[..n],
-                &self.mean_linear_before.z[..n],
-                &self.mean_angular_before.x[..n],
-                &self.mean_angular_before.y[..n],
-                &self.mean_angular_before.z[..n],
-            ],
-            &mut self.mean_linear.x[..n],
-            &mut self.mean_linear.y[..n],
-            &mut self.mean_linear.z[..n],
-            &mut self.mean_angular.x[..n],
-            &mut self.mean_angular.y[..n],
-            &mut self.mean_angular.z[..n],
-            &mut self.evidence_cos[..n],
-        );
-    }
 }
 
 impl Lanes {
@@ -418,6 +366,9 @@ impl Lanes {
         input: &SteerInput<'_>,
     ) -> bool {
         let mut not_finite = false;
+        if self.following == 0 {
+            return not_finite;
+        }
         for (k, (tracker, goal)) in trackers.iter_mut().zip(goals).enumerate() {
             if !self.recompute.get(k).copied().unwrap_or(false) {
                 continue;

@@ -78,6 +78,7 @@ pub mod plan;
 pub mod proposer;
 pub mod seams;
 pub mod serde_secs;
+pub(crate) mod simd;
 pub mod state;
 mod tagged;
 pub mod transition;

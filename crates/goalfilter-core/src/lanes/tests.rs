@@ -42,9 +42,9 @@ fn objects(rng: &mut Rng) -> Vec<ObjectState> {
         .collect()
 }
 
-/// Twelve particles: straight lines, point plans in object and world frames with grasps, a
+/// Twelve particles (their kinds turned by `shift`): straight lines, point plans in object and world frames with grasps, a
 /// plan with an orientation and one with a box (both the slow path), a goal not perceived.
-fn trackers(objects: &[ObjectState]) -> (Vec<PlanTracker>, Vec<Goal>) {
+fn trackers(objects: &[ObjectState], shift: usize) -> (Vec<PlanTracker>, Vec<Goal>) {
     let mut trackers = Vec::new();
     let mut goals = Vec::new();
     for i in 0..12 {
@@ -54,7 +54,7 @@ fn trackers(objects: &[ObjectState]) -> (Vec<PlanTracker>, Vec<Goal>) {
             tolerance_m: 0.02,
             ..Waypoint::world(x, y, z)
         };
-        let plan = match i % 6 {
+        let plan = match (i + 6 - shift % 6) % 6 {
             0 => None,
             1 | 2 => Some(vec![
                 in_frame(0.0, 0.0, 0.1),
@@ -65,12 +65,13 @@ fn trackers(objects: &[ObjectState]) -> (Vec<PlanTracker>, Vec<Goal>) {
                 Waypoint::world(0.5, 0.0, 0.3),
                 Waypoint::world(0.5, 0.1, 0.3),
             ]),
+            // Its last waypoint turns the hand, which never gets there: it stays.
             3 => Some(vec![
+                Waypoint::world(0.5, 0.0, 0.3),
                 Waypoint {
                     orientation: Some(UnitQuaternion::from_euler_angles(0.3, 0.0, 0.0)),
                     ..in_frame(0.0, 0.0, 0.1)
                 },
-                Waypoint::world(0.5, 0.0, 0.3),
             ]),
             4 => Some(vec![
                 in_frame(0.05, 0.0, 0.05),
@@ -133,17 +134,18 @@ fn the_loop_gives_the_reference_trackers_numbers() {
         objects: objects(&mut rng),
         ..PerceivedState::default()
     };
-    let (mut fast, goals) = trackers(&state.objects);
+    let (mut fast, goals) = trackers(&state.objects, 0);
     let mut reference = fast.clone();
     let cfg = TrackerConfig::default();
     let mut lanes = Lanes::new(goals.len());
     let mut means = vec![Twist::ZERO; goals.len()];
-    let (mut recomputed, mut held, mut advanced) = (0, 0, 0);
+    let (mut recomputed, mut held, mut advanced, mut turned) = (0, 0, 0, 0);
     for tick in 0..3000 {
         wander(&mut rng, tick, &mut state, &mut fast, &goals);
         if tick.is_multiple_of(150) {
-            // New plans from their first waypoints (a new goal set's skills).
-            let (again, _) = trackers(&state.objects);
+            // New plans from their first waypoints (a new goal set's skills), each particle
+            // another kind of plan than before.
+            let (again, _) = trackers(&state.objects, tick / 150);
             fast.clone_from(&again);
             reference = again;
         }
@@ -163,6 +165,9 @@ fn the_loop_gives_the_reference_trackers_numbers() {
         lanes.steer(&steer);
         recomputed += lanes.recompute.iter().filter(|r| **r).count();
         lanes.recompute(&mut fast, &goals, &state, &steer);
+        turned += (0..goals.len())
+            .filter(|&k| lanes.a_r(k).angular_rad_per_s != Vector3::zeros())
+            .count();
         for k in 0..goals.len() {
             let before = reference[k].current_waypoint();
             let a_r = reference[k].assistive_action(&state, goals[k].destination(), &cfg);
@@ -205,8 +210,10 @@ fn the_loop_gives_the_reference_trackers_numbers() {
             );
         }
     }
-    // The run went where it had to: waypoints reached and passed, hands held, slow paths.
+    // The run went where it had to: waypoints reached and passed, hands held, slow paths,
+    // hands turned.
     assert!(advanced > 200, "{advanced} waypoints advanced");
     assert!(held > 200, "{held} ticks holding position");
+    assert!(turned > 1000, "{turned} actions that turn the hand");
     assert!(recomputed > 3000, "{recomputed} particles recomputed");
 }

@@ -20,6 +20,10 @@ pub(crate) struct TickArgs {
     /// Ticks to time per run, after warm-up.
     #[arg(long, default_value_t = 100_000)]
     ticks: usize,
+    /// Blocks each run is timed in, the runs of a size (with and without plans, numpy's) taking
+    /// turns block by block, so that a machine that changes speed changes it for all of them.
+    #[arg(long, default_value_t = 10)]
+    rounds: usize,
     /// Ticks to run before timing (fills the smoothing window, settles caches).
     #[arg(long, default_value_t = 2_000)]
     warmup: usize,
@@ -77,6 +81,7 @@ struct TickReport {
     bench: &'static str,
     ticks: usize,
     warmup: usize,
+    rounds: usize,
     rate_hz: f64,
     /// Median cost of the two clock reads around each tick, included in every sample.
     timer_overhead_ns: u64,
@@ -107,23 +112,47 @@ fn bench_tick(args: &TickArgs) -> Result<TickReport> {
         args.ticks
     );
     ensure!(
+        (1..=args.ticks).contains(&args.rounds),
+        "--rounds must be between 1 and --ticks ({}), got {}",
+        args.ticks,
+        args.rounds
+    );
+    ensure!(
         args.rate_hz.is_finite() && (1.0..=100_000.0).contains(&args.rate_hz),
         "--rate-hz must be between 1 and 100000, got {}",
         args.rate_hz
     );
     let dt = Duration::from_secs_f64(1.0 / args.rate_hz);
-    let mut samples_ns: Vec<u64> = Vec::with_capacity(args.ticks);
+    let mut numpy = numpy::NumpyReport::new(args, dt);
     let mut runs = Vec::new();
     for &n in &args.particles {
-        for plans in [false, true] {
-            if plans && args.no_plans {
-                continue;
+        let mut straight = Stream::new(n, false, dt, args)?;
+        let mut planned = if args.no_plans {
+            None
+        } else {
+            Some(Stream::new(n, true, dt, args)?)
+        };
+        let mut baseline = numpy.start(args, n);
+        // Blocks in turn, so that all three meet the same moods of a shared machine.
+        for round in 0..args.rounds {
+            let share =
+                |total: usize| total / args.rounds + usize::from(round < total % args.rounds);
+            straight.block(share(args.ticks));
+            if let Some(p) = planned.as_mut() {
+                p.block(share(args.ticks));
             }
-            runs.push(time_run(n, plans, dt, args, &mut samples_ns)?);
+            if let Some(b) = baseline.as_mut() {
+                numpy.block(b, share(args.numpy_ticks));
+            }
         }
+        if let Some(b) = baseline {
+            numpy.finish(b, n)?;
+        }
+        runs.push(straight.report());
+        runs.extend(planned.map(Stream::report));
     }
-    let timer_overhead_ns = timer_overhead_ns(&mut samples_ns);
-    let numpy = numpy::run(args, dt)?;
+    let mut buffer = vec![0; args.ticks.min(100_000)];
+    let timer_overhead_ns = timer_overhead_ns(&mut buffer);
     let ratios = args
         .particles
         .iter()
@@ -133,10 +162,9 @@ fn bench_tick(args: &TickArgs) -> Result<TickReport> {
                     .find(|r| r.particles == n && r.plans == plans)
                     .map(|r| r.p50_ns as f64)
             };
-            let numpy_p50 = numpy.p50_ns(n);
             Ratio {
                 particles: n,
-                numpy_over_straight_p50: numpy_p50.zip(p50(false)).map(|(a, b)| a / b),
+                numpy_over_straight_p50: numpy.p50_ns(n).zip(p50(false)).map(|(a, b)| a / b),
                 plans_over_straight_p50: p50(true).zip(p50(false)).map(|(a, b)| a / b),
             }
         })
@@ -145,6 +173,7 @@ fn bench_tick(args: &TickArgs) -> Result<TickReport> {
         bench: "tick",
         ticks: args.ticks,
         warmup: args.warmup,
+        rounds: args.rounds,
         rate_hz: args.rate_hz,
         timer_overhead_ns,
         runs,
@@ -153,58 +182,90 @@ fn bench_tick(args: &TickArgs) -> Result<TickReport> {
     })
 }
 
-/// Times `args.ticks` ticks of the workload with `n` goals, into `samples_ns` (reused).
-fn time_run(
-    n: usize,
+/// One workload timed in blocks: its samples and counts so far.
+struct Stream {
+    workload: Workload,
+    particles: usize,
     plans: bool,
-    dt: Duration,
-    args: &TickArgs,
-    samples_ns: &mut Vec<u64>,
-) -> Result<TickRun> {
-    let mut w =
-        Workload::ring(n, dt, Config::default()).context("building the synthetic workload")?;
-    if !plans {
-        w = w.without_plans();
-    }
-    for _ in 0..args.warmup {
-        w.step();
-    }
-    samples_ns.clear();
-    let (mut aligned, mut none_aligned, mut assisted) = (0, 0, 0);
-    let allocations_before = allocations_on_this_thread();
-    for _ in 0..args.ticks {
-        let input = w.input();
-        let start = Instant::now();
-        let command = w.controller.tick(std::hint::black_box(&input), &w.state);
-        let elapsed = start.elapsed();
-        samples_ns.push(u64::try_from(elapsed.as_nanos()).unwrap_or(u64::MAX));
-        match command.alignment {
-            Alignment::Aligned => aligned += 1,
-            Alignment::NoneAligned => none_aligned += 1,
-            Alignment::Unknown => {}
+    samples_ns: Vec<u64>,
+    allocations: u64,
+    aligned: usize,
+    none_aligned: usize,
+    assisted: usize,
+}
+
+impl Stream {
+    /// The workload with `n` goals (with plans or not), warmed up.
+    fn new(n: usize, plans: bool, dt: Duration, args: &TickArgs) -> Result<Self> {
+        let mut workload =
+            Workload::ring(n, dt, Config::default()).context("building the synthetic workload")?;
+        if !plans {
+            workload = workload.without_plans();
         }
-        assisted += usize::from(command.assisted.is_some());
-        w.advance(&command);
+        for _ in 0..args.warmup {
+            workload.step();
+        }
+        Ok(Self {
+            workload,
+            particles: n,
+            plans,
+            samples_ns: Vec::with_capacity(args.ticks),
+            allocations: 0,
+            aligned: 0,
+            none_aligned: 0,
+            assisted: 0,
+        })
     }
-    let allocations = allocations_on_this_thread() - allocations_before;
-    let mean_ns = samples_ns.iter().map(|&v| v as f64).sum::<f64>() / samples_ns.len() as f64;
-    samples_ns.sort_unstable();
-    // Nearest-rank percentile, in thousandths.
-    let pct = |per_mille: usize| samples_ns[(samples_ns.len() - 1) * per_mille / 1000];
-    Ok(TickRun {
-        particles: n,
-        plans,
-        p50_ns: pct(500),
-        p90_ns: pct(900),
-        p99_ns: pct(990),
-        max_ns: pct(1000),
-        mean_ns,
-        p50_ns_per_particle: pct(500) as f64 / n as f64,
-        allocs_per_tick: allocations as f64 / args.ticks as f64,
-        ticks_aligned: aligned,
-        ticks_none_aligned: none_aligned,
-        ticks_assisted: assisted,
-    })
+
+    /// Times `ticks` more ticks.
+    fn block(&mut self, ticks: usize) {
+        let w = &mut self.workload;
+        let before = allocations_on_this_thread();
+        for _ in 0..ticks {
+            let input = w.input();
+            let start = Instant::now();
+            let command = w.controller.tick(std::hint::black_box(&input), &w.state);
+            let elapsed = start.elapsed();
+            self.samples_ns
+                .push(u64::try_from(elapsed.as_nanos()).unwrap_or(u64::MAX));
+            match command.alignment {
+                Alignment::Aligned => self.aligned += 1,
+                Alignment::NoneAligned => self.none_aligned += 1,
+                Alignment::Unknown => {}
+            }
+            self.assisted += usize::from(command.assisted.is_some());
+            w.advance(&command);
+        }
+        self.allocations += allocations_on_this_thread() - before;
+    }
+
+    fn report(mut self) -> TickRun {
+        let samples = &mut self.samples_ns;
+        let ticks = samples.len().max(1);
+        let mean_ns = samples.iter().map(|&v| v as f64).sum::<f64>() / ticks as f64;
+        samples.sort_unstable();
+        // Nearest-rank percentile, in thousandths.
+        let pct = |per_mille: usize| {
+            samples
+                .get(samples.len().saturating_sub(1) * per_mille / 1000)
+                .copied()
+                .unwrap_or(0)
+        };
+        TickRun {
+            particles: self.particles,
+            plans: self.plans,
+            p50_ns: pct(500),
+            p90_ns: pct(900),
+            p99_ns: pct(990),
+            max_ns: pct(1000),
+            mean_ns,
+            p50_ns_per_particle: pct(500) as f64 / self.particles as f64,
+            allocs_per_tick: self.allocations as f64 / ticks as f64,
+            ticks_aligned: self.aligned,
+            ticks_none_aligned: self.none_aligned,
+            ticks_assisted: self.assisted,
+        }
+    }
 }
 
 /// The median time of two back-to-back clock reads, measured into `buffer` (reused storage).
@@ -220,8 +281,8 @@ fn timer_overhead_ns(buffer: &mut [u64]) -> u64 {
 
 fn print_table(r: &TickReport) {
     println!(
-        "the tick, {} ticks at {} Hz after {} of warm-up (timer overhead {} ns, included)",
-        r.ticks, r.rate_hz, r.warmup, r.timer_overhead_ns
+        "the tick, {} ticks at {} Hz in {} blocks taking turns, after {} of warm-up (timer overhead {} ns, included)",
+        r.ticks, r.rate_hz, r.rounds, r.warmup, r.timer_overhead_ns
     );
     println!("      N  plans     p50 ns   p99 ns   max ns  ns/particle  allocs/tick");
     for run in &r.runs {
@@ -256,6 +317,7 @@ mod tests {
         TickArgs {
             particles,
             ticks: 5_000,
+            rounds: 3,
             warmup: 1_000,
             rate_hz: 1000.0,
             no_plans: false,

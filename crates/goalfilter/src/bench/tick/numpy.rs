@@ -1,9 +1,11 @@
-//! The numpy baseline (`bench/numpy_reference.py`) run beside the tick, and the check that it
-//! computed the same belief: the Rust workload is run for as many ticks and the final weights
-//! compared.
+//! The numpy baseline (`bench/numpy_reference.py`) run beside the tick — as a process that
+//! times blocks of ticks on request, so that its blocks take turns with the tick's — and the
+//! check that it computed the same belief: the Rust workload is run for as many ticks and the
+//! final weights compared.
 
+use std::io::{BufRead, BufReader, Write};
 use std::path::{Path, PathBuf};
-use std::process::Command;
+use std::process::{Child, ChildStdin, ChildStdout, Command, Stdio};
 use std::time::Duration;
 
 use anyhow::{Context, Result};
@@ -52,63 +54,167 @@ pub(super) struct NumpyRun {
     weights_max_abs_diff: f64,
 }
 
-/// What the script prints.
+/// What the script prints for `run K`, and for `weights`.
 #[derive(Debug, Deserialize)]
-struct ScriptOutput {
+struct Block {
+    samples_ns: Vec<u64>,
+}
+
+#[derive(Debug, Deserialize)]
+struct Belief {
     numpy: String,
-    p50_ns: u64,
-    p99_ns: u64,
+    ticks: usize,
     weights: Vec<f64>,
 }
 
-/// Runs the baseline at every size of `args`, straight-line only, as `args` asks.
-pub(super) fn run(args: &TickArgs, dt: Duration) -> Result<NumpyReport> {
-    let mut report = NumpyReport {
-        python: args.python.clone(),
-        ..NumpyReport::default()
-    };
-    if args.numpy_ticks == 0 {
-        report.skipped = Some("--numpy-ticks 0".to_owned());
-        return Ok(report);
+/// The script serving blocks of ticks (`serve N WARMUP`), and its samples so far.
+pub(super) struct Session {
+    child: Child,
+    stdin: ChildStdin,
+    stdout: BufReader<ChildStdout>,
+    samples_ns: Vec<u64>,
+}
+
+impl Drop for Session {
+    fn drop(&mut self) {
+        // The script waits for its next request: stop it.
+        let _ = self.child.kill();
+        let _ = self.child.wait();
     }
-    if dt != Duration::from_millis(1) {
-        report.skipped = Some("the numpy baseline runs at 1000 Hz only".to_owned());
-        return Ok(report);
+}
+
+impl Session {
+    /// Sends one request line and reads the one-line JSON answer.
+    fn request<T: serde::de::DeserializeOwned>(
+        &mut self,
+        line: &str,
+    ) -> std::result::Result<T, String> {
+        writeln!(self.stdin, "{line}")
+            .and_then(|()| self.stdin.flush())
+            .map_err(|e| format!("the numpy baseline stopped reading: {e}"))?;
+        let mut answer = String::new();
+        let read = self
+            .stdout
+            .read_line(&mut answer)
+            .map_err(|e| format!("the numpy baseline's answer could not be read: {e}"))?;
+        if read == 0 {
+            return Err(
+                "the numpy baseline ended without answering (is numpy installed?)".to_owned(),
+            );
+        }
+        serde_json::from_str(&answer)
+            .map_err(|e| format!("the numpy baseline answered `{line}` with no report: {e}"))
     }
-    let Some(script) = script(args) else {
-        report.skipped = Some(format!(
-            "no bench/numpy_reference.py here or at {SOURCE_SCRIPT}"
-        ));
-        return Ok(report);
-    };
-    report.script = Some(script.display().to_string());
-    for &n in &args.particles {
-        match run_script(&args.python, &script, n, args.numpy_ticks, args.warmup) {
-            Ok(out) => {
-                let weights = rust_weights(n, args.warmup + args.numpy_ticks)?;
-                let diff = if weights.len() == out.weights.len() {
-                    (weights.iter().zip(&out.weights))
-                        .map(|(a, b)| (a - b).abs())
-                        .fold(0.0, f64::max)
-                } else {
-                    f64::INFINITY
+}
+
+impl NumpyReport {
+    /// A report with no runs yet, or skipped with the reason when the baseline cannot run.
+    pub(super) fn new(args: &TickArgs, dt: Duration) -> Self {
+        let mut report = Self {
+            python: args.python.clone(),
+            ..Self::default()
+        };
+        if args.numpy_ticks == 0 {
+            report.skipped = Some("--numpy-ticks 0".to_owned());
+        } else if dt != Duration::from_millis(1) {
+            report.skipped = Some("the numpy baseline runs at 1000 Hz only".to_owned());
+        } else if let Some(script) = script(args) {
+            report.script = Some(script.display().to_string());
+        } else {
+            report.skipped = Some(format!(
+                "no bench/numpy_reference.py here or at {SOURCE_SCRIPT}"
+            ));
+        }
+        report
+    }
+
+    /// Starts the baseline with `n` goals, warmed up as the tick is; `None` when it is skipped
+    /// or cannot start (the reason is kept).
+    pub(super) fn start(&mut self, args: &TickArgs, n: usize) -> Option<Session> {
+        if self.skipped.is_some() {
+            return None;
+        }
+        let script = self.script.clone()?;
+        let spawned = Command::new(&args.python)
+            .arg(&script)
+            .args(["serve".to_owned(), n.to_string(), args.warmup.to_string()])
+            // numpy's BLAS stays on one core, as the tick does.
+            .env("OPENBLAS_NUM_THREADS", "1")
+            .env("OMP_NUM_THREADS", "1")
+            .stdin(Stdio::piped())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::null())
+            .spawn();
+        match spawned {
+            Ok(mut child) => {
+                let (Some(stdin), Some(stdout)) = (child.stdin.take(), child.stdout.take()) else {
+                    self.skipped =
+                        Some("the numpy baseline's pipes could not be opened".to_owned());
+                    return None;
                 };
-                report.runs.push(NumpyRun {
-                    particles: n,
-                    ticks: args.numpy_ticks,
-                    numpy: out.numpy,
-                    p50_ns: out.p50_ns,
-                    p99_ns: out.p99_ns,
-                    weights_max_abs_diff: diff,
-                });
+                Some(Session {
+                    child,
+                    stdin,
+                    stdout: BufReader::new(stdout),
+                    samples_ns: Vec::with_capacity(args.numpy_ticks),
+                })
             }
-            Err(why) => {
-                report.skipped = Some(why);
-                break;
+            Err(e) => {
+                self.skipped = Some(format!("could not run {}: {e}", args.python));
+                None
             }
         }
     }
-    Ok(report)
+
+    /// Times `ticks` more ticks of the baseline; a failure is kept as the reason it was skipped.
+    pub(super) fn block(&mut self, session: &mut Session, ticks: usize) {
+        if self.skipped.is_some() || ticks == 0 {
+            return;
+        }
+        match session.request::<Block>(&format!("run {ticks}")) {
+            Ok(block) => session.samples_ns.extend(block.samples_ns),
+            Err(why) => self.skipped = Some(why),
+        }
+    }
+
+    /// The baseline's run at `n` goals, with the check that its belief is the tick's.
+    pub(super) fn finish(&mut self, mut session: Session, n: usize) -> Result<()> {
+        if self.skipped.is_some() {
+            return Ok(());
+        }
+        let weights = match session.request::<Belief>("weights") {
+            Ok(w) => w,
+            Err(why) => {
+                self.skipped = Some(why);
+                return Ok(());
+            }
+        };
+        let ours = rust_weights(n, weights.ticks)?;
+        let diff = if ours.len() == weights.weights.len() {
+            (ours.iter().zip(&weights.weights))
+                .map(|(a, b)| (a - b).abs())
+                .fold(0.0, f64::max)
+        } else {
+            f64::INFINITY
+        };
+        let samples = &mut session.samples_ns;
+        samples.sort_unstable();
+        let pct = |per_mille: usize| {
+            samples
+                .get(samples.len().saturating_sub(1) * per_mille / 1000)
+                .copied()
+                .unwrap_or(0)
+        };
+        self.runs.push(NumpyRun {
+            particles: n,
+            ticks: samples.len(),
+            numpy: weights.numpy,
+            p50_ns: pct(500),
+            p99_ns: pct(990),
+            weights_max_abs_diff: diff,
+        });
+        Ok(())
+    }
 }
 
 /// The script: `--numpy-script`, else `bench/numpy_reference.py` here, else in the source tree.
@@ -123,36 +229,6 @@ fn script(args: &TickArgs) -> Option<PathBuf> {
     .into_iter()
     .find(|p| p.is_file())
     .map(Path::to_path_buf)
-}
-
-/// Runs the script once; the error says why in one line (for `skipped`).
-fn run_script(
-    python: &str,
-    script: &Path,
-    n: usize,
-    ticks: usize,
-    warmup: usize,
-) -> std::result::Result<ScriptOutput, String> {
-    let out = Command::new(python)
-        .arg(script)
-        .args([n.to_string(), ticks.to_string(), warmup.to_string()])
-        .output()
-        .map_err(|e| format!("could not run {python}: {e}"))?;
-    if !out.status.success() {
-        let stderr = String::from_utf8_lossy(&out.stderr);
-        let last = stderr.lines().last().unwrap_or("no message");
-        return Err(format!(
-            "{python} {} exited with {}: {last}",
-            script.display(),
-            out.status
-        ));
-    }
-    serde_json::from_slice(&out.stdout).map_err(|e| {
-        format!(
-            "{} printed no report the bench reads (p50_ns, p99_ns, numpy, weights): {e}",
-            script.display()
-        )
-    })
 }
 
 /// The Rust tick's weights after `steps` steps of the straight-line workload with `n` goals.
@@ -187,6 +263,7 @@ mod tests {
         let args = TickArgs {
             particles: vec![4],
             ticks: 10,
+            rounds: 1,
             warmup: 10,
             rate_hz: 1000.0,
             no_plans: true,
@@ -195,7 +272,8 @@ mod tests {
             numpy_script: Some(PathBuf::from(SOURCE_SCRIPT)),
             json: true,
         };
-        let report = run(&args, Duration::from_millis(1)).unwrap();
+        let mut report = NumpyReport::new(&args, Duration::from_millis(1));
+        assert!(report.start(&args, 4).is_none());
         assert!(report.runs.is_empty());
         let why = report.skipped.unwrap();
         assert!(why.contains("/nonexistent/python3"), "{why}");
