@@ -17,8 +17,8 @@ It prints the final weights too, so `goalfilter bench tick` can check that the t
 belief (to rounding: the window's sum is kept in another order).
 
 Run: python3 bench/numpy_reference.py [particles] [ticks] [warmup]   (prints one JSON object), or
-`python3 bench/numpy_reference.py serve PARTICLES WARMUP`, which runs blocks of ticks on request (`run K`
-on stdin prints their times, `weights` the belief), so that `goalfilter bench tick` can interleave them
+`python3 bench/numpy_reference.py serve PARTICLES WARMUP`, which runs blocks of ticks on request (`run K S`
+on stdin runs S seconds of untimed ticks, then prints K ticks' times; `weights` prints the belief), so that `goalfilter bench tick` can interleave them
 with its own and both meet the same state of a shared machine.
 Needs numpy; nothing in the project's build or tests needs this file.
 """
@@ -170,13 +170,17 @@ class Reference:
 
 def serve(n: int, warmup: int) -> None:
     """Runs blocks of ticks on request, so a caller can interleave them with its own: reads
-    `run K` (prints the K ticks' nanoseconds) or `weights` (prints the belief) per line."""
+    `run K [S]` (runs untimed ticks for S seconds, so the core is at speed again, then prints the
+    K timed ticks' nanoseconds) or `weights` (prints the belief) per line."""
     reference = Reference(n)
     for _ in range(warmup):
         reference.step()
     for line in sys.stdin:
         words = line.split()
         if words[:1] == ["run"]:
+            settle_until = time.perf_counter() + (float(words[2]) if len(words) > 2 else 0.0)
+            while time.perf_counter() < settle_until:
+                reference.step()
             samples = [reference.step() for _ in range(int(words[1]))]
             print(json.dumps({"samples_ns": samples}), flush=True)
         elif words[:1] == ["weights"]:

@@ -93,6 +93,9 @@ pub struct Controller {
     smoothed: Twist,
     /// The MAP goal held since the last tick (`observation.map_margin`).
     map_held: Option<ParticleIndex>,
+    /// For the last `dt`: the average's step and the share of goal switching (two `exp`s a
+    /// tick would otherwise pay; a fixed-rate loop has one `dt`).
+    per_dt: Option<(Duration, f64, f64)>,
 }
 
 impl Controller {
@@ -123,6 +126,7 @@ impl Controller {
             last_input_t: None,
             smoothed: Twist::ZERO,
             map_held: None,
+            per_dt: None,
         })
     }
 
@@ -385,6 +389,21 @@ impl Controller {
         Ok(())
     }
 
+    /// The average's step ([`crate::ObservationConfig::assistance_step`]) and the share of goal
+    /// switching for `dt`, computed again only when `dt` changes.
+    fn per_dt(&mut self, dt: Duration) -> (f64, f64) {
+        match self.per_dt {
+            Some((at, step, share)) if at == dt => (step, share),
+            _ => {
+                let obs = &self.cfg.observation;
+                let step = obs.assistance_step(dt);
+                let share = -(-obs.switch_rate_per_s * dt.as_secs_f64()).exp_m1();
+                self.per_dt = Some((dt, step, share));
+                (step, share)
+            }
+        }
+    }
+
     /// The weight update for `dt` of input: the likelihoods, the floor and the cap, then the
     /// goal-persistence step when a switching rate is set. Returns the MAP particle.
     fn update_belief(&mut self, dt: Duration) -> Option<(ParticleIndex, f64)> {
@@ -406,9 +425,8 @@ impl Controller {
                 .update(&self.anchor_cos, per_step, obs.weight_floor, obs.weight_cap);
         }
         if obs.switch_rate_per_s > 0.0 {
-            map = self
-                .belief
-                .forget(-(-obs.switch_rate_per_s * dt.as_secs_f64()).exp_m1());
+            let (_, share) = self.per_dt(dt);
+            map = self.belief.forget(share);
         }
         self.suppress_impossible(map)
     }
@@ -507,19 +525,17 @@ impl Controller {
         scoring: Scoring<'_>,
     ) -> (Option<Fault>, bool) {
         let ee_m = state.robot.world_from_ee.position_m;
-        for (k, (tracker, goal)) in self
-            .trackers
-            .iter_mut()
-            .zip(self.belief.goals())
-            .enumerate()
-        {
-            let aim = tracker.aim(state, goal.destination(), &self.cfg.tracker);
-            self.lanes.set_aim(k, &aim, &ee_m);
-        }
+        self.lanes.gather(
+            &mut self.trackers,
+            self.belief.goals(),
+            state,
+            &self.cfg.tracker,
+        );
+        let (step, _) = self.per_dt(dt);
         let input = SteerInput {
             ee_m,
             tracker: &self.cfg.tracker,
-            step: self.cfg.observation.assistance_step(dt),
+            step,
             scoring,
         };
         let fast = self.lanes.steer(&input);

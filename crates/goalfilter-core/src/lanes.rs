@@ -181,6 +181,29 @@ impl Lanes {
         self.mean_angular.set(k, &mean.angular_rad_per_s);
     }
 
+    /// Every particle's aim for `state` ([`PlanTracker::aim`]); a particle on the straight line
+    /// last tick that still is only looks up where its object is now. Allocates nothing.
+    pub(crate) fn gather(
+        &mut self,
+        trackers: &mut [PlanTracker],
+        goals: &[crate::Goal],
+        state: &PerceivedState,
+        cfg: &TrackerConfig,
+    ) {
+        let ee_m = state.robot.world_from_ee.position_m;
+        for (k, (tracker, goal)) in trackers.iter_mut().zip(goals).enumerate() {
+            if self.kind.get(k) == Some(&AimKind::Straight)
+                && let Some(at) = tracker.straight_target(state, goal.destination())
+            {
+                self.target_m.set(k, &at);
+                continue;
+            }
+            let known = self.kind.get(k) == Some(&AimKind::Waypoint);
+            let aim = tracker.aim(state, goal.destination(), cfg, known);
+            self.set_aim(k, &aim, &ee_m);
+        }
+    }
+
     /// Writes particle `k`'s aim, only what differs from the aim of the same kind it had last
     /// tick. `ee_m` stands in as the target of an action that is zero or computed elsewhere
     /// (the loop then steers by a zero error).
@@ -188,15 +211,16 @@ impl Lanes {
     pub(crate) fn set_aim(&mut self, k: usize, aim: &Aim, ee_m: &Vector3<f64>) {
         let (kind, target_m) = match aim {
             Aim::Straight(target_m) => (AimKind::Straight, target_m),
-            Aim::Waypoint { aim, fresh } => {
-                if *fresh || self.kind[k] != AimKind::Waypoint {
-                    self.write_aim(k, aim, false);
-                    self.set_kind(k, AimKind::Waypoint);
-                }
+            Aim::Waypoint(aim) => {
+                self.write_aim(k, aim, false);
+                self.set_kind(k, AimKind::Waypoint);
                 return;
             }
+            Aim::Unchanged if self.kind[k] == AimKind::Waypoint => return,
             Aim::Zero => (AimKind::Zero, ee_m),
-            Aim::Slow => (AimKind::Slow, ee_m),
+            // `Unchanged` goes only to lanes that hold the aim; should they not, the reference
+            // computes it.
+            Aim::Slow | Aim::Unchanged => (AimKind::Slow, ee_m),
         };
         if self.kind[k] == kind {
             self.target_m.set(k, target_m);

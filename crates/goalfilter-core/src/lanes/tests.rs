@@ -110,8 +110,13 @@ fn wander(
     *ee = ee.map(|v| v.clamp(-0.2, 1.0));
     if tick.is_multiple_of(7) {
         let k = tick % goals.len();
-        let aim = fast[k].aim(state, goals[k].destination(), &TrackerConfig::default());
-        if let Aim::Waypoint { aim, .. } = aim {
+        let aim = fast[k].aim(
+            state,
+            goals[k].destination(),
+            &TrackerConfig::default(),
+            false,
+        );
+        if let Aim::Waypoint(aim) = aim {
             state.robot.world_from_ee.position_m = aim.target_m;
         }
     }
@@ -158,10 +163,7 @@ fn the_loop_gives_the_reference_trackers_numbers() {
             step,
             scoring: Scoring::Toward(&direction),
         };
-        for (k, (tracker, goal)) in fast.iter_mut().zip(&goals).enumerate() {
-            let aim = tracker.aim(&state, goal.destination(), &cfg);
-            lanes.set_aim(k, &aim, &steer.ee_m);
-        }
+        lanes.gather(&mut fast, &goals, &state, &cfg);
         lanes.steer(&steer);
         recomputed += lanes.recompute.iter().filter(|r| **r).count();
         lanes.recompute(&mut fast, &goals, &state, &steer);

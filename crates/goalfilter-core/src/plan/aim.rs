@@ -23,9 +23,11 @@ use crate::state::PerceivedState;
 pub(crate) enum Aim {
     /// The paper's straight line toward the goal's object, here.
     Straight(Vector3<f64>),
-    /// Steer toward a plan's point waypoint; `fresh` when it differs from the last one this
-    /// tracker gave (a cached aim is the last one).
-    Waypoint { aim: SteerAim, fresh: bool },
+    /// Steer toward a plan's point waypoint, newly resolved.
+    Waypoint(SteerAim),
+    /// The same waypoint aim as this tracker gave last (its frames' objects did not move), to
+    /// a caller that holds it.
+    Unchanged,
     /// No action (a finished plan, or the goal's object is not perceived).
     Zero,
     /// Everything else (an orientation, a box, a frame not perceived, a waypoint to advance
@@ -130,14 +132,33 @@ fn same_pose(a: &Pose, b: &Pose) -> bool {
 }
 
 impl PlanTracker {
+    /// Where the straight line toward `goal_object` points, for a tracker without a plan;
+    /// `None` with a plan or when the object is not perceived.
+    #[inline]
+    pub(crate) fn straight_target(
+        &mut self,
+        state: &PerceivedState,
+        goal_object: &ObjectId,
+    ) -> Option<Vector3<f64>> {
+        if self.plan.is_some() {
+            return None;
+        }
+        state
+            .find_object(goal_object, &mut self.goal_object_cache)
+            .map(|o| o.world_from_object.position_m)
+    }
+
     /// This tick's [`Aim`] for a goal done at `goal_object`; `cfg` must be the one
-    /// [`PlanTracker::assistive_action`] is given. Allocates nothing.
+    /// [`PlanTracker::assistive_action`] is given. With `known` (the caller holds the last
+    /// waypoint aim this tracker gave), an aim that did not change is [`Aim::Unchanged`].
+    /// Allocates nothing.
     #[inline]
     pub(crate) fn aim(
         &mut self,
         state: &PerceivedState,
         goal_object: &ObjectId,
         cfg: &TrackerConfig,
+        known: bool,
     ) -> Aim {
         let Some(plan) = &self.plan else {
             return match state.find_object(goal_object, &mut self.goal_object_cache) {
@@ -159,9 +180,10 @@ impl PlanTracker {
                 same_frame(n, state, &mut self.next_frame_cache, c.next_pose.as_ref())
             })
         {
-            return Aim::Waypoint {
-                aim: c.aim,
-                fresh: false,
+            return if known {
+                Aim::Unchanged
+            } else {
+                Aim::Waypoint(c.aim)
             };
         }
         if !wp.is_point() || wp.orientation.is_some() || next.is_some_and(|n| !n.is_point()) {
@@ -214,6 +236,6 @@ impl PlanTracker {
             next_pose,
             aim,
         });
-        Aim::Waypoint { aim, fresh: true }
+        Aim::Waypoint(aim)
     }
 }

@@ -12,6 +12,11 @@ use serde::Serialize;
 
 mod numpy;
 
+/// Untimed ticks before each block, on both sides: a core that waited for the other side's
+/// block runs slower for a while (a virtual machine's, here, by half), and the block should
+/// time the tick, not the wake-up.
+const SETTLE: Duration = Duration::from_millis(20);
+
 #[derive(Debug, Args)]
 pub(crate) struct TickArgs {
     /// Numbers of particles (goals) in the belief, comma-separated.
@@ -217,9 +222,13 @@ impl Stream {
         })
     }
 
-    /// Times `ticks` more ticks.
+    /// Times `ticks` more ticks, after [`SETTLE`] of untimed ones.
     fn block(&mut self, ticks: usize) {
         let w = &mut self.workload;
+        let settle = Instant::now();
+        while settle.elapsed() < SETTLE {
+            w.step();
+        }
         let before = allocations_on_this_thread();
         for _ in 0..ticks {
             let input = w.input();

@@ -171,7 +171,8 @@ impl NumpyReport {
         if self.skipped.is_some() || ticks == 0 {
             return;
         }
-        match session.request::<Block>(&format!("run {ticks}")) {
+        let settle_s = super::SETTLE.as_secs_f64();
+        match session.request::<Block>(&format!("run {ticks} {settle_s}")) {
             Ok(block) => session.samples_ns.extend(block.samples_ns),
             Err(why) => self.skipped = Some(why),
         }
