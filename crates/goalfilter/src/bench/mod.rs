@@ -13,12 +13,16 @@ use clap::Subcommand;
 
 #[derive(Debug, Subcommand)]
 pub(crate) enum BenchCommand {
-    /// Time the core's control tick and count its allocations.
+    /// Time the core's control tick and count its allocations, beside a numpy baseline.
     ///
     /// The tick (smoothing, every particle's assistive action, the weight update, arbitration,
-    /// blending) runs on a synthetic workload: N goals on a ring, half with three-waypoint plans,
-    /// a simulated human who moves, pauses and pulls away. Reports per-tick percentiles and
-    /// allocations per tick (which must be 0).
+    /// blending) runs on a synthetic workload: N goals on a ring (4, 32 and 256 by default), with
+    /// straight-line actions only and with half the goals following three-waypoint plans, and a
+    /// simulated human who moves, pauses and pulls away. The same straight-line tick written in
+    /// numpy (the project's numpy reference script in its bench folder) runs in the same run,
+    /// its blocks taking turns with the tick's, and its final weights are checked against the
+    /// tick's. Reports per-tick percentiles, allocations per tick (which must be 0), and numpy's
+    /// and the plans' cost against the straight-line tick's.
     Tick(tick::TickArgs),
     /// Time the simulator: a session in a built-in scene with a straight-line scripted operator.
     ///
