@@ -236,7 +236,9 @@ impl Controller {
         self.alignment
     }
 
-    /// The plan tracker of a particle.
+    /// The plan tracker of a particle: its plan and the waypoint it is at. The tick computes
+    /// most actions without calling [`PlanTracker::assistive_action`], so ask the controller,
+    /// not the tracker, whether the last action held position ([`Controller::holds_position`]).
     pub fn tracker(&self, i: ParticleIndex) -> Option<&PlanTracker> {
         self.trackers.get(i.0)
     }

@@ -253,13 +253,7 @@ impl Stream {
         let ticks = samples.len().max(1);
         let mean_ns = samples.iter().map(|&v| v as f64).sum::<f64>() / ticks as f64;
         samples.sort_unstable();
-        // Nearest-rank percentile, in thousandths.
-        let pct = |per_mille: usize| {
-            samples
-                .get(samples.len().saturating_sub(1) * per_mille / 1000)
-                .copied()
-                .unwrap_or(0)
-        };
+        let pct = |per_mille| percentile(samples, per_mille);
         TickRun {
             particles: self.particles,
             plans: self.plans,
@@ -275,6 +269,14 @@ impl Stream {
             ticks_assisted: self.assisted,
         }
     }
+}
+
+/// The nearest-rank percentile, in thousandths, of `sorted` (0 when empty).
+fn percentile(sorted: &[u64], per_mille: usize) -> u64 {
+    sorted
+        .get(sorted.len().saturating_sub(1) * per_mille / 1000)
+        .copied()
+        .unwrap_or(0)
 }
 
 /// The median time of two back-to-back clock reads, measured into `buffer` (reused storage).

@@ -200,12 +200,7 @@ impl NumpyReport {
         };
         let samples = &mut session.samples_ns;
         samples.sort_unstable();
-        let pct = |per_mille: usize| {
-            samples
-                .get(samples.len().saturating_sub(1) * per_mille / 1000)
-                .copied()
-                .unwrap_or(0)
-        };
+        let pct = |per_mille| super::percentile(samples, per_mille);
         self.runs.push(NumpyRun {
             particles: n,
             ticks: samples.len(),
