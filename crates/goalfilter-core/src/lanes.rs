@@ -390,7 +390,7 @@ impl Lanes {
         input: &SteerInput<'_>,
     ) -> bool {
         let mut not_finite = false;
-        if self.following == 0 {
+        if self.following == 0 || !self.recompute.contains(&true) {
             return not_finite;
         }
         for (k, (tracker, goal)) in trackers.iter_mut().zip(goals).enumerate() {
