@@ -108,7 +108,7 @@ pub(crate) struct Lanes {
     pub(crate) evidence_cos: Vec<f64>,
     /// Scratch: the squared distance to the target.
     d2: Vec<f64>,
-    /// Where the hand is this tick (set with the aims).
+    /// Where the hand is this tick (set by `steer`).
     ee_m: Vector3<f64>,
     /// How many particles follow a waypoint or are slow (the others cannot hold or advance).
     following: usize,

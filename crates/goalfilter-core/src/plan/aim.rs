@@ -35,7 +35,7 @@ pub(crate) enum Aim {
     Slow,
 }
 
-/// The numbers of [`Aim::Steer`].
+/// The numbers of [`Aim::Waypoint`] (and of the straight line, which has no waypoint).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct SteerAim {
     /// Where the action points, world, metres.
