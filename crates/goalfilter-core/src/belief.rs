@@ -83,8 +83,8 @@ fn argmax(xs: &[f64]) -> Option<(ParticleIndex, f64)> {
 
 dispatched! {
 /// [`multiply_by_likelihoods`] with the degree-7 series, the update's loop at control rates,
-/// built for AVX2 where the CPU has it. (`_UNUSED` only gives it the dispatcher's shape.)
-fn taylor7_likelihoods<const _UNUSED: bool>(weights: &mut [f64], cos: &[f64], beta: f64) -> () {
+/// built for AVX2 where the CPU has it.
+fn taylor7_likelihoods(weights: &mut [f64], cos: &[f64], beta: f64) {
     for (w, &c) in weights.iter_mut().zip(cos) {
         let c = if c.is_finite() { c.clamp(-1.0, 1.0) } else { 0.0 };
         *w *= exp_taylor::<7>(beta * (c - 1.0));
@@ -268,7 +268,7 @@ impl Belief {
         let (mut total, neutral) = if 2.0 * beta <= 1.0 / 32.0 {
             let scored_len = cos.len().min(weights.len());
             let (scored, unscored) = weights.split_at_mut(scored_len);
-            taylor7_likelihoods::<true>(scored, &cos[..scored_len], beta);
+            taylor7_likelihoods(scored, &cos[..scored_len], beta);
             let undefined = exp_taylor::<7>(-beta);
             for w in unscored {
                 *w *= undefined;

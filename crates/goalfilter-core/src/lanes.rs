@@ -108,8 +108,6 @@ pub(crate) struct Lanes {
     pub(crate) evidence_cos: Vec<f64>,
     /// Scratch: the squared distance to the target.
     d2: Vec<f64>,
-    /// Where the hand is this tick (set by `steer`).
-    ee_m: Vector3<f64>,
     /// How many particles follow a waypoint or are slow (the others cannot hold or advance).
     following: usize,
 }
@@ -285,7 +283,6 @@ impl Lanes {
     /// zero). Allocates nothing.
     pub(crate) fn steer(&mut self, input: &SteerInput<'_>) -> bool {
         self.keep_means();
-        self.ee_m = input.ee_m;
         let d = match input.scoring {
             Scoring::Toward(d) => Some(d),
             Scoring::Idle | Scoring::Undirected => None,
@@ -335,7 +332,7 @@ impl Lanes {
             &mut self.mean_angular.z[..n],
             &mut self.evidence_cos[..n],
         );
-        self.advance_marks();
+        self.advance_marks(input.ee_m);
         if matches!(input.scoring, Scoring::Undirected) {
             self.cos.fill(f64::NAN);
             self.evidence_cos.fill(f64::NAN);
@@ -348,13 +345,13 @@ impl Lanes {
     /// waypoint than this one is, and not behind it — where the gripper lets it advance: then
     /// it is to be recomputed. The others neither hold nor advance ([`Lanes::set_aim`] cleared
     /// them).
-    fn advance_marks(&mut self) {
+    fn advance_marks(&mut self, ee_m: Vector3<f64>) {
         if self.following == 0 {
             return;
         }
         let n = self.len();
-        marks_kernel::<true>(
-            self.ee_m,
+        marks_kernel(
+            ee_m,
             [
                 &self.target_m.x[..n],
                 &self.target_m.y[..n],

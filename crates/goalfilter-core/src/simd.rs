@@ -9,19 +9,19 @@
 macro_rules! dispatched {
     (
         $(#[$meta:meta])*
-        fn $name:ident<$(const $c:ident: bool),*>($($arg:ident: $ty:ty),* $(,)?) -> $ret:ty $body:block
+        fn $name:ident $(<$(const $c:ident: bool),*>)? ($($arg:ident: $ty:ty),* $(,)?) $(-> $ret:ty)? $body:block
     ) => {
         $(#[$meta])*
         #[allow(clippy::too_many_arguments)] // One slice per lane: what lets the loop vectorise.
         #[inline(never)]
         #[allow(unsafe_code)] // Calling the AVX2 build once the CPU is known to have AVX2.
-        pub(super) fn $name<$(const $c: bool),*>($($arg: $ty),*) -> $ret {
+        pub(super) fn $name $(<$(const $c: bool),*>)? ($($arg: $ty),*) $(-> $ret)? {
             #[cfg(target_arch = "x86_64")]
             if std::arch::is_x86_feature_detected!("avx2") {
                 // SAFETY: the CPU has AVX2, just detected: all the AVX2 build asks of it.
-                return unsafe { $name::avx2::<$($c),*>($($arg),*) };
+                return unsafe { $name::avx2 $(::<$($c),*>)? ($($arg),*) };
             }
-            $name::body::<$($c),*>($($arg),*)
+            $name::body $(::<$($c),*>)? ($($arg),*)
         }
 
         mod $name {
@@ -30,13 +30,13 @@ macro_rules! dispatched {
 
             #[allow(clippy::too_many_arguments, clippy::inline_always)] // Inlined into each build.
             #[inline(always)]
-            pub(super) fn body<$(const $c: bool),*>($($arg: $ty),*) -> $ret $body
+            pub(super) fn body $(<$(const $c: bool),*>)? ($($arg: $ty),*) $(-> $ret)? $body
 
             #[cfg(target_arch = "x86_64")]
             #[allow(clippy::too_many_arguments)]
             #[target_feature(enable = "avx2")]
-            pub(super) fn avx2<$(const $c: bool),*>($($arg: $ty),*) -> $ret {
-                body::<$($c),*>($($arg),*)
+            pub(super) fn avx2 $(<$(const $c: bool),*>)? ($($arg: $ty),*) $(-> $ret)? {
+                body $(::<$($c),*>)? ($($arg),*)
             }
         }
     };

@@ -122,14 +122,13 @@ dispatched! {
 /// `Lanes::advance_marks`' loop. `lanes` is the target (x, y, z), the way from the waypoint
 /// before (x, y, z), the next waypoint (x, y, z), the squared distance to the target, the squared
 /// tolerance and the squared gap to the next waypoint; `flags` is `may_advance` and `slow`.
-/// (`_UNUSED` only gives the loop the dispatcher's shape.)
-fn marks_kernel<const _UNUSED: bool>(
+fn marks_kernel(
     ee_m: nalgebra::Vector3<f64>,
     lanes: [&[f64]; 12],
     flags: [&[bool]; 2],
     holds: &mut [bool],
     recompute: &mut [bool],
-) -> () {
+) {
     let [tx, ty, tz, bx, by, bz, nx, ny, nz, d2s, tol2, gap2] = lanes;
     let [may_advance, slow] = flags;
     let n = tx.len();

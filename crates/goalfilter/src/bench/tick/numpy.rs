@@ -254,6 +254,69 @@ pub(super) fn print_table(r: &NumpyReport) {
 mod tests {
     use super::*;
 
+    fn args_with(script: PathBuf) -> TickArgs {
+        TickArgs {
+            particles: vec![4],
+            ticks: 10,
+            rounds: 2,
+            warmup: 3,
+            rate_hz: 1000.0,
+            no_plans: true,
+            numpy_ticks: 6,
+            python: "python3".to_owned(),
+            numpy_script: Some(script),
+            json: true,
+        }
+    }
+
+    /// A stand-in for the baseline that speaks its protocol (no numpy needed): each `run K S`
+    /// answers K samples of 100, 200, 300, … ns, `weights` the uniform belief; or, with
+    /// `garbage`, a line that is no report.
+    fn fake_script(name: &str, garbage: bool) -> PathBuf {
+        let path = std::env::temp_dir().join(format!("{name}-{}.py", std::process::id()));
+        let answer = if garbage {
+            "print('not json', flush=True)"
+        } else {
+            "print(json.dumps({'samples_ns': [100 * (i + 1) for i in range(int(w[1]))]}) \
+             if w[0] == 'run' else json.dumps({'numpy': 'fake', 'ticks': 9, \
+             'weights': [1 / n] * n}), flush=True)"
+        };
+        let script = format!(
+            "import json, sys\nn = int(sys.argv[2])\nfor line in sys.stdin:\n    w = line.split()\n    {answer}\n"
+        );
+        std::fs::write(&path, script).unwrap();
+        path
+    }
+
+    #[test]
+    fn blocks_are_served_and_read_and_a_bad_answer_is_named() {
+        let script = fake_script("goalfilter-fake-numpy", false);
+        let args = args_with(script.clone());
+        let mut report = NumpyReport::new(&args, Duration::from_millis(1));
+        let mut session = report.start(&args, 4).expect("the stand-in starts");
+        report.block(&mut session, 3);
+        report.block(&mut session, 3);
+        report.finish(session, 4).unwrap();
+        let _ = std::fs::remove_file(&script);
+        assert_eq!(report.skipped, None);
+        let run = &report.runs[0];
+        // Samples 100, 200, 300 twice: the median of the six is 200.
+        assert_eq!((run.ticks, run.p50_ns, run.numpy.as_str()), (6, 200, "fake"));
+        // The Rust tick's belief after 9 ticks is not uniform: the check sees the difference.
+        assert!(run.weights_max_abs_diff > 1e-6, "{run:?}");
+
+        let script = fake_script("goalfilter-garbage-numpy", true);
+        let args = args_with(script.clone());
+        let mut report = NumpyReport::new(&args, Duration::from_millis(1));
+        let mut session = report.start(&args, 4).expect("the stand-in starts");
+        report.block(&mut session, 3);
+        drop(session);
+        let _ = std::fs::remove_file(&script);
+        let why = report.skipped.unwrap_or_default();
+        assert!(why.contains("run 3") && why.contains("no report"), "{why}");
+        assert!(report.runs.is_empty());
+    }
+
     #[test]
     fn a_python_that_is_not_there_is_reported_not_fatal() {
         let args = TickArgs {
