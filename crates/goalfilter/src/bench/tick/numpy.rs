@@ -301,7 +301,10 @@ mod tests {
         assert_eq!(report.skipped, None);
         let run = &report.runs[0];
         // Samples 100, 200, 300 twice: the median of the six is 200.
-        assert_eq!((run.ticks, run.p50_ns, run.numpy.as_str()), (6, 200, "fake"));
+        assert_eq!(
+            (run.ticks, run.p50_ns, run.numpy.as_str()),
+            (6, 200, "fake")
+        );
         // The Rust tick's belief after 9 ticks is not uniform: the check sees the difference.
         assert!(run.weights_max_abs_diff > 1e-6, "{run:?}");
 
