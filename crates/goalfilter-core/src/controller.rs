@@ -387,6 +387,7 @@ impl Controller {
         })?;
         if let Some(t) = self.trackers.get_mut(i.0) {
             t.set_plan(plan);
+            self.lanes.forget_aim(i.0);
         }
         Ok(())
     }

@@ -30,6 +30,15 @@ macro_rules! shared_name {
             pub fn as_str(&self) -> &str {
                 &self.0
             }
+
+            /// Where this name's text is: equal for clones of one name. While a name is
+            /// alive no other name has its token, so a name kept alive can be recognised
+            /// by it with one comparison.
+            #[allow(dead_code)] // Object ids use it; actions do not.
+            #[inline]
+            pub(crate) fn token(&self) -> usize {
+                Arc::as_ptr(&self.0).cast::<u8>() as usize
+            }
         }
 
         impl PartialEq for $name {

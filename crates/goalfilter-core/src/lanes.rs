@@ -15,9 +15,10 @@
 use nalgebra::Vector3;
 
 use crate::geometry::Twist;
+use crate::input::Gripper;
 use crate::observation::InputDirection;
-use crate::plan::{Aim, PlanTracker, SteerAim, TrackerConfig};
-use crate::state::PerceivedState;
+use crate::plan::{Aim, FrameCheck, PlanTracker, SteerAim, TrackerConfig};
+use crate::state::{ObjectState, PerceivedState};
 
 mod kernels;
 use kernels::{SteerConstants, marks_kernel, steer_kernel};
@@ -106,6 +107,19 @@ pub(crate) struct Lanes {
     pub(crate) cos: Vec<f64>,
     /// Alignment of the smoothed input with the averaged `a_R` (NaN: undefined).
     pub(crate) evidence_cos: Vec<f64>,
+    /// For a particle on the straight line: where its object was among the scene's objects
+    /// last tick, and its goal's object id's [`crate::ObjectId::token`] (the goal keeps that
+    /// id alive, so an object with this token is the goal's).
+    object_slot: Vec<usize>,
+    object_token: Vec<usize>,
+    /// For a particle following a waypoint: what its aim was computed from, and whether that
+    /// is known (no advance since, no new plan).
+    frames: Vec<[FrameCheck; 2]>,
+    checked: Vec<bool>,
+    /// The gripper at the last [`Lanes::gather`].
+    gripper_before: Option<Gripper>,
+    /// Scratch: the particles [`Lanes::gather`] asks their trackers about this tick.
+    stale: Vec<bool>,
     /// Scratch: the squared distance to the target.
     d2: Vec<f64>,
     /// How many particles follow a waypoint or are slow (the others cannot hold or advance).
@@ -138,6 +152,10 @@ impl Lanes {
             v.resize(n, 0.0);
         }
         lanes.kind.resize(n, AimKind::Unset);
+        for v in [&mut lanes.object_slot, &mut lanes.object_token] {
+            v.resize(n, usize::MAX);
+        }
+        lanes.frames.resize(n, [FrameCheck::WORLD; 2]);
         for v in [&mut lanes.cos, &mut lanes.evidence_cos] {
             v.resize(n, f64::NAN);
         }
@@ -146,6 +164,8 @@ impl Lanes {
             &mut lanes.slow,
             &mut lanes.recompute,
             &mut lanes.holds,
+            &mut lanes.checked,
+            &mut lanes.stale,
         ] {
             v.resize(n, false);
         }
@@ -179,8 +199,15 @@ impl Lanes {
         self.mean_angular.set(k, &mean.angular_rad_per_s);
     }
 
-    /// Every particle's aim for `state` ([`PlanTracker::aim`]); a particle on the straight line
-    /// last tick that still is only looks up where its object is now. Allocates nothing.
+    /// Every particle's aim for `state` ([`PlanTracker::aim`]). Touching neither its tracker
+    /// nor its goal, a particle on the straight line last tick whose object is where it was
+    /// among the scene's objects only copies where that object is now, and one that followed a
+    /// waypoint keeps its aim when its frames' objects and the gripper are as they were.
+    /// Allocates nothing.
+    ///
+    /// A tracker on the straight line has no plan, and one whose aim was checked has not
+    /// advanced since: a particle's plan changes only through [`Lanes::forget_aim`] or with new
+    /// lanes (a new goal set), and it advances only in [`Lanes::recompute`].
     pub(crate) fn gather(
         &mut self,
         trackers: &mut [PlanTracker],
@@ -188,17 +215,80 @@ impl Lanes {
         state: &PerceivedState,
         cfg: &TrackerConfig,
     ) {
+        let gripper = state.robot.gripper;
+        let gripper_same = self.gripper_before == Some(gripper);
+        self.gripper_before = Some(gripper);
+        let n = self.len().min(trackers.len()).min(goals.len());
+        if self.gather_fast(&state.objects, gripper_same, n) == 0 {
+            return;
+        }
         let ee_m = state.robot.world_from_ee.position_m;
-        for (k, (tracker, goal)) in trackers.iter_mut().zip(goals).enumerate() {
-            if self.kind.get(k) == Some(&AimKind::Straight)
-                && let Some(at) = tracker.straight_target(state, goal.destination())
-            {
-                self.target_m.set(k, &at);
+        for k in 0..n {
+            if !self.stale[k] {
                 continue;
             }
-            let known = self.kind.get(k) == Some(&AimKind::Waypoint);
+            let (tracker, goal) = (&mut trackers[k], &goals[k]);
+            let known = self.kind[k] == AimKind::Waypoint;
             let aim = tracker.aim(state, goal.destination(), cfg, known);
+            if matches!(aim, Aim::Straight(_)) {
+                self.object_slot[k] = tracker.goal_object_slot().unwrap_or(usize::MAX);
+                self.object_token[k] = goal.destination().token();
+            }
             self.set_aim(k, &aim, &ee_m);
+            let checks = (self.kind[k] == AimKind::Waypoint)
+                .then(|| tracker.frame_checks())
+                .flatten();
+            if let Some(checks) = checks {
+                self.frames[k] = checks;
+            }
+            self.checked[k] = checks.is_some();
+        }
+    }
+
+    /// The aims that need no tracker: a straight-line particle's target is where its object is
+    /// now, when that object is still where it was among `objects`; a waypoint particle's aim
+    /// holds while it was checked, its frames hold and the gripper is the same. The others are
+    /// marked stale; returns how many.
+    fn gather_fast(&mut self, objects: &[ObjectState], gripper_same: bool, n: usize) -> usize {
+        let (kinds, slots, tokens) = (
+            &self.kind[..n],
+            &self.object_slot[..n],
+            &self.object_token[..n],
+        );
+        let (frames, checked) = (&self.frames[..n], &self.checked[..n]);
+        let (tx, ty, tz) = (
+            &mut self.target_m.x[..n],
+            &mut self.target_m.y[..n],
+            &mut self.target_m.z[..n],
+        );
+        let stale = &mut self.stale[..n];
+        let mut count = 0;
+        for k in 0..n {
+            let kind = kinds[k];
+            let fresh = if kind == AimKind::Straight {
+                let found = objects.get(slots[k]).filter(|o| o.id.token() == tokens[k]);
+                if let Some(o) = found {
+                    let at = &o.world_from_object.position_m;
+                    (tx[k], ty[k], tz[k]) = (at.x, at.y, at.z);
+                }
+                found.is_some()
+            } else {
+                let [here, next] = &frames[k];
+                (kind == AimKind::Waypoint) & checked[k] & gripper_same
+                    && here.holds(objects)
+                    && next.holds(objects)
+            };
+            stale[k] = !fresh;
+            count += usize::from(!fresh);
+        }
+        count
+    }
+
+    /// Particle `k`'s plan changed: its next aim is the tracker's, not the last one's.
+    pub(crate) fn forget_aim(&mut self, k: usize) {
+        if k < self.len() {
+            self.set_kind(k, AimKind::Unset);
+            self.checked[k] = false;
         }
     }
 
@@ -394,6 +484,8 @@ impl Lanes {
             if !self.recompute.get(k).copied().unwrap_or(false) {
                 continue;
             }
+            // The tracker may advance: its aim is to be asked for again.
+            self.checked[k] = false;
             let mut a_r = tracker.assistive_action(state, goal.destination(), input.tracker);
             // One test for six numbers: NaN and ±∞ survive into the sum of squares.
             let size = a_r.linear_m_per_s.norm_squared() + a_r.angular_rad_per_s.norm_squared();

@@ -15,7 +15,7 @@ use crate::input::Gripper;
 use crate::state::PerceivedState;
 
 mod aim;
-pub(crate) use aim::{Aim, SteerAim};
+pub(crate) use aim::{Aim, FrameCheck, SteerAim};
 
 /// The frame a waypoint is written in.
 #[derive(Debug, Clone, PartialEq, Eq)]

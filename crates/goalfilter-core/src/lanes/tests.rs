@@ -153,6 +153,10 @@ fn the_loop_gives_the_reference_trackers_numbers() {
             let (again, _) = trackers(&state.objects, tick / 150);
             fast.clone_from(&again);
             reference = again;
+            // As `Controller::set_plan` does for each plan it gives.
+            for k in 0..goals.len() {
+                lanes.forget_aim(k);
+            }
         }
         let input = Twist::linear(rng.range(-1.0, 1.0), rng.range(-1.0, 1.0), 0.1);
         let direction = InputDirection::new(&input, CosineSubspace::Linear).unwrap();

@@ -82,6 +82,48 @@ pub(super) struct AimCache {
     aim: SteerAim,
 }
 
+/// What one frame of a cached waypoint aim was: an object's pose, where that object was among
+/// the scene's objects and its id's [`ObjectId::token`] (the plan keeps that id alive), or
+/// the world ([`FrameCheck::WORLD`], which always holds).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct FrameCheck {
+    slot: usize,
+    token: usize,
+    pose: Pose,
+}
+
+impl FrameCheck {
+    /// The world frame, or no waypoint: nothing to check.
+    pub(crate) const WORLD: Self = Self {
+        slot: usize::MAX,
+        token: 0,
+        pose: Pose::IDENTITY,
+    };
+
+    /// Whether the frame is still where it was: the same object (by token) at the same slot,
+    /// at the same pose. `false` says only that the tracker must look again.
+    #[inline]
+    pub(crate) fn holds(&self, objects: &[crate::state::ObjectState]) -> bool {
+        self.token == 0
+            || objects.get(self.slot).is_some_and(|o| {
+                o.id.token() == self.token && same_pose(&o.world_from_object, &self.pose)
+            })
+    }
+
+    /// The check for `wp`'s frame as `pose` (`None`: the world) says it was, found at `slot`.
+    fn of(wp: &Waypoint, pose: Option<&Pose>, slot: Option<usize>) -> Option<Self> {
+        match (&wp.frame, pose) {
+            (Frame::World, None) => Some(Self::WORLD),
+            (Frame::Object(id), Some(pose)) => Some(Self {
+                slot: slot?,
+                token: id.token(),
+                pose: *pose,
+            }),
+            _ => None,
+        }
+    }
+}
+
 /// The pose of `wp`'s frame: `Some(None)` for the world, `None` when its object is not
 /// perceived.
 #[inline]
@@ -132,20 +174,32 @@ fn same_pose(a: &Pose, b: &Pose) -> bool {
 }
 
 impl PlanTracker {
-    /// Where the straight line toward `goal_object` points, for a tracker without a plan;
-    /// `None` with a plan or when the object is not perceived.
+    /// Where in the scene's objects the goal's object was found last (a hint).
     #[inline]
-    pub(crate) fn straight_target(
-        &mut self,
-        state: &PerceivedState,
-        goal_object: &ObjectId,
-    ) -> Option<Vector3<f64>> {
-        if self.plan.is_some() {
+    pub(crate) fn goal_object_slot(&self) -> Option<usize> {
+        self.goal_object_cache
+    }
+
+    /// What the cached waypoint aim was computed from, its frame's and the next waypoint's
+    /// frame's, for a caller that checks them itself: while both hold and the gripper and the
+    /// current waypoint stay as they are, [`PlanTracker::aim`] gives [`Aim::Unchanged`].
+    /// `None` when no aim is cached.
+    pub(crate) fn frame_checks(&self) -> Option<[FrameCheck; 2]> {
+        let c = self.aim_cache.as_ref()?;
+        let waypoints = &self.plan.as_ref()?.waypoints;
+        if c.current != self.current {
             return None;
         }
-        state
-            .find_object(goal_object, &mut self.goal_object_cache)
-            .map(|o| o.world_from_object.position_m)
+        let here = FrameCheck::of(
+            waypoints.get(self.current)?,
+            c.frame_pose.as_ref(),
+            self.frame_cache,
+        )?;
+        let next = match waypoints.get(self.current + 1) {
+            Some(n) => FrameCheck::of(n, c.next_pose.as_ref(), self.next_frame_cache)?,
+            None => FrameCheck::WORLD,
+        };
+        Some([here, next])
     }
 
     /// This tick's [`Aim`] for a goal done at `goal_object`; `cfg` must be the one
