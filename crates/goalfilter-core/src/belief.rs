@@ -76,9 +76,25 @@ fn sum(xs: &[f64]) -> f64 {
 /// The first largest of `xs` and where it is (`None` when empty; NaN is never largest).
 #[inline]
 fn argmax(xs: &[f64]) -> Option<(ParticleIndex, f64)> {
-    let largest = xs.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let largest = largest(xs);
     let i = xs.iter().position(|&x| x == largest)?;
     Some((ParticleIndex(i), largest))
+}
+
+/// The largest of `xs` (−∞ when empty; NaN is never largest), in four running maxima: one
+/// chain of `max` would wait on each step, and the largest does not depend on the order.
+#[inline]
+fn largest(xs: &[f64]) -> f64 {
+    let mut acc = [f64::NEG_INFINITY; 4];
+    let chunks = xs.chunks_exact(4);
+    let rest = chunks.remainder();
+    for c in chunks {
+        for (a, &x) in acc.iter_mut().zip(c) {
+            *a = a.max(x);
+        }
+    }
+    let four = acc[0].max(acc[1]).max(acc[2].max(acc[3]));
+    rest.iter().copied().fold(four, f64::max)
 }
 
 dispatched! {
