@@ -21,7 +21,7 @@ use crate::plan::{Aim, FrameCheck, PlanTracker, SteerAim, TrackerConfig};
 use crate::state::{ObjectState, PerceivedState};
 
 mod kernels;
-use kernels::{SteerConstants, marks_kernel, steer_kernel};
+use kernels::{SteerConstants, evidence_kernel, marks_kernel, steer_kernel};
 
 /// Vectors shorter than this have no direction (as [`InputDirection::cosine`] judges).
 const MIN_NORM_M: f64 = 1e-12;
@@ -122,8 +122,16 @@ pub(crate) struct Lanes {
     stale: Vec<bool>,
     /// Scratch: the squared distance to the target.
     d2: Vec<f64>,
+    /// Scratch: the input's direction dotted with the averaged `a_R`, and the average's
+    /// squared size (in the alignment's sub-space).
+    dot: Vec<f64>,
+    m2: Vec<f64>,
     /// How many particles follow a waypoint or are slow (the others cannot hold or advance).
     following: usize,
+    /// Some angular average, this tick's or last tick's, may not be zero. Until one is set,
+    /// none is, and the loop leaves those lanes alone: only the reference tracker gives an
+    /// angular action, and only [`Lanes::set_mean`] writes an average outside the loop.
+    turning: bool,
 }
 
 impl Lanes {
@@ -148,6 +156,8 @@ impl Lanes {
             &mut lanes.tolerance_m2,
             &mut lanes.next_gap_m2,
             &mut lanes.d2,
+            &mut lanes.dot,
+            &mut lanes.m2,
         ] {
             v.resize(n, 0.0);
         }
@@ -195,6 +205,7 @@ impl Lanes {
 
     /// Sets particle `k`'s averaged `a_R` (a goal that persists into a new set keeps it).
     pub(crate) fn set_mean(&mut self, k: usize, mean: &Twist) {
+        self.turning |= mean.angular_rad_per_s != Vector3::zeros();
         self.mean_linear.set(k, &mean.linear_m_per_s);
         self.mean_angular.set(k, &mean.angular_rad_per_s);
     }
@@ -388,10 +399,13 @@ impl Lanes {
             angular_unit: dir.angular_unit(),
             angular_scale_m: dir.angular_scale_m(),
         };
-        let kernel = match d {
-            Some(d) if d.angular_scale_m() > 0.0 => steer_kernel::<true, true>,
-            Some(_) => steer_kernel::<true, false>,
-            None => steer_kernel::<false, false>,
+        let kernel = match (d, self.turning) {
+            (Some(d), true) if d.angular_scale_m() > 0.0 => steer_kernel::<true, true, true>,
+            (Some(d), false) if d.angular_scale_m() > 0.0 => steer_kernel::<true, true, false>,
+            (Some(_), true) => steer_kernel::<true, false, true>,
+            (Some(_), false) => steer_kernel::<true, false, false>,
+            (None, true) => steer_kernel::<false, false, true>,
+            (None, false) => steer_kernel::<false, false, false>,
         };
         let n = self.len();
         let broken = kernel(
@@ -420,8 +434,12 @@ impl Lanes {
             &mut self.mean_angular.x[..n],
             &mut self.mean_angular.y[..n],
             &mut self.mean_angular.z[..n],
-            &mut self.evidence_cos[..n],
+            &mut self.dot[..n],
+            &mut self.m2[..n],
         );
+        if d.is_some() {
+            evidence_kernel(&self.dot[..n], &self.m2[..n], &mut self.evidence_cos[..n]);
+        }
         self.advance_marks(input.ee_m);
         if matches!(input.scoring, Scoring::Undirected) {
             self.cos.fill(f64::NAN);

@@ -29,11 +29,13 @@ dispatched! {
 /// distance left allows (zero when not finite: NaN and ±∞ survive into the sum of squares);
 /// its average (held in place, the action's linear part counts as zero); and when `SCORE`, the
 /// alignment of the input's direction with the action — taken from the way to the target, as
-/// the speed limit scales the action and leaves its direction — and with the average, whose
-/// angular part counts when `ANGULAR` (the linear-and-angular sub-space). `inputs` is the
+/// the speed limit scales the action and leaves its direction — and, for [`evidence_kernel`],
+/// the input's direction dotted with the average and the average's squared size, whose angular
+/// part counts when `ANGULAR` (the linear-and-angular sub-space). `inputs` is the
 /// target (x, y, z), `beyond_m`, the squared tolerance and the averages before (linear x, y, z,
-/// angular x, y, z). Returns how many actions were not finite.
-fn steer_kernel<const SCORE: bool, const ANGULAR: bool>(
+/// angular x, y, z). Without `TURNING` every angular average is zero, before and after, and
+/// those lanes are neither read nor written. Returns how many actions were not finite.
+fn steer_kernel<const SCORE: bool, const ANGULAR: bool, const TURNING: bool>(
     k: &SteerConstants,
     inputs: [&[f64]; 11],
     ax: &mut [f64],
@@ -47,7 +49,8 @@ fn steer_kernel<const SCORE: bool, const ANGULAR: bool>(
     wx: &mut [f64],
     wy: &mut [f64],
     wz: &mut [f64],
-    evidence_cos: &mut [f64],
+    dots: &mut [f64],
+    m2s: &mut [f64],
 ) -> u64 {
     let [tx, ty, tz, beyond, tol2, px, py, pz, qx, qy, qz] = inputs;
     let n = tx.len();
@@ -55,7 +58,7 @@ fn steer_kernel<const SCORE: bool, const ANGULAR: bool>(
     let (px, py, pz, qx, qy, qz) = (&px[..n], &py[..n], &pz[..n], &qx[..n], &qy[..n], &qz[..n]);
     let (ax, ay, az, d2s, cos) = (&mut ax[..n], &mut ay[..n], &mut az[..n], &mut d2s[..n], &mut cos[..n]);
     let (mx, my, mz) = (&mut mx[..n], &mut my[..n], &mut mz[..n]);
-    let (wx, wy, wz, evidence_cos) = (&mut wx[..n], &mut wy[..n], &mut wz[..n], &mut evidence_cos[..n]);
+    let (wx, wy, wz, dots, m2s) = (&mut wx[..n], &mut wy[..n], &mut wz[..n], &mut dots[..n], &mut m2s[..n]);
     let (ex, ey, ez) = k.ee_m;
     let (ux, uy, uz) = k.unit;
     let (vx, vy, vz) = k.angular_unit;
@@ -83,7 +86,8 @@ fn steer_kernel<const SCORE: bool, const ANGULAR: bool>(
         d2s[i] = d2;
         // Held in place, the action's linear part is no direction to judge the human by.
         let (ox, oy, oz) = if d2 <= tol2[i] { (0.0, 0.0, 0.0) } else { (lx, ly, lz) };
-        let (p, q) = ((px[i], py[i], pz[i]), (qx[i], qy[i], qz[i]));
+        let p = (px[i], py[i], pz[i]);
+        let q = if TURNING { (qx[i], qy[i], qz[i]) } else { (0.0, 0.0, 0.0) };
         // An average that has nothing yet starts at the first sample, as the window does.
         let empty = (p.0 == 0.0) & (p.1 == 0.0) & (p.2 == 0.0);
         let fresh = restart | (empty & (q.0 == 0.0) & (q.1 == 0.0) & (q.2 == 0.0));
@@ -94,7 +98,9 @@ fn steer_kernel<const SCORE: bool, const ANGULAR: bool>(
         };
         let w = if fresh { (0.0, 0.0, 0.0) } else { (q.0 * keep, q.1 * keep, q.2 * keep) };
         (mx[i], my[i], mz[i]) = m;
-        (wx[i], wy[i], wz[i]) = w;
+        if TURNING {
+            (wx[i], wy[i], wz[i]) = w;
+        }
         if SCORE {
             let c = (ux * dx + uy * dy + uz * dz) / dist;
             let live = finite & !at_target & (speed >= MIN_NORM_M);
@@ -106,15 +112,29 @@ fn steer_kernel<const SCORE: bool, const ANGULAR: bool>(
                 dot += vx * sx + vy * sy + vz * sz;
                 m2 += sx * sx + sy * sy + sz * sz;
             }
-            let defined = m2.is_finite() & dot.is_finite() & (m2 >= MIN_NORM_M * MIN_NORM_M);
-            evidence_cos[i] = if defined {
-                (dot / m2.sqrt()).clamp(-1.0, 1.0)
-            } else {
-                f64::NAN
-            };
+            (dots[i], m2s[i]) = (dot, m2);
         }
     }
     broken
+}
+}
+
+dispatched! {
+/// The end of `Lanes::steer`'s loop, on its own so that the square roots and divisions of
+/// separate particles overlap: the alignment of the input's direction with each average, from
+/// [`steer_kernel`]'s dot products and squared sizes (NaN: undefined).
+fn evidence_kernel(dots: &[f64], m2s: &[f64], evidence_cos: &mut [f64]) {
+    let n = dots.len();
+    let (m2s, evidence_cos) = (&m2s[..n], &mut evidence_cos[..n]);
+    for i in 0..n {
+        let (dot, m2) = (dots[i], m2s[i]);
+        let defined = m2.is_finite() & dot.is_finite() & (m2 >= MIN_NORM_M * MIN_NORM_M);
+        evidence_cos[i] = if defined {
+            (dot / m2.sqrt()).clamp(-1.0, 1.0)
+        } else {
+            f64::NAN
+        };
+    }
 }
 }
 
