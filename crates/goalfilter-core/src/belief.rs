@@ -97,6 +97,27 @@ fn largest(xs: &[f64]) -> f64 {
     rest.iter().copied().fold(four, f64::max)
 }
 
+/// Replaces every `x` of `xs` by `f(x)` and returns the first largest of them and where it
+/// is, as [`argmax`] would afterwards (the largest taken in the same pass).
+#[inline]
+fn map_argmax(xs: &mut [f64], mut f: impl FnMut(f64) -> f64) -> Option<(ParticleIndex, f64)> {
+    let mut acc = [f64::NEG_INFINITY; 4];
+    let mut chunks = xs.chunks_exact_mut(4);
+    for c in &mut chunks {
+        for (a, x) in acc.iter_mut().zip(c) {
+            *x = f(*x);
+            *a = a.max(*x);
+        }
+    }
+    let four = acc[0].max(acc[1]).max(acc[2].max(acc[3]));
+    let largest = chunks.into_remainder().iter_mut().fold(four, |m, x| {
+        *x = f(*x);
+        m.max(*x)
+    });
+    let i = xs.iter().position(|&x| x == largest)?;
+    Some((ParticleIndex(i), largest))
+}
+
 dispatched! {
 /// [`multiply_by_likelihoods`] with the degree-7 series, the update's loop at control rates,
 /// built for AVX2 where the CPU has it.
@@ -352,9 +373,7 @@ impl Belief {
             let share = share.min(1.0);
             #[allow(clippy::cast_precision_loss)] // goal sets are small
             let even = share * (1.0 - self.outside) / self.weights.len() as f64;
-            for w in &mut self.weights {
-                *w = (1.0 - share) * *w + even;
-            }
+            return map_argmax(&mut self.weights, |w| (1.0 - share) * w + even);
         }
         self.map()
     }
@@ -408,12 +427,11 @@ impl Belief {
         let inverse = 1.0 / total;
         self.outside *= inverse;
         let mut raised = 0_usize;
-        for w in &mut self.weights {
-            let scaled = *w * inverse;
+        let best = map_argmax(&mut self.weights, |w| {
+            let scaled = w * inverse;
             raised += usize::from(scaled < floor);
-            *w = scaled.max(floor);
-        }
-        let best = argmax(&self.weights);
+            scaled.max(floor)
+        });
         if raised == 0 {
             return best;
         }
@@ -436,6 +454,39 @@ impl Belief {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_maxima_in_four_lanes_find_what_one_chain_finds() {
+        // Lengths 0 to 11 cover every remainder; ties, NaNs and infinities included.
+        let pool = [
+            0.5,
+            0.25,
+            f64::NAN,
+            0.5,
+            1e-9,
+            f64::INFINITY,
+            0.0,
+            0.75,
+            0.75,
+            -1.0,
+        ];
+        for len in 0..12 {
+            for start in 0..pool.len() {
+                let xs: Vec<f64> = (0..len)
+                    .map(|i| pool[(start + 3 * i) % pool.len()])
+                    .collect();
+                let chain = xs.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+                let first = xs.iter().position(|&x| x == chain).map(ParticleIndex);
+                assert_eq!(largest(&xs).to_bits(), chain.to_bits(), "{xs:?}");
+                assert_eq!(argmax(&xs).map(|(i, _)| i), first, "{xs:?}");
+                let mut doubled = xs.clone();
+                let found = map_argmax(&mut doubled, |x| 2.0 * x);
+                let expected: Vec<f64> = xs.iter().map(|x| 2.0 * x).collect();
+                assert_eq!(found, argmax(&expected), "{xs:?}");
+                assert_eq!(format!("{doubled:?}"), format!("{expected:?}"));
+            }
+        }
+    }
 
     fn goals(names: &[&str]) -> Vec<Goal> {
         names.iter().map(|n| Goal::new("reach", n)).collect()
