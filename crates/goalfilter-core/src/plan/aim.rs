@@ -199,6 +199,13 @@ impl PlanTracker {
             Some(n) => FrameCheck::of(n, c.next_pose.as_ref(), self.next_frame_cache)?,
             None => FrameCheck::WORLD,
         };
+        // Consecutive waypoints in one object's frame (an approach, then the grasp) are one
+        // check: the first holding, so does the second.
+        let next = if next == here {
+            FrameCheck::WORLD
+        } else {
+            next
+        };
         Some([here, next])
     }
 

@@ -69,6 +69,8 @@ struct TickRun {
     ticks_aligned: usize,
     ticks_none_aligned: usize,
     ticks_assisted: usize,
+    /// Each block's p50, in the order the blocks ran.
+    block_p50_ns: Vec<u64>,
 }
 
 /// Per size: the numpy baseline's and the plans' cost against the straight-line tick's.
@@ -79,6 +81,11 @@ struct Ratio {
     numpy_over_straight_p50: Option<f64>,
     /// The tick with plans over the straight-line tick, p50 (the aim: ≤ 1.5).
     plans_over_straight_p50: Option<f64>,
+    /// The same two ratios taken block by block — each block's p50 over the straight-line
+    /// block's of the same round, which ran within milliseconds of it — and their median: on a
+    /// machine whose speed drifts, the ratio of two pooled medians mixes moods, this does not.
+    numpy_over_straight_paired: Option<f64>,
+    plans_over_straight_paired: Option<f64>,
 }
 
 #[derive(Debug, Serialize)]
@@ -167,10 +174,17 @@ fn bench_tick(args: &TickArgs) -> Result<TickReport> {
                     .find(|r| r.particles == n && r.plans == plans)
                     .map(|r| r.p50_ns as f64)
             };
+            let blocks = |plans: bool| {
+                runs.iter()
+                    .find(|r| r.particles == n && r.plans == plans)
+                    .map(|r| r.block_p50_ns.as_slice())
+            };
             Ratio {
                 particles: n,
                 numpy_over_straight_p50: numpy.p50_ns(n).zip(p50(false)).map(|(a, b)| a / b),
                 plans_over_straight_p50: p50(true).zip(p50(false)).map(|(a, b)| a / b),
+                numpy_over_straight_paired: paired(numpy.block_p50_ns(n), blocks(false)),
+                plans_over_straight_paired: paired(blocks(true), blocks(false)),
             }
         })
         .collect();
@@ -197,6 +211,7 @@ struct Stream {
     aligned: usize,
     none_aligned: usize,
     assisted: usize,
+    block_p50_ns: Vec<u64>,
 }
 
 impl Stream {
@@ -219,6 +234,7 @@ impl Stream {
             aligned: 0,
             none_aligned: 0,
             assisted: 0,
+            block_p50_ns: Vec::with_capacity(args.rounds),
         })
     }
 
@@ -229,6 +245,7 @@ impl Stream {
         while settle.elapsed() < SETTLE {
             w.step();
         }
+        let start = self.samples_ns.len();
         let before = allocations_on_this_thread();
         for _ in 0..ticks {
             let input = w.input();
@@ -246,6 +263,7 @@ impl Stream {
             w.advance(&command);
         }
         self.allocations += allocations_on_this_thread() - before;
+        self.block_p50_ns.push(block_p50(&self.samples_ns, start));
     }
 
     fn report(mut self) -> TickRun {
@@ -267,8 +285,37 @@ impl Stream {
             ticks_aligned: self.aligned,
             ticks_none_aligned: self.none_aligned,
             ticks_assisted: self.assisted,
+            block_p50_ns: self.block_p50_ns,
         }
     }
+}
+
+/// The median over rounds of `over[r] / under[r]`; `None` when either is missing or they
+/// differ in length.
+fn paired(over: Option<&[u64]>, under: Option<&[u64]>) -> Option<f64> {
+    let (over, under) = (over?, under?);
+    if over.len() != under.len() || over.is_empty() {
+        return None;
+    }
+    let mut ratios: Vec<f64> = over
+        .iter()
+        .zip(under)
+        .map(|(&a, &b)| a as f64 / b.max(1) as f64)
+        .collect();
+    ratios.sort_unstable_by(f64::total_cmp);
+    let mid = ratios.len() / 2;
+    Some(if ratios.len() % 2 == 1 {
+        ratios[mid]
+    } else {
+        f64::midpoint(ratios[mid - 1], ratios[mid])
+    })
+}
+
+/// The p50 of the samples from `start` on (this block's).
+fn block_p50(samples: &[u64], start: usize) -> u64 {
+    let mut block = samples.get(start..).unwrap_or_default().to_vec();
+    block.sort_unstable();
+    percentile(&block, 500)
 }
 
 /// The nearest-rank percentile, in thousandths, of `sorted` (0 when empty).
@@ -317,6 +364,11 @@ fn print_table(r: &TickReport) {
             show(ratio.numpy_over_straight_p50),
             show(ratio.plans_over_straight_p50)
         );
+        println!(
+            "           block by block, the median: numpy / straight-line = {}; with plans / straight-line = {}",
+            show(ratio.numpy_over_straight_paired),
+            show(ratio.plans_over_straight_paired)
+        );
     }
 }
 
@@ -351,12 +403,30 @@ mod tests {
         }
         assert_eq!(r.ratios.len(), 2);
         assert!(r.ratios.iter().all(|q| q.plans_over_straight_p50.is_some()));
+        assert!(
+            r.ratios
+                .iter()
+                .all(|q| q.plans_over_straight_paired.is_some())
+        );
+        assert!(r.runs.iter().all(|run| run.block_p50_ns.len() == 3));
         assert!(r.ratios.iter().all(|q| q.numpy_over_straight_p50.is_none()));
         let json: serde_json::Value = serde_json::to_value(&r).unwrap();
         for key in ["p50_ns", "p99_ns", "max_ns", "allocs_per_tick", "plans"] {
             assert!(json["runs"][0].get(key).is_some(), "missing {key}");
         }
         assert!(json["numpy"].get("skipped").is_some(), "{json}");
+    }
+
+    #[test]
+    fn paired_ratios_take_the_median_round() {
+        // The machine halves its speed in round 2: each round's ratio is still 2.
+        let over = [200, 400, 200, 2000];
+        let under = [100, 200, 100, 100];
+        assert_eq!(paired(Some(&over), Some(&under)), Some(2.0));
+        assert_eq!(paired(Some(&over[..3]), Some(&under[..3])), Some(2.0));
+        assert_eq!(paired(Some(&over[..2]), Some(&under)), None);
+        assert_eq!(paired(None, Some(&under)), None);
+        assert_eq!(block_p50(&[9, 9, 3, 1, 2], 2), 2);
     }
 
     #[test]

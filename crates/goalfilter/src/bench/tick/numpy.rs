@@ -40,6 +40,14 @@ impl NumpyReport {
             .find(|r| r.particles == n)
             .map(|r| r.p50_ns as f64)
     }
+
+    /// The baseline's p50 of each block at `n` particles, if it ran.
+    pub(super) fn block_p50_ns(&self, n: usize) -> Option<&[u64]> {
+        self.runs
+            .iter()
+            .find(|r| r.particles == n)
+            .map(|r| r.block_p50_ns.as_slice())
+    }
 }
 
 #[derive(Debug, Serialize)]
@@ -52,6 +60,8 @@ pub(super) struct NumpyRun {
     /// The largest difference between numpy's final weights and the Rust tick's on the same
     /// workload after as many ticks: rounding, when both did the same work.
     weights_max_abs_diff: f64,
+    /// Each block's p50, in the order the blocks ran.
+    block_p50_ns: Vec<u64>,
 }
 
 /// What the script prints for `run K`, and for `weights`.
@@ -73,6 +83,7 @@ pub(super) struct Session {
     stdin: ChildStdin,
     stdout: BufReader<ChildStdout>,
     samples_ns: Vec<u64>,
+    block_p50_ns: Vec<u64>,
 }
 
 impl Drop for Session {
@@ -157,6 +168,7 @@ impl NumpyReport {
                     stdin,
                     stdout: BufReader::new(stdout),
                     samples_ns: Vec::with_capacity(args.numpy_ticks),
+                    block_p50_ns: Vec::with_capacity(args.rounds),
                 })
             }
             Err(e) => {
@@ -173,7 +185,12 @@ impl NumpyReport {
         }
         let settle_s = super::SETTLE.as_secs_f64();
         match session.request::<Block>(&format!("run {ticks} {settle_s}")) {
-            Ok(block) => session.samples_ns.extend(block.samples_ns),
+            Ok(block) => {
+                let start = session.samples_ns.len();
+                session.samples_ns.extend(block.samples_ns);
+                let p50 = super::block_p50(&session.samples_ns, start);
+                session.block_p50_ns.push(p50);
+            }
             Err(why) => self.skipped = Some(why),
         }
     }
@@ -208,6 +225,7 @@ impl NumpyReport {
             p50_ns: pct(500),
             p99_ns: pct(990),
             weights_max_abs_diff: diff,
+            block_p50_ns: std::mem::take(&mut session.block_p50_ns),
         });
         Ok(())
     }
