@@ -42,8 +42,9 @@ fn objects(rng: &mut Rng) -> Vec<ObjectState> {
         .collect()
 }
 
-/// Twelve particles (their kinds turned by `shift`): straight lines, point plans in object and world frames with grasps, a
-/// plan with an orientation and one with a box (both the slow path), a goal not perceived.
+/// Twelve particles (their kinds turned by `shift`): straight lines, point plans in object and
+/// world frames with grasps (one placing in another object's frame), a plan with an orientation
+/// and one with a box (both the slow path), a goal not perceived.
 fn trackers(objects: &[ObjectState], shift: usize) -> (Vec<PlanTracker>, Vec<Goal>) {
     let mut trackers = Vec::new();
     let mut goals = Vec::new();
@@ -54,16 +55,30 @@ fn trackers(objects: &[ObjectState], shift: usize) -> (Vec<PlanTracker>, Vec<Goa
             tolerance_m: 0.02,
             ..Waypoint::world(x, y, z)
         };
+        // A place: its waypoints after the grasp are in another object's frame, which moves
+        // while the hand heads for the grasp.
+        let on_other = |x, y, z| Waypoint {
+            frame: Frame::Object(objects[(i + 1) % objects.len()].id.clone()),
+            tolerance_m: 0.02,
+            ..Waypoint::world(x, y, z)
+        };
+        let grasp = Waypoint {
+            gripper: Some(Gripper::Closed),
+            ..in_frame(0.0, 0.0, 0.0)
+        };
         let plan = match (i + 6 - shift % 6) % 6 {
             0 => None,
-            1 | 2 => Some(vec![
+            1 => Some(vec![
                 in_frame(0.0, 0.0, 0.1),
-                Waypoint {
-                    gripper: Some(Gripper::Closed),
-                    ..in_frame(0.0, 0.0, 0.0)
-                },
+                grasp,
                 Waypoint::world(0.5, 0.0, 0.3),
                 Waypoint::world(0.5, 0.1, 0.3),
+            ]),
+            2 => Some(vec![
+                in_frame(0.0, 0.0, 0.1),
+                grasp,
+                on_other(0.0, 0.0, 0.1),
+                on_other(0.0, 0.0, 0.02),
             ]),
             // Its last waypoint turns the hand, which never gets there: it stays.
             3 => Some(vec![
@@ -222,4 +237,64 @@ fn the_loop_gives_the_reference_trackers_numbers() {
     assert!(held > 200, "{held} ticks holding position");
     assert!(turned > 1000, "{turned} actions that turn the hand");
     assert!(recomputed > 3000, "{recomputed} particles recomputed");
+}
+
+#[test]
+fn a_kept_aim_is_asked_for_again_when_either_frame_moves() {
+    let mut rng = Rng(7);
+    let mut state = PerceivedState {
+        objects: objects(&mut rng),
+        ..PerceivedState::default()
+    };
+    state.robot.gripper = Gripper::Closed;
+    let [a, b] = [0, 1].map(|i| Frame::Object(state.objects[i].id.clone()));
+    let point = |frame: &Frame, z| Waypoint {
+        frame: frame.clone(),
+        ..Waypoint::world(0.0, 0.0, z)
+    };
+    // Approach and grasp in A's frame, then a place in B's.
+    let plan = Plan::new(vec![point(&a, 0.1), point(&a, 0.0), point(&b, 0.1)]).unwrap();
+    let goals = vec![Goal::new("pick", "o0")];
+    let mut trackers = vec![PlanTracker::new()];
+    trackers[0].set_plan(Some(plan));
+    let cfg = TrackerConfig::default();
+    let mut lanes = Lanes::new(1);
+    let gather = |lanes: &mut Lanes, state: &PerceivedState, trackers: &mut [PlanTracker]| {
+        lanes.gather(trackers, &goals, state, &cfg);
+        lanes.stale[0]
+    };
+    assert!(
+        gather(&mut lanes, &state, &mut trackers),
+        "the first aim is the tracker's"
+    );
+    assert!(
+        !gather(&mut lanes, &state, &mut trackers),
+        "nothing moved: the aim is kept"
+    );
+    // At the approach the next waypoint is in the same frame: one check covers both.
+    assert_eq!(lanes.frames[0][1], FrameCheck::WORLD);
+    state.objects[0].world_from_object.position_m.x += 0.01;
+    assert!(gather(&mut lanes, &state, &mut trackers), "A moved");
+    assert!(!gather(&mut lanes, &state, &mut trackers));
+    // At the grasp the next waypoint is in B's frame, and B is checked too.
+    trackers[0] = {
+        let mut t = trackers[0].clone();
+        let ee = state.robot.world_from_ee.position_m;
+        state.robot.world_from_ee.position_m = lanes.target_m.get(0);
+        let _ = t.assistive_action(&state, &goals[0].object, &cfg);
+        state.robot.world_from_ee.position_m = ee;
+        t
+    };
+    assert_eq!(trackers[0].current_waypoint(), 1);
+    lanes.forget_aim(0);
+    assert!(gather(&mut lanes, &state, &mut trackers));
+    assert!(!gather(&mut lanes, &state, &mut trackers));
+    state.objects[1].world_from_object.position_m.y += 0.01;
+    assert!(gather(&mut lanes, &state, &mut trackers), "B moved");
+    assert!(!gather(&mut lanes, &state, &mut trackers));
+    state.robot.gripper = Gripper::Open;
+    assert!(
+        gather(&mut lanes, &state, &mut trackers),
+        "the gripper changed"
+    );
 }

@@ -419,7 +419,8 @@ mod tests {
 
     #[test]
     fn paired_ratios_take_the_median_round() {
-        // The machine halves its speed in round 2: each round's ratio is still 2.
+        // The machine halves its speed in round 2 (each round's ratio is still 2), and round 4 is
+        // an outlier the median ignores.
         let over = [200, 400, 200, 2000];
         let under = [100, 200, 100, 100];
         assert_eq!(paired(Some(&over), Some(&under)), Some(2.0));
